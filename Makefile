@@ -1,0 +1,41 @@
+# The workbench's two commands: `make lab` and `make test`. Both set up what they
+# need (a venv in .venv, the package with its extras, Debian's chromium for the
+# browser tests) and can be run again: each step is skipped once done.
+SHELL := /bin/bash
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+PYTHON ?= python3
+STAMP := $(VENV)/.installed-$(shell cat $(ROOT)/pyproject.toml | cksum | cut -d' ' -f1)
+LAB_ARGS ?=
+PYTEST_ARGS ?=
+
+.PHONY: lab test venv browser unit bench clean
+
+venv: $(STAMP)
+
+$(STAMP): $(ROOT)/pyproject.toml
+	@bash $(ROOT)/.ci/setup-venv.sh "$(PYTHON)" "$(VENV)"
+	$(PY) -m pip install --disable-pip-version-check -q -e "$(ROOT)[test]"
+	@rm -f $(VENV)/.installed-* && touch $@
+
+# Opens notebooks/00_workbench.ipynb on localhost with JupyterLab's token.
+# On a remote machine: make lab LAB_ARGS="--no-browser --port 8899"
+lab: venv
+	cd $(ROOT) && $(VENV)/bin/workbench lab $(LAB_ARGS)
+
+browser:
+	@bash $(ROOT)/.ci/install-chromium.sh
+
+# Unit tests, notebooks (nbval) and browser tests, in one pytest run.
+test: venv browser
+	cd $(ROOT) && $(PY) -m pytest tests notebooks --nbval --nbval-sanitize-with notebooks/sanitize.cfg $(PYTEST_ARGS)
+
+unit: venv
+	cd $(ROOT) && $(PY) -m pytest tests -m "not browser" $(PYTEST_ARGS)
+
+bench: venv
+	cd $(ROOT) && $(VENV)/bin/workbench bench
+
+clean:
+	rm -rf $(VENV) $(ROOT)/.pytest_cache $(ROOT)/test-artifacts

@@ -1,0 +1,115 @@
+"""The console script and ``python -m workbench``."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from workbench.cli import COMMAND_MODULES, build_parser, main
+
+
+def _subcommands() -> set[str]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if a.dest == "command")
+    return set(action.choices)
+
+
+def test_help_lists_every_registered_subcommand(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    for name in _subcommands():
+        assert name in out
+    assert {"lab", "info"} <= _subcommands()
+
+
+def test_python_dash_m_matches_console_script():
+    by_module = subprocess.run([sys.executable, "-m", "workbench", "--help"],
+                               capture_output=True, text=True, check=True).stdout
+    script = Path(sys.executable).with_name("workbench")
+    if not script.exists():
+        pytest.skip(f"console script not installed beside {sys.executable}")
+    by_script = subprocess.run([str(script), "--help"], capture_output=True, text=True,
+                               check=True).stdout
+    assert by_module.replace("__main__.py", "workbench") == by_script
+    assert "commands:" in by_script
+
+
+def test_unknown_option_is_an_error_outside_lab(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["info", "--bogus"])
+    assert exit_info.value.code == 2
+    assert "--bogus" in capsys.readouterr().err
+
+
+def test_lab_passes_unknown_options_to_jupyterlab_and_keeps_localhost():
+    from workbench.labserver import lab_command
+
+    parser = build_parser()
+    args, unknown = parser.parse_known_args(["lab", "--no-browser", "--port", "8899"])
+    assert args.passthrough and unknown == ["--no-browser", "--port", "8899"]
+    command = lab_command(Path("/tmp"), unknown, open_notebook=False)
+    assert "--ServerApp.ip=localhost" in command
+    assert not any("token=" in part for part in command), "the lab command must keep the token"
+
+
+def test_every_command_module_is_importable_or_absent():
+    import importlib.util
+
+    for name in COMMAND_MODULES:
+        if importlib.util.find_spec(name) is not None:
+            module = importlib.import_module(name)
+            assert callable(module.register), name
+
+
+@pytest.mark.timeout(120)
+def test_lab_command_serves_the_notebooks(tmp_path):
+    """``workbench lab`` starts a server on localhost that lists the notebooks."""
+    import json
+    import socket
+    import time
+    import urllib.request
+
+    from conftest import PROJECT_ROOT
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    token = "workbench-test-token"
+    env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
+               JUPYTER_CONFIG_DIR=str(tmp_path / "config"), JUPYTER_DATA_DIR=str(tmp_path / "data"))
+    env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(Path(sys.prefix) / "share" / "jupyter"),) if p)
+    server = subprocess.Popen(
+        [sys.executable, "-m", "workbench", "lab", "--no-browser", f"--port={port}",
+         f"--IdentityProvider.token={token}"],
+        cwd=PROJECT_ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 90
+        listing = None
+        while time.monotonic() < deadline and listing is None:
+            if server.poll() is not None:
+                pytest.fail("JupyterLab exited: " + server.stderr.read().decode()[-2000:])
+            try:
+                with urllib.request.urlopen(
+                        f"http://localhost:{port}/api/contents?token={token}", timeout=5) as reply:
+                    listing = json.load(reply)
+            except OSError:
+                time.sleep(0.5)
+        assert listing is not None, "JupyterLab did not answer on localhost"
+        names = {item["name"] for item in listing["content"]}
+        assert "00_workbench.ipynb" in names
+        # The token is on: without it the API refuses.
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"http://localhost:{port}/api/contents", timeout=5)
+        assert refused.value.code == 403
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()
