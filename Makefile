@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed-$(shell cat $(ROOT)/pyproject.toml | cksum | cut -d'
 LAB_ARGS ?=
 PYTEST_ARGS ?=
 
-.PHONY: lab test venv browser unit bench clean
+.PHONY: lab test venv browser node-tools unit bench clean
 
 venv: $(STAMP)
 
@@ -24,11 +24,14 @@ $(STAMP): $(ROOT)/pyproject.toml
 lab: venv
 	cd $(ROOT) && $(VENV)/bin/workbench lab $(LAB_ARGS)
 
+node-tools:
+	@bash $(ROOT)/.ci/install-node-tools.sh
+
 browser:
 	@bash $(ROOT)/.ci/install-chromium.sh
 
 # Unit tests, notebooks (nbval) and browser tests, in one pytest run.
-test: venv browser
+test: venv browser node-tools
 	cd $(ROOT) && $(PY) -m pytest tests notebooks --nbval --nbval-sanitize-with notebooks/sanitize.cfg $(PYTEST_ARGS)
 
 unit: venv
