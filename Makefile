@@ -21,7 +21,7 @@ $(STAMP): $(ROOT)/pyproject.toml
 
 # Opens notebooks/00_workbench.ipynb on localhost with JupyterLab's token.
 # On a remote machine: make lab LAB_ARGS="--no-browser --port 8899"
-lab: venv
+lab: venv node-tools
 	cd $(ROOT) && $(VENV)/bin/workbench lab $(LAB_ARGS)
 
 node-tools:

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Node tools the tests use, installed locally into .node/ from the npm registry:
-# the Khronos glTF validator (npm package gltf-validator). Skipped when npm is
-# missing; the tests that need it then skip and say how to get it.
+# Node packages installed locally into .node/ from the npm registry: the Khronos
+# glTF validator (gltf-validator) that the tests use, and the widget HTML manager
+# (@jupyter-widgets/html-manager) that standalone HTML exports inline so that they
+# open without a kernel or a network. Skipped when npm is missing; what needs
+# them then says how to get them.
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-if [ -f "$root/.node/node_modules/gltf-validator/package.json" ]; then
+if [ -f "$root/.node/node_modules/gltf-validator/package.json" ] && \
+   [ -f "$root/.node/node_modules/@jupyter-widgets/html-manager/package.json" ]; then
     exit 0
 fi
 if ! command -v npm >/dev/null 2>&1; then
@@ -18,6 +21,6 @@ if ! command -v npm >/dev/null 2>&1; then
     exit 0
 fi
 mkdir -p "$root/.node"
-npm install --silent --no-audit --no-fund --prefix "$root/.node" gltf-validator@2.0.0-dev.3.10 >/dev/null \
-    || echo "npm install gltf-validator failed: the glTF validator tests will be skipped." >&2
+npm install --silent --no-audit --no-fund --prefix "$root/.node" gltf-validator@2.0.0-dev.3.10 @jupyter-widgets/html-manager@1.0.15 >/dev/null \
+    || echo "npm install failed: the glTF validator tests and offline HTML export will be unavailable." >&2
 exit 0
