@@ -16,6 +16,7 @@ dependencies:
   - pythreejs>=2.4,<3
   - bqplot>=0.12.40,<0.14
   - traitlets>=5.9,<6
+  - ipycanvas>=0.14,<0.15
   - pip:
       # The Cython binding of hidapi (modules `hid` and `hidraw`) is on PyPI only.
       - hidapi>=0.14,<0.16
