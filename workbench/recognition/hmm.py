@@ -1,0 +1,596 @@
+"""Hidden Markov models with Gaussian-mixture emissions, vectorised in numpy.
+
+The paper (section 4.1, equation 2) gives every gesture its own HMM: 3 hidden
+states, each emitting through a 3-component Gaussian mixture with a full
+covariance, trained by Baum-Welch and scored by the Forward algorithm.
+
+Why this is written here rather than taken from hmmlearn
+--------------------------------------------------------
+- After spline resampling every training sequence has the same length. The
+  E-step here runs the forward and backward recursions once over time for a
+  whole batch ``(n_sequences, n_frames, n_features)``; hmmlearn loops over the
+  sequences in Python and recomputes every emission density per sequence.
+  ``workbench bench`` measures the difference against hmmlearn in one process.
+- The forward lattice (log alpha) is public (:meth:`forward_lattice`): the
+  JupyterLab tutorial draws it.
+- The covariance floor is applied inside every M-step (hmmlearn's GMMHMM uses
+  ``min_covar`` only when it initialises), and degenerate input (a constant
+  axis, identical copies, a state or component no frame visits) never turns
+  into NaN: unvisited parts keep their previous parameters.
+hmmlearn is used only by the tests, as the oracle for the Forward
+log-likelihood and the per-iteration Baum-Welch log-likelihood.
+
+Glossary (shapes)
+-----------------
+N  number of sequences in a batch;   T  frames per sequence
+S  ``n_states``;   M  ``n_mix``;   d  ``n_features``
+startprob_ (S,), transmat_ (S, S), weights_ (S, M), means_ (S, M, d),
+covars_ (S, M, d, d) for "full" or (S, M, d) for "diag".
+
+Numerical notes
+---------------
+All probabilities are kept as logarithms. A recursion step
+``log sum_i exp(a_i) A_ij`` is computed as ``m + log(exp(a - m) @ A)`` with
+``m = max_i a_i`` per sequence, so it is one matrix product per time step;
+states whose forward mass is below about 1e-308 of the best state's count as
+zero in that product (their contribution is below double precision anyway).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["GaussianMixtureHMM", "TOPOLOGIES", "COVARIANCE_TYPES"]
+
+TOPOLOGIES = ("ergodic", "left-right")
+COVARIANCE_TYPES = ("full", "diag")
+_LOG_2PI = np.log(2.0 * np.pi)
+# Below this many (soft) frames a state or mixture component counts as
+# unvisited and keeps its previous parameters instead of dividing by ~0.
+_MIN_OCCUPANCY = 1e-10
+
+
+def _log_matmul_exp(log_x, matrix):
+    """``log(exp(log_x) @ matrix)`` for log_x (N, S) and a non-negative matrix (S, S)."""
+    shift = log_x.max(axis=1, keepdims=True)
+    shift = np.where(np.isfinite(shift), shift, 0.0)
+    with np.errstate(divide="ignore", under="ignore"):
+        return np.log(np.exp(log_x - shift) @ matrix) + shift
+
+
+def _logsumexp(values, axis):
+    shift = values.max(axis=axis, keepdims=True)
+    shift = np.where(np.isfinite(shift), shift, 0.0)
+    with np.errstate(divide="ignore", under="ignore"):
+        total = np.log(np.exp(values - shift).sum(axis=axis, keepdims=True)) + shift
+    return np.squeeze(total, axis=axis)
+
+
+def _as_batches(X) -> list[np.ndarray]:
+    """Sequences as a list of (N_k, T_k, d) float arrays, one per distinct length."""
+    if isinstance(X, np.ndarray) and X.ndim == 3:
+        batches = [np.asarray(X, dtype=np.float64)]
+    else:
+        if isinstance(X, np.ndarray) and X.ndim == 2:
+            X = [X]
+        sequences = [np.asarray(seq, dtype=np.float64) for seq in X]
+        if not sequences:
+            raise ValueError("no sequences given: need at least one (n_frames, n_features) array")
+        for index, seq in enumerate(sequences):
+            if seq.ndim != 2:
+                raise ValueError(
+                    f"sequence {index} must be 2-D (n_frames, n_features), got shape {seq.shape}")
+        by_length: dict[int, list[np.ndarray]] = {}
+        for seq in sequences:
+            by_length.setdefault(seq.shape[0], []).append(seq)
+        widths = {seq.shape[1] for seq in sequences}
+        if len(widths) != 1:
+            raise ValueError(f"sequences have different numbers of features: {sorted(widths)}")
+        batches = [np.stack(group) for _, group in sorted(by_length.items())]
+    for batch in batches:
+        if batch.shape[0] == 0 or batch.shape[1] == 0 or batch.shape[2] == 0:
+            raise ValueError(f"empty sequence batch of shape {batch.shape}")
+        if not np.all(np.isfinite(batch)):
+            raise ValueError("sequences contain NaN or infinite values")
+    return batches
+
+
+class GaussianMixtureHMM:
+    """An HMM whose states emit through Gaussian mixtures (scikit-learn style).
+
+    Parameters
+    ----------
+    n_states : int
+        Hidden states (the paper: 3).
+    n_mix : int
+        Gaussian components per state (the paper: 3).
+    covariance_type : {"full", "diag"}
+        Full covariance matrices (the paper's U_im) or diagonal ones.
+    n_iter : int
+        Maximum Baum-Welch iterations.
+    tol : float
+        Stop when the total log-likelihood gains less than this in one iteration.
+    topology : {"ergodic", "left-right"}
+        "ergodic" (every transition allowed; the paper does not restrict them)
+        or "left-right" (a state may only stay or move to the next one; starts
+        in the first state). Transitions that start at zero stay zero.
+    min_covar : float
+        Floor on the variances (diag) or on the eigenvalues (full) of every
+        covariance, applied at initialisation and inside every M-step. It only
+        changes a covariance whose variance would fall below it.
+    covariance_centre : {"updated", "previous"}
+        Centre the covariance update on the means of this M-step ("updated":
+        textbook maximum likelihood) or on the means of the E-step
+        ("previous": what hmmlearn 0.3's GMMHMM does; kept so that the two can
+        be compared iteration by iteration). Both never decrease the likelihood.
+    init_params : str
+        Which parameters ``fit`` initialises from the data: any of "s"
+        (startprob_), "t" (transmat_), "m" (means_), "c" (covars_),
+        "w" (weights_). Parameters left out must be set as attributes
+        before ``fit`` (see :meth:`from_parameters`).
+    random_state : int or None
+        Seed for the small jitter that separates mixture components of a
+        state whose frames are all identical.
+
+    Attributes
+    ----------
+    startprob_ : array, shape (S,)
+    transmat_ : array, shape (S, S)
+    weights_ : array, shape (S, M)
+    means_ : array, shape (S, M, d)
+    covars_ : array, shape (S, M, d, d) or (S, M, d)
+    history_ : list of float
+        Total log-likelihood of the training data under the parameters at the
+        start of each Baum-Welch iteration (as hmmlearn's ``monitor_.history``).
+    n_iter_ : int
+        Iterations run.
+    converged_ : bool
+        Whether the gain fell below ``tol`` before ``n_iter``.
+    """
+
+    def __init__(self, n_states: int = 3, n_mix: int = 3, covariance_type: str = "full", *,
+                 n_iter: int = 20, tol: float = 1e-2, topology: str = "ergodic",
+                 min_covar: float = 1e-3, covariance_centre: str = "updated",
+                 init_params: str = "stmcw", random_state: int | None = 0):
+        self.n_states = n_states
+        self.n_mix = n_mix
+        self.covariance_type = covariance_type
+        self.n_iter = n_iter
+        self.tol = tol
+        self.topology = topology
+        self.min_covar = min_covar
+        self.covariance_centre = covariance_centre
+        self.init_params = init_params
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ set-up
+    @classmethod
+    def from_parameters(cls, startprob, transmat, weights, means, covars, **kwargs):
+        """A model with the given parameters (``init_params=""``): ready to
+        score, or to ``fit`` starting from exactly these parameters."""
+        covars = np.asarray(covars, dtype=np.float64)
+        means = np.asarray(means, dtype=np.float64)
+        kwargs.setdefault("covariance_type", "full" if covars.ndim == 4 else "diag")
+        model = cls(n_states=means.shape[0], n_mix=means.shape[1], init_params="", **kwargs)
+        model.startprob_ = np.array(startprob, dtype=np.float64)
+        model.transmat_ = np.array(transmat, dtype=np.float64)
+        model.weights_ = np.array(weights, dtype=np.float64)
+        model.means_ = means.copy()
+        model.covars_ = covars.copy()
+        model._check_parameters()
+        return model
+
+    def _validate_settings(self):
+        if self.covariance_type not in COVARIANCE_TYPES:
+            raise ValueError(f"covariance_type must be one of {COVARIANCE_TYPES}, "
+                             f"got {self.covariance_type!r}")
+        if self.topology not in TOPOLOGIES:
+            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
+        if self.covariance_centre not in ("updated", "previous"):
+            raise ValueError("covariance_centre must be 'updated' or 'previous', "
+                             f"got {self.covariance_centre!r}")
+        if int(self.n_states) < 1 or int(self.n_mix) < 1:
+            raise ValueError(f"n_states and n_mix must be >= 1, got {self.n_states}, {self.n_mix}")
+        if self.min_covar < 0:
+            raise ValueError(f"min_covar must be >= 0, got {self.min_covar}")
+        unknown = set(self.init_params) - set("stmcw")
+        if unknown:
+            raise ValueError(f"init_params may contain only 's', 't', 'm', 'c', 'w'; got {sorted(unknown)}")
+
+    def _check_parameters(self):
+        S, M = self.n_states, self.n_mix
+        names = ("startprob_", "transmat_", "weights_", "means_", "covars_")
+        missing = [name for name in names if not hasattr(self, name)]
+        if missing:
+            raise ValueError(f"model is not fitted: missing {', '.join(missing)}")
+        d = self.means_.shape[-1]
+        expected = {"startprob_": (S,), "transmat_": (S, S), "weights_": (S, M),
+                    "means_": (S, M, d),
+                    "covars_": (S, M, d, d) if self.covariance_type == "full" else (S, M, d)}
+        for name, shape in expected.items():
+            value = getattr(self, name)
+            if value.shape != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {value.shape}")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} contains NaN or infinite values")
+        for name, value, axis in (("startprob_", self.startprob_, 0),
+                                  ("transmat_", self.transmat_, 1),
+                                  ("weights_", self.weights_, 1)):
+            if np.any(value < 0) or not np.allclose(value.sum(axis=axis), 1.0):
+                raise ValueError(f"{name} must be non-negative and sum to 1 along axis {axis}")
+
+    @property
+    def n_features(self) -> int:
+        return int(self.means_.shape[-1])
+
+    # ------------------------------------------------------------- emissions
+    def _emission_terms(self):
+        """Per-component constants: (whitening (S,M,d,d) or inverse std (S,M,d),
+        log normaliser + log weight (S,M))."""
+        d = self.n_features
+        with np.errstate(divide="ignore"):
+            log_weights = np.log(self.weights_)
+        if self.covariance_type == "full":
+            cholesky = np.linalg.cholesky(self.covars_)
+            eye = np.broadcast_to(np.eye(d), cholesky.shape)
+            whitening = np.linalg.solve(cholesky, eye)  # L^-1, so z = L^-1 (x - mu)
+            log_det = 2.0 * np.log(np.diagonal(cholesky, axis1=-2, axis2=-1)).sum(axis=-1)
+        else:
+            whitening = 1.0 / np.sqrt(self.covars_)
+            log_det = np.log(self.covars_).sum(axis=-1)
+        return whitening, log_weights - 0.5 * (d * _LOG_2PI + log_det)
+
+    def _component_log_densities(self, frames):
+        """Weighted log densities log(c_im N(o | mu_im, U_im)) for frames (F, d) -> (F, S, M)."""
+        whitening, constants = self._emission_terms()
+        if self.covariance_type == "full":
+            # One einsum for every state and component: z = L^-1 o - L^-1 mu.
+            projected = np.einsum("fj,smij->fsmi", frames, whitening)
+            projected -= np.einsum("smij,smj->smi", whitening, self.means_)
+        else:
+            projected = (frames[:, None, None, :] - self.means_) * whitening
+        mahalanobis = np.einsum("fsmi,fsmi->fsm", projected, projected)
+        return constants - 0.5 * mahalanobis
+
+    def _frame_log_likelihood(self, batch):
+        """log P(o_t | state) for batch (N, T, d): returns (N, T, S) and the
+        component log densities (N*T, S, M)."""
+        N, T, d = batch.shape
+        if d != self.n_features:
+            raise ValueError(f"sequences have {d} features, the model has {self.n_features}")
+        components = self._component_log_densities(batch.reshape(N * T, d))
+        return _logsumexp(components, axis=2).reshape(N, T, self.n_states), components
+
+    # ------------------------------------------------------- forward/backward
+    def _forward(self, log_b):
+        """log alpha (N, T, S) from frame log-likelihoods (N, T, S)."""
+        N, T, S = log_b.shape
+        log_alpha = np.empty_like(log_b)
+        with np.errstate(divide="ignore"):
+            log_alpha[:, 0] = np.log(self.startprob_) + log_b[:, 0]
+        for t in range(1, T):
+            log_alpha[:, t] = _log_matmul_exp(log_alpha[:, t - 1], self.transmat_) + log_b[:, t]
+        return log_alpha
+
+    def _backward(self, log_b):
+        """log beta (N, T, S)."""
+        N, T, S = log_b.shape
+        log_beta = np.zeros_like(log_b)
+        transposed = self.transmat_.T
+        for t in range(T - 2, -1, -1):
+            log_beta[:, t] = _log_matmul_exp(log_b[:, t + 1] + log_beta[:, t + 1], transposed)
+        return log_beta
+
+    # ---------------------------------------------------------------- scoring
+    def score_batch(self, X) -> np.ndarray:
+        """log P(O | lambda) of every sequence.
+
+        Parameters
+        ----------
+        X : array, shape (N, T, d), or a list of (T_k, d) arrays
+
+        Returns
+        -------
+        array, shape (N,)
+            In the order given.
+        """
+        self._check_parameters()
+        if isinstance(X, np.ndarray) and X.ndim == 3:
+            log_b, _ = self._frame_log_likelihood(np.asarray(X, dtype=np.float64))
+            return _logsumexp(self._forward(log_b)[:, -1], axis=1)
+        sequences = [X] if isinstance(X, np.ndarray) and X.ndim == 2 else list(X)
+        return np.array([self.score_batch(_as_batches([seq])[0])[0] for seq in sequences])
+
+    def score(self, sequence) -> float:
+        """log P(O | lambda) of one sequence (T, d), by the Forward algorithm."""
+        return float(self.score_batch(_as_batches([sequence])[0])[0])
+
+    def forward_lattice(self, sequence) -> np.ndarray:
+        """The Forward lattice log alpha_t(i) = log P(o_1..o_t, q_t = i | lambda).
+
+        Parameters
+        ----------
+        sequence : array, shape (T, d)
+
+        Returns
+        -------
+        array, shape (T, S)
+            ``logsumexp(lattice[-1])`` is :meth:`score`.
+        """
+        self._check_parameters()
+        log_b, _ = self._frame_log_likelihood(_as_batches([sequence])[0])
+        return self._forward(log_b)[0]
+
+    def posteriors(self, sequence) -> np.ndarray:
+        """State posteriors gamma_t(i) = P(q_t = i | O, lambda), shape (T, S)."""
+        self._check_parameters()
+        log_b, _ = self._frame_log_likelihood(_as_batches([sequence])[0])
+        log_alpha, log_beta = self._forward(log_b), self._backward(log_b)
+        log_gamma = log_alpha + log_beta
+        return np.exp(log_gamma - _logsumexp(log_gamma, axis=2)[..., None])[0]
+
+    def decode(self, sequence) -> tuple[float, np.ndarray]:
+        """Viterbi: the most likely state path.
+
+        Returns
+        -------
+        log_probability : float
+            log P(O, Q* | lambda) of the best path.
+        states : array of int, shape (T,)
+        """
+        self._check_parameters()
+        log_b, _ = self._frame_log_likelihood(_as_batches([sequence])[0])
+        log_b = log_b[0]
+        T, S = log_b.shape
+        with np.errstate(divide="ignore"):
+            log_A = np.log(self.transmat_)
+            delta = np.log(self.startprob_) + log_b[0]
+        back = np.zeros((T, S), dtype=np.int64)
+        for t in range(1, T):
+            candidates = delta[:, None] + log_A          # (from, to)
+            back[t] = np.argmax(candidates, axis=0)
+            delta = candidates[back[t], np.arange(S)] + log_b[t]
+        states = np.empty(T, dtype=np.int64)
+        states[-1] = int(np.argmax(delta))
+        for t in range(T - 1, 0, -1):
+            states[t - 1] = back[t, states[t]]
+        return float(delta[states[-1]]), states
+
+    def predict(self, sequence) -> np.ndarray:
+        """The Viterbi state path, shape (T,)."""
+        return self.decode(sequence)[1]
+
+    # -------------------------------------------------------------- training
+    def _initialise(self, batches):
+        """Data-driven start: state i takes the i-th equal slice of every
+        sequence in time, and its mixture components split those frames along
+        their main axis (a few k-means steps)."""
+        S, M = self.n_states, self.n_mix
+        d = batches[0].shape[2]
+        rng = np.random.default_rng(self.random_state)
+        if "s" in self.init_params:
+            self.startprob_ = (np.full(S, 1.0 / S) if self.topology == "ergodic"
+                               else np.eye(S)[0])
+        if "t" in self.init_params:
+            mean_length = np.mean([batch.shape[1] for batch in batches])
+            stay = float(np.clip(1.0 - S / max(mean_length, 1.0), 0.5, 0.95))
+            if self.topology == "ergodic":
+                transmat = np.full((S, S), (1.0 - stay) / max(S - 1, 1))
+                np.fill_diagonal(transmat, stay if S > 1 else 1.0)
+            else:
+                transmat = np.diag(np.full(S, stay)) + np.diag(np.full(S - 1, 1.0 - stay), 1)
+                transmat[-1, -1] = 1.0
+            self.transmat_ = transmat
+        if "w" in self.init_params:
+            self.weights_ = np.full((S, M), 1.0 / M)
+        if not set("mc") & set(self.init_params):
+            return
+        slices = [[] for _ in range(S)]
+        for batch in batches:
+            T = batch.shape[1]
+            edges = np.linspace(0, T, S + 1).round().astype(int)
+            for state in range(S):
+                lo, hi = edges[state], max(edges[state + 1], edges[state] + 1)
+                slices[state].append(batch[:, min(lo, T - 1):min(hi, T)].reshape(-1, d))
+        all_frames = np.concatenate([frames for group in slices for frames in group])
+        overall_var = np.maximum(all_frames.var(axis=0), self.min_covar)
+        means = np.empty((S, M, d))
+        covars = np.empty((S, M, d, d)) if self.covariance_type == "full" else np.empty((S, M, d))
+        for state in range(S):
+            frames = np.concatenate(slices[state])
+            centres, labels = _kmeans(frames, M, rng)
+            means[state] = centres
+            for component in range(M):
+                members = frames[labels == component]
+                if members.shape[0] < 2:
+                    members = frames
+                if self.covariance_type == "full":
+                    cov = np.atleast_2d(np.cov(members.T, bias=True)) if members.shape[0] > 1 \
+                        else np.diag(overall_var)
+                    covars[state, component] = cov
+                else:
+                    covars[state, component] = members.var(axis=0)
+        if "m" in self.init_params:
+            self.means_ = means
+        if "c" in self.init_params:
+            self.covars_ = self._floor(covars)
+
+    def _floor(self, covars):
+        """Covariances with variances (diag) or eigenvalues (full) at least
+        ``min_covar``; matrices that already satisfy it are returned unchanged."""
+        floor = self.min_covar
+        if self.covariance_type == "diag":
+            return np.maximum(covars, floor)
+        covars = 0.5 * (covars + np.swapaxes(covars, -1, -2))
+        eigenvalues, eigenvectors = np.linalg.eigh(covars)
+        needs = (eigenvalues < floor).any(axis=-1)
+        if floor == 0.0 or not needs.any():
+            return covars
+        clamped = np.maximum(eigenvalues, floor)
+        rebuilt = np.einsum("...ij,...j,...kj->...ik", eigenvectors, clamped, eigenvectors)
+        return np.where(needs[..., None, None], rebuilt, covars)
+
+    def _estep(self, batches):
+        """Sufficient statistics over all batches and the total log-likelihood."""
+        S, M = self.n_states, self.n_mix
+        d = batches[0].shape[2]
+        with np.errstate(divide="ignore"):
+            log_A = np.log(self.transmat_)
+        start = np.zeros(S)
+        trans = np.zeros((S, S))
+        occupancy = np.zeros((S, M))
+        first = np.zeros((S, M, d))
+        centre = self.means_  # previous means, for covariance_centre="previous"
+        weighted_frames = []
+        total = 0.0
+        for batch in batches:
+            N, T, _ = batch.shape
+            log_b, components = self._frame_log_likelihood(batch)
+            log_alpha = self._forward(log_b)
+            log_beta = self._backward(log_b)
+            log_p = _logsumexp(log_alpha[:, -1], axis=1)               # (N,)
+            total += float(log_p.sum())
+            log_gamma = log_alpha + log_beta
+            log_gamma -= _logsumexp(log_gamma, axis=2)[..., None]
+            with np.errstate(under="ignore"):
+                gamma = np.exp(log_gamma)                               # (N, T, S)
+                start += gamma[:, 0].sum(axis=0)
+                if T > 1:
+                    log_xi = (log_alpha[:, :-1, :, None] + log_A
+                              + (log_b + log_beta)[:, 1:, None, :]
+                              - log_p[:, None, None, None])
+                    trans += np.exp(log_xi).sum(axis=(0, 1))
+                # Mixture responsibilities inside each state.
+                mix = np.exp(components - _logsumexp(components, axis=2)[..., None])
+            gamma_mix = gamma.reshape(N * T, S, 1) * mix                # (F, S, M)
+            frames = batch.reshape(N * T, d)
+            occupancy += gamma_mix.sum(axis=0)
+            first += np.einsum("fsm,fd->smd", gamma_mix, frames)
+            weighted_frames.append((gamma_mix, frames))
+        return dict(start=start, trans=trans, occupancy=occupancy, first=first,
+                    weighted_frames=weighted_frames, centre=centre), total
+
+    def _mstep(self, stats):
+        S, M = self.n_states, self.n_mix
+        occupancy = stats["occupancy"]
+        visited = occupancy > _MIN_OCCUPANCY                              # (S, M)
+        state_occupancy = occupancy.sum(axis=1)
+        state_visited = state_occupancy > _MIN_OCCUPANCY
+        # Start and transition probabilities; zeros stay zero (left-right).
+        self.startprob_ = stats["start"] / stats["start"].sum()
+        trans = np.where(self.transmat_ == 0.0, 0.0, stats["trans"])
+        row_sums = trans.sum(axis=1, keepdims=True)
+        self.transmat_ = np.where(row_sums > _MIN_OCCUPANCY,
+                                  trans / np.where(row_sums > 0, row_sums, 1.0), self.transmat_)
+        # Mixture weights: a state nobody visits keeps its weights.
+        safe_state = np.where(state_visited, state_occupancy, 1.0)[:, None]
+        self.weights_ = np.where(state_visited[:, None], occupancy / safe_state, self.weights_)
+        new_means = np.where(visited[..., None],
+                             stats["first"] / np.where(visited, occupancy, 1.0)[..., None],
+                             self.means_)
+        centre = new_means if self.covariance_centre == "updated" else stats["centre"]
+        full = self.covariance_type == "full"
+        second = np.zeros_like(self.covars_)
+        for gamma_mix, frames in stats["weighted_frames"]:
+            centred = frames[:, None, None, :] - centre                  # (F, S, M, d)
+            if full:
+                second += np.einsum("fsm,fsmi,fsmj->smij", gamma_mix, centred, centred)
+            else:
+                second += np.einsum("fsm,fsmi->smi", gamma_mix, centred * centred)
+        safe = np.where(visited, occupancy, 1.0)
+        covars = second / (safe[..., None, None] if full else safe[..., None])
+        keep = visited[..., None, None] if full else visited[..., None]
+        self.means_ = new_means
+        self.covars_ = self._floor(np.where(keep, covars, self.covars_))
+
+    def fit(self, X, on_iteration: Callable[[int, float], None] | None = None):
+        """Baum-Welch (EM) training.
+
+        Parameters
+        ----------
+        X : array, shape (N, T, d), or a list of (T_k, d) arrays
+            Sequences of equal length are processed together in one batch.
+        on_iteration : callable(iteration, log_likelihood), optional
+            Called after every iteration with the log-likelihood at its start.
+
+        Returns
+        -------
+        self
+        """
+        self._validate_settings()
+        batches = _as_batches(X)
+        widths = {batch.shape[2] for batch in batches}
+        if len(widths) != 1:
+            raise ValueError(f"sequences have different numbers of features: {sorted(widths)}")
+        self._initialise(batches)
+        self._check_parameters()
+        if self.n_features != batches[0].shape[2]:
+            raise ValueError(f"sequences have {batches[0].shape[2]} features, "
+                             f"the initial parameters {self.n_features}")
+        self.covars_ = self._floor(self.covars_)
+        self.history_ = []
+        self.converged_ = False
+        self.n_iter_ = 0
+        for iteration in range(int(self.n_iter)):
+            stats, log_likelihood = self._estep(batches)
+            self._mstep(stats)
+            self.history_.append(log_likelihood)
+            self.n_iter_ = iteration + 1
+            if on_iteration is not None:
+                on_iteration(iteration, log_likelihood)
+            if len(self.history_) >= 2 and self.history_[-1] - self.history_[-2] < self.tol:
+                self.converged_ = True
+                break
+        return self
+
+    # ------------------------------------------------------------ persistence
+    def get_parameters(self) -> dict[str, np.ndarray]:
+        """The learned parameters as plain arrays (for NPZ/JSON files)."""
+        self._check_parameters()
+        return {name: getattr(self, name + "_").copy()
+                for name in ("startprob", "transmat", "weights", "means", "covars")}
+
+    def __repr__(self):
+        return (f"GaussianMixtureHMM(n_states={self.n_states}, n_mix={self.n_mix}, "
+                f"covariance_type={self.covariance_type!r}, topology={self.topology!r})")
+
+
+def _kmeans(frames, n_clusters, rng, n_steps: int = 8):
+    """A small deterministic k-means: centres start at quantiles along the
+    frames' main axis, then a few Lloyd steps.
+
+    Parameters
+    ----------
+    frames : array, shape (F, d)
+
+    Returns
+    -------
+    centres : array, shape (n_clusters, d)
+    labels : array of int, shape (F,)
+    """
+    mean = frames.mean(axis=0)
+    centred = frames - mean
+    if centred.shape[0] > 1 and np.any(centred):
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        projection = centred @ vt[0]
+    else:
+        projection = np.zeros(frames.shape[0])
+    order = np.argsort(projection, kind="stable")
+    groups = np.array_split(order, n_clusters)
+    centres = np.stack([frames[g].mean(axis=0) if g.size else mean for g in groups])
+    spread = frames.std(axis=0)
+    # Identical frames give identical centres; a tiny seeded jitter keeps the
+    # components apart so EM can still separate them if the data allow it.
+    centres = centres + rng.normal(scale=1e-6, size=centres.shape) * np.maximum(spread, 1e-3)
+    labels = np.zeros(frames.shape[0], dtype=np.int64)
+    for _ in range(n_steps):
+        distances = ((frames[:, None, :] - centres[None]) ** 2).sum(axis=2)
+        labels = np.argmin(distances, axis=1)
+        counts = np.bincount(labels, minlength=n_clusters)
+        sums = np.zeros_like(centres)
+        np.add.at(sums, labels, frames)
+        centres = np.where(counts[:, None] > 0, sums / np.maximum(counts, 1)[:, None], centres)
+    return centres, labels
+
