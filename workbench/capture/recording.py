@@ -7,6 +7,12 @@ t   (n,) float64, seconds from the first sample, strictly increasing
 accel (n, 3) float64, acceleration in g in the remote's own frame (x, y, z)
 buttons (n,) int64, the remote's button bit mask at each sample (0 when unknown)
 
+The button mask is the Wii Remote's two button bytes as one 16-bit number,
+``B1 << 8 | B2`` with the accelerometer bits masked off (``& 0x1F9F``); the
+constants below name its bits. Holding B delimits the "order" (paper section
+4.2): the samples where B is down are the gesture, the ones around it are the
+remote at rest, which the measurement uses to find gravity.
+
 Every source (a Wii Remote, a replayed file, the simulated remote, the drawing
 pad) produces this same object. File I/O lives in ``workbench.capture.io``.
 """
@@ -16,6 +22,25 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+# Button bits of the 16-bit mask (B1 << 8 | B2), as the Wii Remote reports them.
+BUTTON_LEFT = 0x0100
+BUTTON_RIGHT = 0x0200
+BUTTON_DOWN = 0x0400
+BUTTON_UP = 0x0800
+BUTTON_PLUS = 0x1000
+BUTTON_TWO = 0x0001
+BUTTON_ONE = 0x0002
+BUTTON_B = 0x0004
+BUTTON_A = 0x0008
+BUTTON_MINUS = 0x0010
+BUTTON_HOME = 0x0080
+BUTTON_MASK = 0x1F9F
+BUTTON_NAMES = {
+    BUTTON_LEFT: "left", BUTTON_RIGHT: "right", BUTTON_DOWN: "down", BUTTON_UP: "up",
+    BUTTON_PLUS: "plus", BUTTON_TWO: "two", BUTTON_ONE: "one", BUTTON_B: "B",
+    BUTTON_A: "A", BUTTON_MINUS: "minus", BUTTON_HOME: "home",
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,3 +107,26 @@ class Recording:
         from dataclasses import replace
 
         return replace(self, label=label)
+
+    def pressed(self, button: int = BUTTON_B) -> np.ndarray:
+        """Boolean array, shape (n,): where ``button`` is held."""
+        return (self.buttons & int(button)) != 0
+
+    def press_window(self, button: int = BUTTON_B) -> tuple[int, int]:
+        """``(first, stop)`` sample indices of the order: from the first sample
+        with ``button`` held to one past the last one (the first press to the
+        last release). The whole recording when the button never shows, as in
+        files from sources without buttons.
+        """
+        held = np.flatnonzero(self.pressed(button))
+        if held.size == 0:
+            return 0, self.n_samples
+        return int(held[0]), int(held[-1]) + 1
+
+    def trimmed(self, button: int = BUTTON_B) -> "Recording":
+        """A new recording holding only the press window (t restarts at 0)."""
+        from dataclasses import replace
+
+        first, stop = self.press_window(button)
+        return replace(self, t=self.t[first:stop] - self.t[first], accel=self.accel[first:stop],
+                       buttons=self.buttons[first:stop])
