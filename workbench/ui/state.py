@@ -1,0 +1,130 @@
+"""The one session state every panel of the workbench reads and writes.
+
+A ``SessionState`` is a traitlets model: panels observe the traits they depend
+on and set the ones they produce, so the steps stay in the paper's order
+without knowing about each other (record -> augment -> features -> train ->
+recognise -> exaggerate -> mesh -> camera and export). Nothing here imports a
+widget library; the panels (``workbench.ui.panels``) are thin views on it.
+
+Traits holding arrays or stage objects are ``Any``: a new value must be
+*assigned* (not mutated in place) for observers to fire, which is also how the
+stages work (they return new objects).
+"""
+
+from __future__ import annotations
+
+from traitlets import Any, Bool, Dict, Float, HasTraits, Int, List, TraitError, Unicode, validate
+
+from workbench.motion.bodymap import GROUP_NAMES
+
+NOISE_KINDS = ("gaussian", "uniform")
+METHODS = ("paper", "smooth", "caf")  # quadratic F(t), its smoothed form, Cartoon Animation Filter
+_CHOICES = {"noise_kind": NOISE_KINDS, "method": METHODS, "order_group": GROUP_NAMES}
+EXPANSION_RANGE = (1.2, 3.3)  # the paper's best-looking range for F (section 7)
+
+
+class SessionState(HasTraits):
+    """Everything one workbench session knows, step by step."""
+
+    # -- Record -----------------------------------------------------------------
+    recordings_dir = Unicode(
+        help="Folder where every recording is saved the moment it ends (and loaded from at start).")
+    recordings = List(
+        help="Recordings made (or reloaded from recordings_dir) in this session, oldest first.")
+    vocabulary = Dict(
+        help="Training vocabulary: gesture label -> list of Recording (the bundled ones plus yours).")
+    test_vocabulary = Dict(
+        help="Held-out repetitions: gesture label -> list of Recording, for the confusion matrix.")
+    limb_groups = Dict(
+        help="Gesture label -> the limb group it selects (one of GROUP_NAMES).")
+
+    # -- Augment ------------------------------------------------------------------
+    noise_kind = Unicode("gaussian", help="Noise distribution added to make copies: 'gaussian' or 'uniform'.")
+    snr = Float(4.0, help="Signal-to-noise ratio of the copies: signal variance / noise variance "
+                          "(the paper finds about 4 works best).")
+    n_copies = Int(10, help="How many noisy copies each recorded sample gets.")
+
+    # -- Features ----------------------------------------------------------------
+    n_frames = Int(32, help="Length every sample is resampled to (cubic spline) before PCA.")
+    n_components = Int(3, help="Number of PCA components kept as features.")
+    pipeline = Any(None, allow_none=True, help="The fitted FeaturePipeline, or None.")
+
+    # -- Train -------------------------------------------------------------------
+    n_states = Int(3, help="Hidden states per gesture HMM (the paper uses 3).")
+    n_mixtures = Int(3, help="Gaussian components per hidden state (the paper uses 3).")
+    n_iterations = Int(10, help="Baum-Welch iterations per gesture model.")
+    recognizer = Any(None, allow_none=True, help="The trained GestureRecognizer, or None.")
+    training_curves = Dict(help="Gesture label -> log-likelihood after each Baum-Welch iteration.")
+    confusion = Any(None, allow_none=True,
+                    help="dict(labels=[...], matrix=(L, L) int array) on the test repetitions, or None.")
+
+    # -- Recognise ---------------------------------------------------------------
+    performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognise.")
+    prediction = Any(None, allow_none=True, help="The recognizer's Prediction for it, or None.")
+    measurement = Any(None, allow_none=True, help="Its Measurement (magnitude, duration), or None.")
+    order_group = Unicode("right_arm", help="Exaggeration order: the limb group to exaggerate.")
+    order_magnitude = Float(2.0, help="Exaggeration order: the magnitude B, the peak of F(t).")
+    order_start = Float(0.0, help="Exaggeration order: start time in the clip, seconds.")
+    order_duration = Float(1.0, help="Exaggeration order: duration in seconds.")
+    order_ready = Bool(False, help="True once an order exists (from a gesture or set by hand).")
+
+    # -- Exaggerate --------------------------------------------------------------
+    clip = Any(None, allow_none=True, help="The Motion being exaggerated, or None.")
+    clip_positions = Any(None, allow_none=True, help="Its joint positions, array (F, J, 3) in file units.")
+    body_map = Any(None, allow_none=True, help="The clip's BodyMap (segments and limb groups).")
+    method = Unicode("paper", help="'paper' (quadratic F(t)), 'smooth', or 'caf' (Cartoon Animation Filter).")
+    result = Any(None, allow_none=True, help="The ExaggerationResult, or None.")
+
+    # -- Mesh --------------------------------------------------------------------
+    expansion = Float(2.0, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
+
+    # -- Camera and export -------------------------------------------------------
+    ground = Bool(True, help="Apply the ground constraint (no joint under the floor).")
+    grounded = Any(None, allow_none=True, help="The result after the ground constraint, or None.")
+    camera_distance = Float(3.0, help="Distance from the centre of view to the camera, metres.")
+    camera = Any(None, allow_none=True, help="The automatic CameraPlacement, or None.")
+    exports = List(help="Paths of the files exported in this session.")
+
+    @validate(*_CHOICES)
+    def _check_choice(self, proposal):
+        name, choices = proposal["trait"].name, _CHOICES[proposal["trait"].name]
+        if proposal["value"] not in choices:
+            raise TraitError(f"{name} must be one of {choices}, got {proposal['value']!r}")
+        return proposal["value"]
+
+    @validate("snr", "camera_distance")
+    def _check_positive(self, proposal):
+        if not proposal["value"] > 0:
+            raise TraitError(f"{proposal['trait'].name} must be positive, got {proposal['value']}")
+        return proposal["value"]
+
+    @validate("n_copies", "n_frames", "n_components", "n_states", "n_mixtures", "n_iterations")
+    def _check_counts(self, proposal):
+        smallest = 0 if proposal["trait"].name == "n_copies" else 1
+        if proposal["value"] < smallest:
+            raise TraitError(f"{proposal['trait'].name} must be >= {smallest}, got {proposal['value']}")
+        return proposal["value"]
+
+    @validate("limb_groups")
+    def _check_limb_groups(self, proposal):
+        bad = {k: v for k, v in proposal["value"].items() if v not in GROUP_NAMES}
+        if bad:
+            raise TraitError(f"limb groups must be among {GROUP_NAMES}; got {bad}")
+        return proposal["value"]
+
+    @validate("expansion")
+    def _check_expansion(self, proposal):
+        low, high = EXPANSION_RANGE
+        if not low <= proposal["value"] <= high:
+            raise TraitError(f"expansion must be within [{low}, {high}], got {proposal['value']}")
+        return proposal["value"]
+
+    def add_recording(self, recording) -> None:
+        """Append a recording and add it to the training vocabulary under its label."""
+        self.recordings = [*self.recordings, recording]
+        if recording.label:
+            vocabulary = dict(self.vocabulary)
+            vocabulary[recording.label] = [*vocabulary.get(recording.label, []), recording]
+            self.vocabulary = vocabulary
+            if recording.label not in self.limb_groups:
+                self.limb_groups = {**self.limb_groups, recording.label: "right_arm"}
