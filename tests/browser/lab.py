@@ -1,0 +1,284 @@
+"""Driving JupyterLab from Playwright: open a notebook, run it, read what it shows.
+
+Everything goes through JupyterLab's own application object, which the test
+server exposes as ``window.jupyterapp`` (``--LabApp.expose_app_in_browser``).
+Pixel checks work on screenshots decoded by :mod:`pngdecode`; the latency
+measurement reads the canvas inside the page (pythreejs renderers are created
+with ``preserveDrawingBuffer``, so their pixels can be read back).
+
+Written here because no maintained library drives JupyterLab notebooks from
+Playwright in Python (galata is JupyterLab's TypeScript-only test kit).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .pngdecode import decode_png
+
+# The notebook panel that is open in the main area.
+_PANEL = "window.jupyterapp.shell.currentWidget"
+
+# A pythreejs Renderer's view: a div holding its <canvas> (or, when the view
+# gave its WebGL context back to pythreejs's pool of 8, an <img> snapshot).
+THREEJS_VIEW = ".jp-OutputArea-output .jupyter-threejs"
+
+
+def open_notebook(page, server, notebook: str, timeout_s: float = 60.0) -> None:
+    """Open ``notebook`` in a fresh workspace and wait until its kernel is idle."""
+    page.goto(server.workspace_url(notebook), wait_until="domcontentloaded", timeout=timeout_s * 1000)
+    page.wait_for_function(
+        f"""() => {{
+            const panel = window.jupyterapp && {_PANEL};
+            return !!(panel && panel.sessionContext && panel.context &&
+                      panel.context.path.endsWith({notebook!r}));
+        }}""",
+        timeout=timeout_s * 1000,
+    )
+    page.evaluate(f"async () => {{ await {_PANEL}.sessionContext.ready; await {_PANEL}.context.ready; }}")
+    wait_kernel_idle(page, timeout_s)
+
+
+def wait_kernel_idle(page, timeout_s: float = 60.0) -> None:
+    page.wait_for_function(
+        f"""() => {{
+            const kernel = {_PANEL}.sessionContext.session && {_PANEL}.sessionContext.session.kernel;
+            return !!kernel && kernel.status === 'idle';
+        }}""",
+        timeout=timeout_s * 1000,
+    )
+
+
+def run_all_cells(page, timeout_s: float = 90.0) -> float:
+    """Run every cell as the menu does; return the seconds it took.
+
+    ``notebook:run-all-cells`` resolves once the cells are queued, so this waits
+    until every code cell has an execution count and the kernel is idle again.
+    The clock starts before the outputs are cleared, which takes milliseconds.
+    """
+    start = time.monotonic()
+    # Stored outputs (nbval keeps them in the files) would make the notebook
+    # look finished already: clear them, so every count below is from this run.
+    page.evaluate(
+        f"""async () => {{
+            await window.jupyterapp.commands.execute('notebook:clear-all-cell-outputs');
+            for (const c of {_PANEL}.content.widgets) if (c.model.type === 'code') c.model.executionCount = null;
+            await window.jupyterapp.commands.execute('notebook:run-all-cells');
+        }}"""
+    )
+    page.wait_for_function(
+        f"""() => {{
+            const kernel = {_PANEL}.sessionContext.session && {_PANEL}.sessionContext.session.kernel;
+            const cells = {_PANEL}.content.widgets;
+            return !!kernel && kernel.status === 'idle' &&
+                   cells.every(c => c.model.type !== 'code' || c.model.executionCount !== null);
+        }}""",
+        timeout=timeout_s * 1000,
+        polling=100,
+    )
+    return time.monotonic() - start
+
+
+def error_outputs(page) -> list[str]:
+    """Every error output in the open notebook, and widgets that failed to show."""
+    errors = page.evaluate(
+        f"""() => {{
+            const found = [];
+            for (const cell of {_PANEL}.content.widgets) {{
+                if (cell.model.type !== 'code') continue;
+                for (const output of cell.model.outputs.toJSON()) {{
+                    if (output.output_type === 'error')
+                        found.push(output.ename + ': ' + output.evalue);
+                }}
+            }}
+            return found;
+        }}"""
+    )
+    broken = page.locator(".jp-OutputArea-output", has_text="Error displaying widget")
+    errors += [f"widget failed to display: {text}" for text in broken.all_inner_texts()]
+    return errors
+
+
+def stderr_outputs(page) -> list[str]:
+    """Text of stderr outputs (warnings) in the open notebook."""
+    return page.evaluate(
+        f"""() => {{
+            const found = [];
+            for (const cell of {_PANEL}.content.widgets) {{
+                if (cell.model.type !== 'code') continue;
+                for (const output of cell.model.outputs.toJSON())
+                    if (output.output_type === 'stream' && output.name === 'stderr')
+                        found.push(Array.isArray(output.text) ? output.text.join('') : output.text);
+            }}
+            return found;
+        }}"""
+    )
+
+
+def kernel_eval(page, code: str, timeout_s: float = 30.0) -> str:
+    """Run ``code`` in the open notebook's kernel (not as a cell); return its stdout.
+
+    Lets a test ask the kernel what the front end's actions did (for example,
+    how many recordings the session holds) without adding cells to the notebook.
+    Raises AssertionError with the traceback when the code fails.
+    """
+    result = page.evaluate(
+        f"""async (code) => {{
+            const kernel = {_PANEL}.sessionContext.session.kernel;
+            const future = kernel.requestExecute({{code, silent: false, store_history: false}});
+            let out = '', error = null;
+            future.onIOPub = (msg) => {{
+                const t = msg.header.msg_type;
+                if (t === 'stream') out += msg.content.text;
+                else if (t === 'error') error = msg.content.ename + ': ' + msg.content.evalue + '\\n' +
+                                                 msg.content.traceback.join('\\n');
+            }};
+            await future.done;
+            return {{out, error}};
+        }}""",
+        code,
+    )
+    if result["error"]:
+        raise AssertionError(f"kernel code failed:\n{code}\n{result['error']}")
+    return result["out"]
+
+
+def threejs_views(page):
+    """Locator of every pythreejs renderer view in the open notebook."""
+    return page.locator(THREEJS_VIEW)
+
+
+def pixels(locator) -> np.ndarray:
+    """The element's pixels from a screenshot, shape (height, width, 4) uint8."""
+    locator.scroll_into_view_if_needed()
+    return decode_png(locator.screenshot(animations="allow"))
+
+
+def is_blank(image: np.ndarray) -> bool:
+    """True when (almost) every pixel has the same colour: nothing was drawn.
+
+    A pixel counts as drawn when it differs from the median colour by more than
+    12 levels in some channel; fewer than 0.2 % drawn pixels is blank.
+    """
+    rgb = image[..., :3].reshape(-1, 3).astype(np.int16)
+    background = np.median(rgb, axis=0)
+    differs = np.abs(rgb - background).max(axis=1) > 12
+    return bool(differs.mean() < 0.002)
+
+
+def changed_fraction(before: np.ndarray, after: np.ndarray) -> float:
+    """Share of pixels whose colour changed by more than a little between two shots."""
+    if before.shape != after.shape:
+        return 1.0
+    delta = np.abs(before[..., :3].astype(np.int16) - after[..., :3].astype(np.int16)).max(axis=-1)
+    return float((delta > 12).mean())
+
+
+def save_screenshot(page, folder: Path, name: str, full_page: bool = False) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.png"
+    page.screenshot(path=str(path), full_page=full_page)
+    return path
+
+
+@dataclass
+class NotebookRun:
+    """What running one notebook in the browser showed."""
+
+    name: str
+    seconds: float  # run-all-cells until the last cell finished
+    errors: list[str] = field(default_factory=list)  # error outputs, widgets that failed
+    console_errors: list[str] = field(default_factory=list)  # not on the harmless list
+    blank_views: list[int] = field(default_factory=list)  # indices of blank 3D views
+    n_views: int = 0
+    screenshots: list[Path] = field(default_factory=list)
+
+
+def run_notebook(page, server, notebook: str, artifacts: Path, settle_ms: int = 1500,
+                 timeout_s: float = 120.0) -> NotebookRun:
+    """Open ``notebook``, run all cells, and check what it shows.
+
+    Saves a screenshot of the page and one of every 3D view to ``artifacts``
+    (named after the notebook), and returns the errors and blank views found.
+    """
+    open_notebook(page, server, notebook, timeout_s)
+    seconds = run_all_cells(page, timeout_s)
+    page.wait_for_timeout(settle_ms)  # widget views render after the last reply
+    stem = Path(notebook).stem
+    run = NotebookRun(name=notebook, seconds=seconds, errors=error_outputs(page),
+                      console_errors=page.console_log.errors())
+    views = threejs_views(page)
+    run.n_views = views.count()
+    for index in range(run.n_views):
+        view = views.nth(index)
+        image = pixels(view)
+        path = artifacts / f"{stem}-view{index}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(view.screenshot(animations="allow"))
+        run.screenshots.append(path)
+        if is_blank(image):
+            run.blank_views.append(index)
+    run.screenshots.insert(0, save_screenshot(page, artifacts, stem))
+    return run
+
+
+# In-page latency measurement: remember a view's pixels, then time (from the
+# browser's own input-event timestamp) until a frame shows different pixels.
+_ARM_JS = """(index) => {
+    const view = document.querySelectorAll(%r)[index];
+    const source = () => view.querySelector('canvas') || view.querySelector('img');
+    const shrink = document.createElement('canvas');
+    shrink.width = 160; shrink.height = 120;
+    const context = shrink.getContext('2d', {willReadFrequently: true});
+    const grab = () => { context.clearRect(0, 0, 160, 120);
+                         context.drawImage(source(), 0, 0, 160, 120);
+                         return context.getImageData(0, 0, 160, 120).data; };
+    const probe = {baseline: grab(), inputAt: null, grab};
+    const onInput = (event) => { if (probe.inputAt === null) probe.inputAt = event.timeStamp; };
+    for (const kind of ['keydown', 'pointerdown', 'input'])
+        document.addEventListener(kind, onInput, {capture: true, once: true});
+    window.__latencyProbe = probe;
+}""" % THREEJS_VIEW
+
+_WAIT_JS = """(timeoutMs) => new Promise((resolve) => {
+    const probe = window.__latencyProbe;
+    const start = performance.now();
+    const tick = (now) => {
+        const data = probe.grab();
+        let changed = 0;
+        for (let i = 0; i < data.length; i += 4)
+            if (Math.abs(data[i] - probe.baseline[i]) + Math.abs(data[i + 1] - probe.baseline[i + 1]) +
+                Math.abs(data[i + 2] - probe.baseline[i + 2]) > 24) changed++;
+        if (probe.inputAt !== null && changed > 20) resolve(now - probe.inputAt);
+        else if (now - start > timeoutMs) resolve(null);
+        else requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+})"""
+
+
+def time_view_update(page, view_index: int, act, timeout_ms: float = 5000.0) -> float | None:
+    """Milliseconds from the user's input in ``act()`` to a frame where view ``view_index`` changed.
+
+    ``act`` performs the input through Playwright (a key press on a slider
+    handle, a click); the clock starts at that input event's timestamp in the
+    page and stops at the first animation frame whose pixels differ from
+    before. Returns None when nothing changed within ``timeout_ms``.
+    """
+    page.evaluate(_ARM_JS, view_index)
+    act()
+    return page.evaluate(_WAIT_JS, timeout_ms)
+
+
+def slider(page, description: str):
+    """The ipywidgets slider whose label contains ``description`` (its noUiSlider handle)."""
+    box = page.locator(".widget-slider", has=page.locator(".widget-label", has_text=description))
+    return box.locator(".noUi-handle").first
+
+
+def slider_value(handle) -> float:
+    return float(handle.get_attribute("aria-valuenow"))
