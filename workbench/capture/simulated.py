@@ -1,0 +1,248 @@
+"""A simulated Wii Remote: hand trajectories turned into what the remote reports.
+
+For people without a remote, and for tests and sample data. A gesture is a hand
+trajectory p(t) (metres) and an orientation R(t) of the remote; the
+accelerometer measures the specific force in its own rotating frame,
+
+    f(t) = R(t)^T (p''(t) + g_up) / g,     g_up = (0, 0, 9.80665) m/s^2,
+
+so a remote at rest lying flat reads +1 g on z. Then sensor noise is added, the
+value is quantised to the 10-bit counts of a calibration (by default the real
+EEPROM dump of the notes) and decoded back to g exactly as the driver decodes a
+report. Samples come at 100 Hz; B is held over the gesture, with the remote at
+rest for a while before the press and after the release.
+
+Written by hand: the trajectories are a few closed-form curves (minimum-jerk
+point-to-point moves, a circle, a windowed oscillation) and no library
+simulates a handheld accelerometer.
+
+Frames
+------
+World: x to the user's right, y forward (away from the user), z up.
+Remote, held pointing forward with its buttons up: x right, y along the remote
+towards its tip, z out of the button face (right-handed). ``tilt_deg`` rolls the
+remote about its own y axis (a hand turned clockwise is positive).
+
+Glossary (shapes)
+-----------------
+n          number of samples
+positions  (n, 3) hand position in metres, world frame
+rotations  (n, 3, 3) remote -> world rotation matrices
+raw        (n, 3) int64 10-bit counts
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.capture.protocol import Calibration, REAL_CALIBRATION_BLOCK, decode_calibration
+from workbench.capture.recording import BUTTON_B, Recording
+
+STANDARD_GRAVITY = 9.80665  # m/s^2
+SIMULATED_DEVICE = "simulated Nintendo RVL-CNT-01"
+DEFAULT_NOISE_G = 0.01      # sensor noise + hand tremor, standard deviation per axis, in g
+REST_BEFORE_S = 0.45        # remote at rest before the press
+REST_AFTER_S = 0.35         # and after the release
+# The hand starts moving a little after the press and stops a little before the release.
+PRESS_LEAD_S = 0.08
+
+# name -> (base duration in s, size in m, description)
+_GESTURES = {
+    "swipe_left": (0.60, 0.45, "the hand moves 45 cm to the left"),
+    "swipe_right": (0.60, 0.45, "the hand moves 45 cm to the right"),
+    "swipe_up": (0.60, 0.40, "the hand moves 40 cm up"),
+    "swipe_down": (0.60, 0.40, "the hand moves 40 cm down"),
+    "circle": (1.20, 0.20, "a clockwise circle of 20 cm radius in front of the user"),
+    "shake": (0.90, 0.07, "three left-right shakes of 7 cm amplitude"),
+    "push": (0.50, 0.35, "the hand pushes 35 cm forward"),
+    "pull": (0.50, 0.35, "the hand pulls 35 cm back"),
+    "swipe_down_left": (0.65, 0.40, "a diagonal swipe 40 cm down and to the left"),
+    "swipe_down_right": (0.65, 0.40, "a diagonal swipe 40 cm down and to the right"),
+}
+GESTURES = tuple(_GESTURES)
+
+_DIRECTIONS = {
+    "swipe_left": (-1, 0, 0), "swipe_right": (1, 0, 0), "swipe_up": (0, 0, 1),
+    "swipe_down": (0, 0, -1), "push": (0, 1, 0), "pull": (0, -1, 0),
+    "swipe_down_left": (-math.sqrt(0.5), 0, -math.sqrt(0.5)),
+    "swipe_down_right": (math.sqrt(0.5), 0, -math.sqrt(0.5)),
+}
+
+
+def describe(name: str) -> str:
+    return _GESTURES[_check(name)][2]
+
+
+def _check(name: str) -> str:
+    if name not in _GESTURES:
+        raise ValueError(f"unknown gesture {name!r}; known: {', '.join(GESTURES)}")
+    return name
+
+
+def minimum_jerk(u):
+    """s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1]: zero velocity and acceleration at both ends."""
+    u = np.clip(u, 0.0, 1.0)
+    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+
+
+def rotation_x(angle):
+    """(n,) radians -> (n, 3, 3) rotations about x."""
+    c, s = np.cos(angle), np.sin(angle)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1),
+                     np.stack([z, s, c], -1)], -2)
+
+
+def rotation_y(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1),
+                     np.stack([-s, z, c], -1)], -2)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A hand trajectory sampled at ``rate``: positions (n, 3) m, rotations (n, 3, 3),
+    and the sample window [press, release) during which B is held."""
+
+    positions: np.ndarray
+    rotations: np.ndarray
+    press: int
+    release: int
+    rate: float
+    metadata: dict = field(default_factory=dict)
+
+
+def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: float = 1.0,
+                       tilt_deg: float = 0.0, rate: float = 100.0,
+                       variation: float = 1.0) -> Trajectory:
+    """The hand trajectory of one performance of gesture ``name``.
+
+    ``speed`` divides the duration, ``size`` scales the movement, ``tilt_deg``
+    rolls the remote. ``seed`` draws the person-to-person variation (about 8 % in
+    duration and size, a small wrist rotation, a slightly curved path, where the
+    press falls); ``variation=0`` turns it off.
+    """
+    _check(name)
+    if speed <= 0 or size <= 0 or rate <= 0:
+        raise ValueError("speed, size and rate must be positive")
+    rng = np.random.default_rng(seed)
+    base_duration, base_size, _ = _GESTURES[name]
+    duration = base_duration / speed * math.exp(variation * 0.08 * rng.standard_normal())
+    extent = base_size * size * math.exp(variation * 0.08 * rng.standard_normal())
+    lead = PRESS_LEAD_S * (1 + variation * 0.3 * rng.uniform(-1, 1))
+    rest_before = REST_BEFORE_S + variation * 0.05 * rng.uniform(-1, 1)
+    rest_after = REST_AFTER_S + variation * 0.05 * rng.uniform(-1, 1)
+    curve = variation * 0.12 * rng.standard_normal()       # sideways bow of a straight move
+    wrist = variation * math.radians(3.0) * rng.standard_normal()  # wrist pitch during a move
+
+    n_move = max(int(round(duration * rate)), 2)
+    n_before = int(round((rest_before + lead) * rate))
+    n_after = int(round((rest_after + lead) * rate))
+    n = n_before + n_move + n_after
+    u = (np.arange(n) - n_before) / (n_move - 1)   # 0 at motion start, 1 at its end
+    s = minimum_jerk(u)
+    bump = np.sin(np.pi * s)                        # 0 at both ends, 1 mid-way
+    positions = np.zeros((n, 3))
+    pitch = wrist * bump
+    roll = np.zeros(n)
+    if name in _DIRECTIONS:
+        direction = np.asarray(_DIRECTIONS[name], dtype=np.float64)
+        # A perpendicular in which the straight move bows a little (hands move in arcs).
+        side = np.cross(direction, (0.0, 1.0, 0.0) if abs(direction[1]) < 0.5 else (0, 0, 1.0))
+        side /= np.linalg.norm(side)
+        positions = extent * (s[:, None] * direction + curve * bump[:, None] * side)
+    elif name == "circle":
+        phase = 2 * np.pi * s
+        positions[:, 0] = extent * np.sin(phase)
+        positions[:, 2] = extent * (np.cos(phase) - 1.0)
+        roll = variation * math.radians(4.0) * np.sin(phase)
+    elif name == "shake":
+        window = np.sin(np.pi * np.clip(u, 0, 1)) ** 2
+        cycles = 3.0
+        positions[:, 0] = extent * window * np.sin(2 * np.pi * cycles * np.clip(u, 0, 1))
+        roll = variation * math.radians(6.0) * window * np.sin(2 * np.pi * cycles * u)
+        pitch = np.zeros(n)
+    rotations = rotation_y(roll + math.radians(tilt_deg)) @ rotation_x(pitch)
+    press = n_before - int(round(lead * rate))
+    release = n_before + n_move + int(round(lead * rate))
+    metadata = {"gesture": name, "seed": int(seed), "speed": float(speed), "size": float(size),
+                "tilt_deg": float(tilt_deg), "duration_s": round(duration, 6),
+                "extent_m": round(extent, 6)}
+    return Trajectory(positions, rotations, press, release, float(rate), metadata)
+
+
+def specific_force(positions, rotations, rate: float) -> np.ndarray:
+    """What an ideal accelerometer reads, in g, shape (n, 3).
+
+    The hand acceleration is the second difference of ``positions`` (n, 3)
+    metres sampled at ``rate`` (edges repeated, so a trajectory at rest at both
+    ends reads gravity only there); ``rotations`` (n, 3, 3) map the remote's
+    frame to the world.
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    padded = np.concatenate([positions[:1], positions, positions[-1:]])
+    accel = (padded[2:] - 2 * padded[1:-1] + padded[:-2]) * rate ** 2
+    accel[:, 2] += STANDARD_GRAVITY
+    return np.einsum("nji,nj->ni", np.asarray(rotations), accel) / STANDARD_GRAVITY
+
+
+@dataclass(frozen=True)
+class SimulatedStream:
+    """What the simulated remote sends: raw (n, 3) counts and buttons (n,) at ``rate``."""
+
+    raw: np.ndarray
+    buttons: np.ndarray
+    calibration: Calibration
+    rate: float
+    metadata: dict
+
+
+def simulate_stream(name: str, *, seed: int = 0, speed: float = 1.0, size: float = 1.0,
+                    tilt_deg: float = 0.0, rate: float = 100.0, noise_g: float = DEFAULT_NOISE_G,
+                    calibration: Calibration | None = None, variation: float = 1.0
+                    ) -> SimulatedStream:
+    """The report stream of one performance of ``name`` (see gesture_trajectory)."""
+    trajectory = gesture_trajectory(name, seed=seed, speed=speed, size=size, tilt_deg=tilt_deg,
+                                    rate=rate, variation=variation)
+    return stream_from_trajectory(trajectory, seed=seed, noise_g=noise_g, calibration=calibration)
+
+
+def stream_from_trajectory(trajectory: Trajectory, *, seed: int = 0,
+                           noise_g: float = DEFAULT_NOISE_G,
+                           calibration: Calibration | None = None) -> SimulatedStream:
+    calibration = calibration or decode_calibration(REAL_CALIBRATION_BLOCK)
+    force = specific_force(trajectory.positions, trajectory.rotations, trajectory.rate)
+    # The noise generator is separate from the trajectory's so that noise_g=0
+    # changes nothing else.
+    noise = np.random.default_rng([int(seed), 7]).standard_normal(force.shape) * noise_g
+    raw = calibration.g_to_counts(force + noise)
+    buttons = np.zeros(raw.shape[0], dtype=np.int64)
+    buttons[trajectory.press:trajectory.release] = BUTTON_B
+    metadata = dict(trajectory.metadata, noise_g=float(noise_g))
+    return SimulatedStream(raw, buttons, calibration, trajectory.rate, metadata)
+
+
+def stream_to_recording(stream: SimulatedStream, label: str | None) -> Recording:
+    n = stream.raw.shape[0]
+    return Recording(t=np.arange(n) / stream.rate, accel=stream.calibration.counts_to_g(stream.raw),
+                     buttons=stream.buttons, label=label, source="simulated",
+                     device=SIMULATED_DEVICE, calibration=stream.calibration.to_json(),
+                     rate=stream.rate, metadata=dict(stream.metadata))
+
+
+def simulate_gesture(name: str, *, seed: int = 0, speed: float = 1.0, size: float = 1.0,
+                     tilt_deg: float = 0.0, rate: float = 100.0,
+                     noise_g: float = DEFAULT_NOISE_G, variation: float = 1.0) -> Recording:
+    """One simulated performance of gesture ``name`` as a Recording.
+
+    label = name, source "simulated", B held over the gesture, the remote at rest
+    before the press and after the release, acceleration in g decoded from
+    10-bit counts with the calibration of the notes' real EEPROM dump.
+    """
+    stream = simulate_stream(name, seed=seed, speed=speed, size=size, tilt_deg=tilt_deg,
+                             rate=rate, noise_g=noise_g, variation=variation)
+    return stream_to_recording(stream, name)
