@@ -147,6 +147,21 @@ def kernel_eval(page, code: str, timeout_s: float = 30.0) -> str:
     return result["out"]
 
 
+def wait_kernel_output(page, code: str, expected: str, timeout_s: float = 10.0) -> str:
+    """Run ``code`` in the kernel until it prints ``expected`` (stripped); return the last output.
+
+    The widget front end sends at most one pending update per widget and the
+    rest once the kernel has answered, so what the kernel sees lags the page a
+    little after fast input.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        out = kernel_eval(page, code).strip()
+        if out == expected or time.monotonic() > deadline:
+            return out
+        page.wait_for_timeout(100)
+
+
 def threejs_views(page):
     """Locator of every pythreejs renderer view in the open notebook."""
     return page.locator(THREEJS_VIEW)

@@ -60,7 +60,7 @@ def test_scene_renders_and_reacts(lab_server, lab_page, artifacts, scene_noteboo
     handle.focus()
     for _ in range(5):
         handle.press("ArrowRight")
-    assert lab.kernel_eval(lab_page, "print(size.value)").strip() == "1.5"
+    assert lab.wait_kernel_output(lab_page, "print(size.value)", "1.5") == "1.5"
     lab_page.wait_for_timeout(500)
     assert lab.changed_fraction(before, lab.pixels(view)) > 0.01
 
