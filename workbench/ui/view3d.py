@@ -1,0 +1,228 @@
+"""pythreejs views: a skeleton over its ghost with trails, and the segment character.
+
+Efficiency (see ../shared/notes/3d-stack.md): a clip is sent to the browser once,
+as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by an
+``AnimationMixer`` / ``AnimationAction`` there, at the display's rate, with no
+kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
+meshes) share one geometry and one material each and are kept while the skeleton
+stays the same, so a new result only sends new tracks; scrubbing sends one number
+(``AnimationAction.time``). Cameras get ``aspect = width / height``; OrbitControls
+let the user turn the view.
+"""
+
+from __future__ import annotations
+
+import ipywidgets as widgets
+import numpy as np
+import pythreejs as three
+
+from workbench.ui.tracks import skeleton_tracks
+
+__all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
+
+_TRACK_TYPES = {"vector": three.VectorKeyframeTrack, "quaternion": three.QuaternionKeyframeTrack,
+                "number": three.NumberKeyframeTrack}
+COLOURS = {"x": "#d9480f", "o": "#adb5bd", "trail_x": "#e8590c", "trail_o": "#868e96",
+           "mesh": "#4dabf7", "rest": "#ced4da"}
+
+
+def make_track(track: dict):
+    """A pythreejs keyframe track from a ``workbench.ui.tracks`` dict."""
+    return _TRACK_TYPES[track["kind"]](name=track["name"], times=track["times"],
+                                       values=track["values"])
+
+
+def make_clip(tracks, duration: float, name: str = "clip"):
+    return three.AnimationClip(name=name, tracks=[make_track(t) for t in tracks],
+                               duration=float(max(duration, 1e-3)))
+
+
+class Stage:
+    """Scene, lit camera with the right aspect, OrbitControls, renderer, floor grid."""
+
+    def __init__(self, width: int = 480, height: int = 360, title: str = ""):
+        self.width, self.height = int(width), int(height)
+        key_light = three.DirectionalLight(color="white", position=[3, 5, 4], intensity=0.7)
+        self.camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40,
+                                              aspect=self.width / self.height, near=0.05, far=200,
+                                              children=[key_light])
+        self.root = three.Group(name="root")
+        self.grid = three.GridHelper(size=10, divisions=20, colorCenterLine="#888888",
+                                     colorGrid="#dddddd")
+        self.scene = three.Scene(children=[self.root, self.grid, self.camera,
+                                           three.AmbientLight(color="#ffffff", intensity=0.5)],
+                                 background="#f8f9fa")
+        self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 1.0, 0.0])
+        self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
+                                       width=self.width, height=self.height, antialias=True)
+        self.title = widgets.HTML(f"<b style='font-size:16px'>{title}</b>")
+        self.mixer = None
+        self.action = None
+
+    def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None):
+        """Place the camera (metres) and aim the orbit controls at ``target``."""
+        with self.camera.hold_sync():
+            self.camera.position = tuple(float(v) for v in position)
+            self.camera.up = tuple(float(v) for v in up)
+            if fov is not None:
+                self.camera.fov = float(fov)
+        self.controls.target = tuple(float(v) for v in target)
+
+    def frame(self, points, direction=(0.3, 0.25, 1.0)):
+        """Aim at the middle of ``points`` (N, 3) from ``direction``, far enough to see them."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        low, high = points.min(axis=0), points.max(axis=0)
+        centre = (low + high) / 2
+        radius = max(float(np.linalg.norm(high - low)) / 2, 0.5)
+        distance = radius / np.tan(np.radians(self.camera.fov / 2)) * 1.1
+        direction = np.asarray(direction, dtype=np.float64)
+        self.look(centre + direction / np.linalg.norm(direction) * distance, centre)
+
+    def play_clip(self, clip):
+        """Replace the animation with ``clip`` (the nodes stay), returning the new action."""
+        if self.action is not None:
+            self.action.stop()
+        if self.mixer is None:
+            self.mixer = three.AnimationMixer(rootObject=self.root)
+        self.action = three.AnimationAction(mixer=self.mixer, clip=clip, localRoot=self.root)
+        return self.action
+
+
+class SkeletonView:
+    """The exaggerated skeleton (orange) over the original (grey ghost), with trails.
+
+    ``show(positions, frame_time, parents, ghost=..., trail_points=...)`` sends the
+    whole clip as tracks; ``seek(seconds)`` scrubs; ``play()`` / ``pause()``.
+    """
+
+    def __init__(self, width: int = 480, height: int = 360, title: str = "",
+                 joint_radius: float = 0.03, bone_radius: float = 0.015):
+        self.stage = Stage(width, height, title)
+        self._sphere = three.SphereGeometry(radius=joint_radius, widthSegments=10, heightSegments=8)
+        self._cylinder = three.CylinderGeometry(radiusTop=bone_radius, radiusBottom=bone_radius,
+                                                height=1.0, radialSegments=8)
+        self._materials = {
+            "x": three.MeshStandardMaterial(color=COLOURS["x"], roughness=0.6),
+            "o": three.MeshStandardMaterial(color=COLOURS["o"], transparent=True, opacity=0.35)}
+        self._parents = None
+        self._trails = []
+        self.duration = 0.0
+        self.tracks: list[dict] = []
+        self.play_button = widgets.Button(description="Play", icon="play", layout={"width": "90px"})
+        self.pause_button = widgets.Button(description="Pause", icon="pause", layout={"width": "90px"})
+        self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.01, description="time (s)",
+                                         continuous_update=True, layout={"width": "60%"})
+        self.play_button.on_click(lambda _: self.play())
+        self.pause_button.on_click(lambda _: self.pause())
+        self.scrub.observe(lambda change: self.seek(change["new"]), "value")
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
+                                    widgets.HBox([self.play_button, self.pause_button, self.scrub])])
+
+    def _nodes(self, prefix: str, parents) -> list:
+        material = self._materials[prefix]
+        nodes = [three.Mesh(self._sphere, material, name=f"{prefix}j{i}") for i in range(len(parents))]
+        for child in np.flatnonzero(np.asarray(parents) >= 0):
+            body = three.Mesh(self._cylinder, material, position=[0.0, 0.5, 0.0])
+            nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
+        return nodes
+
+    def _trail(self, path, colour):
+        geometry = three.BufferGeometry(attributes={
+            "position": three.BufferAttribute(np.asarray(path, dtype=np.float32))})
+        return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+
+    def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
+             max_fps: float | None = 30.0, frame_camera: bool = True):
+        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres."""
+        parents = np.asarray(parents, dtype=np.int64)
+        stage = self.stage
+        if self._parents is None or not np.array_equal(parents, self._parents):
+            stage.root.children = tuple(self._nodes("x", parents) + self._nodes("o", parents))
+            self._parents = parents
+        description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
+        tracks = list(description["tracks"])
+        if ghost is not None:
+            tracks += skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
+        for node in stage.root.children:
+            if node.name.startswith("o"):
+                node.visible = ghost is not None
+        trails = [self._trail(np.asarray(positions)[:, p], COLOURS["trail_x"]) for p in trail_points]
+        if ghost is not None:
+            trails += [self._trail(np.asarray(ghost)[:, p], COLOURS["trail_o"]) for p in trail_points]
+        stage.scene.children = tuple(c for c in stage.scene.children if c not in self._trails) + tuple(trails)
+        self._trails = trails
+        self.tracks = tracks
+        self.duration = description["duration"]
+        stage.play_clip(make_clip(tracks, self.duration))
+        self.scrub.max = max(self.duration, 0.01)
+        if frame_camera:
+            stage.frame(np.asarray(positions)[:: max(1, len(positions) // 20)])
+        return stage.action
+
+    def play(self):
+        if self.stage.action is not None:
+            self.stage.action.paused = False
+            self.stage.action.play()
+
+    def pause(self):
+        if self.stage.action is not None:
+            self.stage.action.paused = True
+
+    def seek(self, seconds: float):
+        """Show the frame at ``seconds`` (pauses the animation there)."""
+        action = self.stage.action
+        if action is not None:
+            with action.hold_sync():
+                action.paused = True
+                action.time = float(min(max(seconds, 0.0), self.duration))
+            action.play()
+
+
+class MeshView:
+    """Segment meshes with two morph targets each, placed and weighted by tracks.
+
+    ``build(segments)`` sends the geometry once: every segment is a dict with
+    ``name``, ``vertices`` (V, 3), ``faces`` (T, 3), ``normals`` (V, 3) and optional
+    ``morph_targets`` (list of absolute (V, 3) positions, three.js r97's form).
+    ``animate(tracks, duration)`` sends transforms and weights as keyframe tracks;
+    ``set_weights(name -> (M,))`` sets the still pose's influences (a few numbers).
+    """
+
+    def __init__(self, width: int = 400, height: int = 360, title: str = "", colour: str = COLOURS["mesh"]):
+        self.stage = Stage(width, height, title)
+        self.colour = colour
+        self.meshes: dict = {}
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer])
+
+    def build(self, segments):
+        material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
+                                              side="DoubleSide")
+        meshes = {}
+        for segment in segments:
+            attributes = {
+                "position": three.BufferAttribute(np.asarray(segment["vertices"], dtype=np.float32)),
+                "normal": three.BufferAttribute(np.asarray(segment["normals"], dtype=np.float32)),
+                "index": three.BufferAttribute(np.asarray(segment["faces"], dtype=np.uint32).ravel())}
+            targets = [three.BufferAttribute(np.asarray(t, dtype=np.float32))
+                       for t in segment.get("morph_targets", ())]
+            geometry = three.BufferGeometry(attributes=attributes,
+                                            morphAttributes={"position": targets} if targets else {})
+            mesh = three.Mesh(geometry, material, name=segment["name"],
+                              morphTargetInfluences=[0.0] * len(targets))
+            meshes[segment["name"]] = mesh
+        self.meshes = meshes
+        self.stage.root.children = tuple(meshes.values())
+
+    def place(self, transforms):
+        """Still pose: name -> (position (3,), quaternion (4,)), in one message per mesh."""
+        for name, (position, quaternion) in transforms.items():
+            with self.meshes[name].hold_sync():
+                self.meshes[name].position = tuple(float(v) for v in position)
+                self.meshes[name].quaternion = tuple(float(v) for v in quaternion)
+
+    def set_weights(self, weights):
+        for name, values in weights.items():
+            self.meshes[name].morphTargetInfluences = [float(v) for v in values]
+
+    def animate(self, tracks, duration: float):
+        return self.stage.play_clip(make_clip(tracks, duration, name="character"))
