@@ -1,0 +1,546 @@
+"""Ground constraint (paper section 6.1, method-math section 4).
+
+After exaggeration a stretched leg (or a stretched arm reaching down) can go
+through the floor. This module detects the support phases of the ORIGINAL
+clip, estimates the height of the ground from them, and corrects the
+exaggerated positions so that
+
+* a foot that is in support in the original keeps its support joint at its
+  original height (no sinking, no floating), and
+* no point of the body is below the ground in any frame.
+
+Written by hand: the libraries that detect foot contacts (e.g. in motion
+retargeting toolkits) work on their own skeleton and data classes and do not
+implement the paper's two correction cases (lift the character / shrink the
+limbs by ``h(J_above) / (h(J_above) - h(J_under))``); this is a few vectorised
+numpy passes over arrays of shape (F, P, 3).
+
+Glossary (shapes)
+-----------------
+F   frames, P points (joints and End Sites, as from forward kinematics),
+K   feet (usually 2), each given as an (ankle, toe) pair of point indices.
+positions, original : (F, P, 3) in file units; ``unit_scale`` metres per unit.
+heights             : the coordinate along ``up_axis``.
+
+Support phases (computed on the original clip)
+-----------------------------------------------
+For each contact point (ankle and toe of each foot) its *resting height* r is
+the 5th percentile of its height over the frames where it is slow (all frames
+if it is never slow): joint centres sit above the floor by different amounts
+(an ankle ~8-12 cm, a toe joint 2-7 cm in the CMU and Bandai Namco clips), so
+the height threshold is applied to ``height - r``. A point is *in contact*
+when ``height - r < height_threshold`` and ``speed < speed_threshold``
+(metres and metres per second, converted with ``unit_scale``); a foot is in
+support when at least one of its two points is (the paper's rule). Hysteresis:
+a support phase starts when the strict thresholds are met and goes on while
+the thresholds times ``hysteresis`` are met. Gaps and phases shorter than
+``min_duration`` seconds are then removed (gaps filled first). The support
+joint of a foot is the lower of its two points in the original (the paper's
+rule).
+
+Ground height (documented choice)
+---------------------------------
+``ground = min over the support frames of the original height of any point of a
+supporting foot`` (the ankle and its descendants, toe-tip End Sites included):
+the floor touches the lowest support contact, so the support joints are never
+below it and "keep the original height" and "nothing below the ground" can both
+hold. Real clips are not at 0 (bvh.md: the CMU dance 05_06
+dips to -1 unit; the Bandai Namco helper root sits at 0 while the toe joints
+rest at 4 cm), which is why it is estimated and not assumed. With no support
+frame at all the lowest height reached by a contact point is used. A float
+``ground`` (file units) overrides the estimate.
+
+Helper points (documented choice)
+---------------------------------
+Points above the first branching joint (a chain of single-child ancestors of
+the body, e.g. Bandai Namco's ``joint_Root`` on the floor) that do not move in
+the original are helpers: they are translated with the character but never
+checked against the ground nor used as anchors.
+
+Corrections
+-----------
+Lower body exaggerated (a foot point moved, or ``lower_body=True``): per frame
+with support, the lift ``dy = min over the feet in support of (original height
+- new height)`` of their support joints; the paper lifts by the distance of the
+support joint to its original height when the new lowest joint is the support
+joint. Another foot in support whose support joint would still be too low, and
+any point that would end below the ground (the paper's "new lowest joint is not
+the support joint"), get their limbs shrunk (below), then the character is
+lifted by ``dy``. The paper asks the other joints to be no lower than the
+support joint; here they are asked to be no lower than the ground, which is the
+lowest support height (a toe-tip End Site rests below the toe joint in real
+clips and must not be shrunk for that). Frames without support take ``dy``
+interpolated between the neighbouring support frames, so the lift has no jumps
+in flight or swing phases, and are then shrunk like the others.
+
+Lower body not exaggerated: ``dy = 0``; every point under the ground is put on
+it by shrinking its limbs.
+
+Shrinking (the paper's formula): for the lowest point under its level J_under,
+J_above is its first ancestor above that level, and the branch below J_above on
+the path to J_under is scaled about J_above by
+``scale = h(J_above) / (h(J_above) - h(J_under))`` (heights relative to the
+level), which puts J_under exactly on the level and every other point of the
+branch above it. Repeated, for all frames at once, until no point is under.
+If no ancestor is above the level (the whole chain is under) that frame is
+lifted instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FOOT_SEGMENTS = ("left_foot", "right_foot")
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPhases:
+    """Support phases of a clip.
+
+    support : (F, K) bool      foot k in support at frame t
+    joint : (F, K) int         the support point (ankle or toe index), -1 when not in support
+    contact : (F, K, 2) bool   each of the foot's (ankle, toe) meets the thresholds (after hysteresis)
+    rest_heights : (K, 2)      resting height of each contact point, file units
+    feet : tuple of (ankle, toe)
+    """
+
+    support: np.ndarray
+    joint: np.ndarray
+    contact: np.ndarray
+    rest_heights: np.ndarray
+    feet: tuple
+
+
+@dataclass(frozen=True, eq=False)
+class GroundResult:
+    """The corrected clip and what was done to it.
+
+    positions : (F, P, 3)       corrected positions, file units
+    support : (F, K) bool       support phases of the original
+    support_joint : (F, K) int  support point per foot, -1 when not in support
+    frames_corrected : int      frames whose positions changed
+    corrected : (F,) bool       which frames changed
+    lift : (F,) float           vertical translation applied to the whole character, file units
+    ground : float              ground height along ``up_axis``, file units
+    ground_how : str            how the ground height was found
+    lowest_before : float       lowest height above the ground of any checked point before, file units
+    lowest_after : float        the same after the correction (>= 0 up to rounding)
+    penetrating_before : int    frames with a point more than 1 mm below the ground before
+    case : str                  "lower_body" (lift and shrink) or "upper_body" (shrink only)
+    feet : tuple                the (ankle, toe) pairs used
+    helpers : tuple             helper points left out of the checks
+    unit_scale : float          metres per file unit
+    """
+
+    positions: np.ndarray
+    support: np.ndarray
+    support_joint: np.ndarray
+    frames_corrected: int
+    corrected: np.ndarray
+    lift: np.ndarray
+    ground: float
+    ground_how: str
+    lowest_before: float
+    lowest_after: float
+    penetrating_before: int
+    case: str
+    feet: tuple
+    helpers: tuple = ()
+    unit_scale: float = 1.0
+    phases: SupportPhases | None = field(default=None, repr=False)
+
+    def summary(self) -> dict:
+        """JSON-ready numbers (metres where a length)."""
+        return {
+            "case": self.case,
+            "frames_corrected": int(self.frames_corrected),
+            "penetrating_frames_before": int(self.penetrating_before),
+            "ground_m": float(self.ground * self.unit_scale),
+            "ground_how": self.ground_how,
+            "lowest_before_m": float(self.lowest_before * self.unit_scale),
+            "lowest_after_m": float(self.lowest_after * self.unit_scale),
+            "max_lift_m": float(np.max(np.abs(self.lift)) * self.unit_scale) if self.lift.size else 0.0,
+            "support_fraction": [float(x) for x in self.support.mean(axis=0)] if self.support.size else [],
+        }
+
+
+# ---------------------------------------------------------------- inputs
+
+def foot_points(body_map) -> tuple:
+    """(ankle, toe) index pairs from a BodyMap's foot segments (proximal, distal)."""
+    feet = []
+    for name in FOOT_SEGMENTS:
+        segment = body_map.segments.get(name) if hasattr(body_map, "segments") else None
+        if segment is None:
+            raise ValueError(f"body map has no {name!r} segment; pass the feet as (ankle, toe) pairs")
+        feet.append((int(segment.proximal), int(segment.distal)))
+    return tuple(feet)
+
+
+def _resolve_feet(feet, n_points: int) -> tuple:
+    if feet is None:
+        raise ValueError("feet are required: a BodyMap or a sequence of (ankle, toe) point indices")
+    if hasattr(feet, "segments"):
+        feet = foot_points(feet)
+    pairs = []
+    for k, pair in enumerate(feet):
+        pair = tuple(int(i) for i in pair)
+        if len(pair) != 2:
+            raise ValueError(f"feet[{k}] must be an (ankle, toe) pair, got {pair!r}")
+        for i in pair:
+            if not 0 <= i < n_points:
+                raise ValueError(f"feet[{k}] point index {i} out of range for {n_points} points")
+        pairs.append(pair)
+    if not pairs:
+        raise ValueError("at least one foot is needed")
+    return tuple(pairs)
+
+
+def _resolve_parents(parents, n_points: int) -> np.ndarray:
+    if parents is None:
+        raise ValueError("parents are required: a Skeleton or an array of shape (P,)")
+    if hasattr(parents, "parents"):
+        parents = parents.parents
+    parents = np.asarray(parents, dtype=np.int64)
+    if parents.shape != (n_points,):
+        raise ValueError(f"parents has shape {parents.shape}, expected ({n_points},) to match positions")
+    for i, p in enumerate(parents):
+        if p >= i or p < -1:
+            raise ValueError(f"parents[{i}] = {p}: parents must come before their children (-1 for a root)")
+    return parents
+
+
+def _check_positions(name: str, array, shape=None) -> np.ndarray:
+    array = np.asarray(array, dtype=np.float64)
+    if array.ndim != 3 or array.shape[2] != 3:
+        raise ValueError(f"{name} must have shape (F, P, 3), got {array.shape}")
+    if shape is not None and array.shape != shape:
+        raise ValueError(f"{name} has shape {array.shape}, expected {shape} like positions")
+    if not np.all(np.isfinite(array)):
+        frame = int(np.flatnonzero(~np.isfinite(array).all(axis=(1, 2)))[0])
+        raise ValueError(f"{name} has a non-finite value at frame {frame}")
+    return array
+
+
+# ---------------------------------------------------------------- tree tables
+
+def _ancestor_table(parents: np.ndarray) -> np.ndarray:
+    """(P, D) ancestors of each point, nearest first, padded with -1."""
+    n = len(parents)
+    chains = []
+    for i in range(n):
+        chain, p = [], parents[i]
+        while p >= 0:
+            chain.append(p)
+            p = parents[p]
+        chains.append(chain)
+    depth = max((len(c) for c in chains), default=0)
+    table = np.full((n, max(depth, 1)), -1, dtype=np.int64)
+    for i, chain in enumerate(chains):
+        table[i, :len(chain)] = chain
+    return table
+
+
+def _subtree_table(parents: np.ndarray) -> np.ndarray:
+    """(P, P) bool: [a, p] is True when p is a or one of its descendants."""
+    n = len(parents)
+    table = np.eye(n, dtype=bool)
+    for i in range(n):  # parents come first, so a child's row completes after its parent's
+        p = parents[i]
+        while p >= 0:
+            table[p, i] = True
+            p = parents[p]
+    return table
+
+
+def helper_points(parents: np.ndarray, original: np.ndarray, tol: float = 1e-9) -> tuple:
+    """Static points above the first branching joint (see the module docstring)."""
+    helpers = []
+    n_children = np.bincount(parents[parents >= 0], minlength=len(parents))
+    roots = np.flatnonzero(parents < 0)
+    for root in roots:
+        i = int(root)
+        while n_children[i] == 1:
+            span = np.ptp(original[:, i, :], axis=0).max() if len(original) else 0.0
+            if span > tol:
+                break
+            helpers.append(i)
+            i = int(np.flatnonzero(parents == i)[0])
+    return tuple(helpers)
+
+
+# ---------------------------------------------------------------- support phases
+
+def _runs(mask: np.ndarray):
+    """(F + 1, K) int8: +1 where a True run of a column of the (F, K) mask starts, -1 after it ends."""
+    padded = np.zeros((mask.shape[0] + 2,) + mask.shape[1:], dtype=np.int8)
+    padded[1:-1] = mask
+    edges = np.diff(padded, axis=0)
+    return edges
+
+
+def _remove_short(mask: np.ndarray, min_frames: int, value: bool) -> np.ndarray:
+    """Set runs of ``value`` shorter than min_frames to ``not value`` (columns of (F, K))."""
+    if min_frames <= 1 or mask.shape[0] == 0:
+        return mask
+    target = mask if value else ~mask
+    out = mask.copy()
+    edges = _runs(target)
+    for k in range(mask.shape[1]):
+        starts = np.flatnonzero(edges[:, k] == 1)
+        stops = np.flatnonzero(edges[:, k] == -1)
+        short = (stops - starts) < min_frames
+        if not value:  # gaps touching the clip's ends are not gaps between phases
+            short &= (starts > 0) & (stops < mask.shape[0])
+        if short.any():
+            lengths = stops[short] - starts[short]
+            index = np.repeat(starts[short], lengths) + (np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths))
+            out[index, k] = not value
+    return out
+
+
+def _hysteresis(strict: np.ndarray, loose: np.ndarray) -> np.ndarray:
+    """On where ``loose`` holds since a frame where ``strict`` held (vectorised), (F, ...) bool."""
+    n = strict.shape[0]
+    frame = np.arange(n).reshape((n,) + (1,) * (strict.ndim - 1))
+    frame = np.broadcast_to(frame, strict.shape)
+    loose = loose | strict
+    previous = np.concatenate([np.zeros_like(loose[:1]), loose[:-1]], axis=0)
+    run_start = np.maximum.accumulate(np.where(loose & ~previous, frame, -1), axis=0)
+    last_strict = np.maximum.accumulate(np.where(strict, frame, -1), axis=0)
+    return loose & (last_strict >= run_start) & (last_strict >= 0)
+
+
+def support_phases(original, feet, unit_scale: float, frame_time: float, *, up_axis: int = 1,
+                   height_threshold: float = 0.04, speed_threshold: float = 0.15,
+                   hysteresis: float = 1.5, min_duration: float = 0.1) -> SupportPhases:
+    """Support phases of each foot from its toe and ankle height and speed.
+
+    Parameters
+    ----------
+    original : (F, P, 3) positions, file units
+    feet : BodyMap or sequence of (ankle, toe) point indices
+    unit_scale : metres per file unit
+    frame_time : seconds per frame
+    height_threshold : metres above the point's resting height
+    speed_threshold : metres per second
+    hysteresis : factor (>= 1) on both thresholds to stay in contact
+    min_duration : seconds; shorter support phases and gaps are removed
+    """
+    original = _check_positions("original", original)
+    if unit_scale <= 0 or frame_time <= 0:
+        raise ValueError(f"unit_scale ({unit_scale}) and frame_time ({frame_time}) must be positive")
+    if hysteresis < 1:
+        raise ValueError(f"hysteresis must be >= 1, got {hysteresis}")
+    feet = _resolve_feet(feet, original.shape[1])
+    n_frames = original.shape[0]
+    points = np.array(feet, dtype=np.int64)                      # (K, 2)
+    track = original[:, points, :] * unit_scale                   # (F, K, 2, 3) metres
+    height = track[..., up_axis]                                  # (F, K, 2)
+    if n_frames > 1:
+        speed = np.linalg.norm(np.gradient(track, frame_time, axis=0), axis=-1)
+    else:
+        speed = np.zeros_like(height)
+    slow = speed < speed_threshold
+    enough = slow.sum(axis=0) >= 3
+    masked = np.where(slow, height, np.nan)
+    with np.errstate(all="ignore"):
+        rest_slow = np.nanpercentile(np.where(enough[None], masked, 0.0), 5, axis=0) if n_frames else np.zeros(points.shape)
+    rest_all = np.percentile(height, 5, axis=0) if n_frames else np.zeros(points.shape)
+    rest = np.where(enough, rest_slow, rest_all)                  # (K, 2) metres
+    above = height - rest
+    strict = (above < height_threshold) & (speed < speed_threshold)
+    loose = (above < height_threshold * hysteresis) & (speed < speed_threshold * hysteresis)
+    contact = _hysteresis(strict, loose)                          # (F, K, 2)
+    support = contact.any(axis=2)
+    min_frames = int(round(min_duration / frame_time))
+    support = _remove_short(support, min_frames, value=False)
+    support = _remove_short(support, min_frames, value=True)
+    lower = np.where(height[..., 0] <= height[..., 1], points[None, :, 0], points[None, :, 1])
+    joint = np.where(support, lower, -1)
+    return SupportPhases(support=support, joint=joint, contact=contact,
+                         rest_heights=rest / unit_scale, feet=feet)
+
+
+def estimate_ground(original, phases: SupportPhases, parents=None, *, up_axis: int = 1) -> tuple[float, str]:
+    """Ground height (file units) from the support phases: see the module docstring.
+
+    With ``parents``, every point of a supporting foot counts (the ankle and its
+    descendants: toe joints and toe-tip End Sites), not only the two contact points.
+    """
+    height = np.asarray(original)[..., up_axis]
+    support = phases.support
+    if support.any():
+        lows = []
+        for k, (ankle, toe) in enumerate(phases.feet):
+            if parents is not None:
+                points = np.flatnonzero(_subtree_table(np.asarray(parents))[ankle])
+            else:
+                points = np.array([ankle, toe])
+            rows = np.flatnonzero(support[:, k])
+            if rows.size:
+                lows.append(height[np.ix_(rows, points)].min())
+        return float(min(lows)), "lowest point of a supporting foot in the original's support phases"
+    points = np.array(phases.feet).ravel()
+    if height.size == 0:
+        return 0.0, "empty clip: 0"
+    return float(height[:, points].min()), "no support phase found: lowest contact point of the original"
+
+
+# ---------------------------------------------------------------- correction
+
+def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, eligible_anchor, up_axis):
+    """Shrink, in each frame of ``frames``, the branch from the first ancestor of
+    ``under`` above ``level`` so that ``under`` lands on ``level``.
+
+    positions (F, P, 3) is changed in place; heights (F, P) are the heights the
+    test is made on (positions' heights plus the lift). Returns the frames where
+    no ancestor was above the level (to be lifted instead).
+    """
+    chain = ancestors[under]                                              # (n, D)
+    valid = chain >= 0
+    chain_h = np.where(valid, heights[frames[:, None], np.maximum(chain, 0)], -np.inf)
+    ok = valid & (chain_h > level[:, None]) & eligible_anchor[np.maximum(chain, 0)]
+    has = ok.any(axis=1)
+    first = np.argmax(ok, axis=1)
+    rows = np.flatnonzero(has)
+    if rows.size:
+        f = frames[rows]
+        anchor = chain[rows, first[rows]]
+        # the child of the anchor on the path to `under`
+        child = np.where(first[rows] > 0, chain[rows, np.maximum(first[rows] - 1, 0)], under[rows])
+        h_a = heights[f, anchor]
+        h_u = heights[f, under[rows]]
+        scale = (h_a - level[rows]) / (h_a - h_u)
+        origin = positions[f, anchor, :][:, None, :]                      # (n, 1, 3)
+        mask = subtree[child][:, :, None]                                 # (n, P, 1)
+        block = positions[f]
+        positions[f] = np.where(mask, origin + scale[:, None, None] * (block - origin), block)
+    return frames[~has], under[~has]
+
+
+def _fix_under(positions, lift, ground, checked, ancestors, subtree, up_axis, tol):
+    """Shrink limbs (or lift) until no checked point is under the ground after the lift."""
+    n_frames, n_points = positions.shape[:2]
+    eligible = np.zeros(n_points, dtype=bool)
+    eligible[checked] = True
+    for _ in range(4 * n_points + 4):
+        heights = positions[..., up_axis] + lift[:, None]
+        masked = np.where(eligible[None, :], heights, np.inf)
+        under = np.argmin(masked, axis=1)
+        low = masked[np.arange(n_frames), under]
+        frames = np.flatnonzero(low < ground - tol)
+        if frames.size == 0:
+            return
+        level = np.full(frames.size, ground)
+        stuck, stuck_points = _scale_branch(positions, heights, frames, under[frames], level,
+                                            ancestors, subtree, eligible, up_axis)
+        if stuck.size:
+            lift[stuck] += ground - heights[stuck, stuck_points]
+    raise RuntimeError("ground correction did not converge")  # pragma: no cover - bounded by the tree
+
+
+def apply_ground_constraint(positions, original=None, feet=None, parents=None, unit_scale: float = 1.0,
+                            up_axis: int = 1, *, frame_time: float, lower_body: bool | None = None,
+                            ground: float | None = None, height_threshold: float = 0.04,
+                            speed_threshold: float = 0.15, hysteresis: float = 1.5,
+                            min_duration: float = 0.1, moved_tolerance: float = 1e-4) -> GroundResult:
+    """Keep the feet in support where they were and every point above the ground.
+
+    Parameters
+    ----------
+    positions : (F, P, 3)
+        The exaggerated positions, file units.
+    original : (F, P, 3) or None
+        The clip before exaggeration (support phases and the ground are taken
+        from it); None means ``positions`` is the original.
+    feet : BodyMap or sequence of (ankle, toe) point indices
+        With a BodyMap, its ``left_foot`` and ``right_foot`` segments (proximal = ankle, distal = toe).
+    parents : Skeleton or (P,) int array
+    unit_scale : float
+        Metres per file unit (thresholds are in metres).
+    up_axis : int
+        0, 1 or 2.
+    frame_time : float
+        Seconds per frame (speeds are in metres per second).
+    lower_body : bool or None
+        Whether the lower body was exaggerated (the paper's first case). None:
+        True when a foot point moved by more than ``moved_tolerance`` metres.
+    ground : float or None
+        Ground height in file units; None estimates it (module docstring).
+    height_threshold, speed_threshold, hysteresis, min_duration
+        Support detection, see :func:`support_phases`.
+
+    Returns
+    -------
+    GroundResult
+    """
+    positions = _check_positions("positions", positions)
+    original = positions if original is None else _check_positions("original", original, positions.shape)
+    if up_axis not in (0, 1, 2):
+        raise ValueError(f"up_axis must be 0, 1 or 2, got {up_axis}")
+    n_frames, n_points = positions.shape[:2]
+    feet = _resolve_feet(feet, n_points)
+    parents = _resolve_parents(parents, n_points)
+    phases = support_phases(original, feet, unit_scale, frame_time, up_axis=up_axis,
+                            height_threshold=height_threshold, speed_threshold=speed_threshold,
+                            hysteresis=hysteresis, min_duration=min_duration)
+    if ground is None:
+        ground, how = estimate_ground(original, phases, parents, up_axis=up_axis)
+    else:
+        ground, how = float(ground), "given"
+    helpers = helper_points(parents, original)
+    checked = np.setdiff1d(np.arange(n_points), np.array(helpers, dtype=np.int64))
+    foot_index = np.array(feet).ravel()
+    if lower_body is None:
+        moved = np.abs(positions[:, foot_index] - original[:, foot_index]).max() if n_frames else 0.0
+        lower_body = bool(moved * unit_scale > moved_tolerance)
+    tol = 1e-9 * max(1.0, float(np.ptp(original[..., up_axis])) if n_frames else 1.0)
+
+    heights_before = positions[:, checked, up_axis] - ground
+    lowest_before = float(heights_before.min()) if heights_before.size else 0.0
+    penetrating = int(np.count_nonzero((heights_before < -0.001 / unit_scale).any(axis=1)))
+
+    out = positions.copy()
+    lift = np.zeros(n_frames)
+    ancestors = _ancestor_table(parents)
+    subtree = _subtree_table(parents)
+    eligible = np.zeros(n_points, dtype=bool)
+    eligible[checked] = True
+    if lower_body and n_frames:
+        joint = phases.joint                                              # (F, K)
+        in_support = joint >= 0
+        frames_s = np.flatnonzero(in_support.any(axis=1))
+        if frames_s.size:
+            safe = np.maximum(joint, 0)
+            t = np.arange(n_frames)[:, None]
+            need = np.where(in_support, original[t, safe, up_axis] - positions[t, safe, up_axis], np.inf)
+            dy_s = need.min(axis=1)[frames_s]
+            lift[:] = np.interp(np.arange(n_frames), frames_s, dy_s)
+            lift[frames_s] = dy_s
+            # other feet in support: shrink their legs until the support joint is at its original height
+            for k in range(len(feet)):
+                rows = frames_s[(need[frames_s, k] > dy_s + tol) & np.isfinite(need[frames_s, k])]
+                if rows.size == 0:
+                    continue
+                heights = out[..., up_axis] + lift[:, None]
+                level = original[rows, joint[rows, k], up_axis]
+                stuck, _ = _scale_branch(out, heights, rows, joint[rows, k], level, ancestors, subtree,
+                                         eligible, up_axis)
+                if stuck.size:  # no ancestor above: lift to that foot instead
+                    lift[stuck] += level[np.isin(rows, stuck)] - heights[stuck, joint[stuck, k]]
+    _fix_under(out, lift, ground, checked, ancestors, subtree, up_axis, tol)
+    out[..., up_axis] += lift[:, None]
+
+    heights_after = out[:, checked, up_axis] - ground
+    lowest_after = float(heights_after.min()) if heights_after.size else 0.0
+    corrected = np.abs(out - positions).max(axis=(1, 2)) > 1e-12 * max(1.0, np.abs(positions).max()) \
+        if n_frames else np.zeros(0, dtype=bool)
+    return GroundResult(positions=out, support=phases.support, support_joint=phases.joint,
+                        frames_corrected=int(np.count_nonzero(corrected)), corrected=corrected,
+                        lift=lift, ground=ground, ground_how=how, lowest_before=lowest_before,
+                        lowest_after=lowest_after, penetrating_before=penetrating,
+                        case="lower_body" if lower_body else "upper_body", feet=feet,
+                        helpers=helpers, unit_scale=float(unit_scale), phases=phases)
