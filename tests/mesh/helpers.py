@@ -119,8 +119,8 @@ def make_motion_positions(skeleton, n_frames=90, seed=0) -> np.ndarray:
     amp = rng.uniform(5, 35, n_channels)[None]
     values = amp * np.sin(2 * np.pi * 0.7 * t + phase)
     values[:, 0:3] = np.concatenate([20 * t, 95 + 2 * np.sin(4 * t), 10 * t], axis=1)
-    values[:, 4] = 60 * t[:, 0]  # the root turns about Y (Xrotation is column 4, Yrotation 5)
-    values[:, 5] = 40 * t[:, 0]
+    values[:, 3:5] *= 0.2  # the root sways a little about Z and X
+    values[:, 5] = 60 * t[:, 0]  # and turns about Y (root channels: position, Z, X, Y)
     return forward_kinematics_values(skeleton, values)
 
 

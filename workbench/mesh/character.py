@@ -115,6 +115,8 @@ class Character:
         World rotation of each local frame in the rest pose (columns x, y, z).
     hips : tuple (left, right) of point indices
         The thighs' proximal joints; they fix the body's facing each frame.
+    rest_body : array, shape (3, 3)
+        The body's facing in the rest pose (``body_frame`` of the rest hips).
     height : float
         The character's height in the rest pose, file units.
     unit_scale : float
@@ -127,6 +129,7 @@ class Character:
     parents: np.ndarray | None
     rest_rotations: np.ndarray
     hips: tuple
+    rest_body: np.ndarray
     height: float
     unit_scale: float
 
@@ -248,7 +251,8 @@ def body_frame(left_hip: np.ndarray, right_hip: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    array, shape (..., 3, 3): columns (right, up, forward), right-handed.
+    array, shape (..., 3, 3): columns (side, up, side x up), a right-handed frame;
+    side is the horizontal direction from the left hip to the right hip.
     """
     side = np.asarray(right_hip, dtype=np.float64) - np.asarray(left_hip, dtype=np.float64)
     side = side * np.array([1.0, 0.0, 1.0])
@@ -316,4 +320,4 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
     parents = None if skeleton is None else np.asarray(skeleton.parents, dtype=np.int64)
     return Character(segments=tuple(segments), proximal=np.array(prox), distal=np.array(dist),
                      parents=parents, rest_rotations=np.stack(rotations), hips=hips,
-                     height=height, unit_scale=float(unit_scale))
+                     rest_body=frame0, height=height, unit_scale=float(unit_scale))
