@@ -55,7 +55,7 @@ STYLES = {
     },
     "opaque": {
         "hips": "b", "spine": "b", "spine1": "b", "chest": "b", "neck": "b", "head": "b",
-        "head_top": None, "jaw": "b", "collar": "b", "upper_arm": "b", "forearm": "b", "hand": "b",
+        "head_top": "b", "collar": "b", "upper_arm": "b", "forearm": "b", "hand": "b",
         "finger": "b", "thigh": "b", "shin": "b", "foot": "b", "toe": "b", "toe_top": "b",
     },
 }
@@ -163,10 +163,13 @@ def rig_bvh(style: str, n_frames: int = 40, frame_time: float = 1 / 30, scale: f
     values[:, 1] = 95.0 * scale
     values[:, 2] = 20.0 * scale * t
     phase = 2 * np.pi * t
+    limbs = {where[f"{side}{key}"] for side in ("Left", "Right")
+             for key in ("upper_arm", "forearm", "thigh", "shin") if f"{side}{key}" in where}
     for index in range(1, n_joints):
         column = 6 + 3 * (index - 1)
-        values[:, column + 1] = 20.0 * np.sin(phase + 0.3 * index)  # X rotation: swing
-        values[:, column] = 5.0 * np.sin(0.7 * phase + index)  # Z rotation
+        amplitude = 25.0 if index in limbs else 3.0  # the limbs swing, the rest sways
+        values[:, column + 1] = amplitude * np.sin(phase + 0.3 * index)  # X rotation
+        values[:, column] = 0.3 * amplitude * np.sin(0.7 * phase + index)  # Z rotation
     lines.append("MOTION")
     lines.append(f"Frames: {n_frames}")
     lines.append(f"Frame Time: {frame_time:.6f}")
