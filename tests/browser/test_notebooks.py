@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 
 from . import lab
-from .conftest import NOTEBOOKS
+from .server import NOTEBOOKS
 
 pytestmark = pytest.mark.browser
 

@@ -1,0 +1,222 @@
+"""A real JupyterLab server and headless Chromium for the browser tests and the
+browser benchmark (plain functions; tests/browser/conftest.py wraps them as
+fixtures).
+
+The server runs on a copy of notebooks/ and sample_data/ in a temporary folder
+(with ../shared beside it linked, so real data is found the same way as in the
+project), so running the notebooks here never rewrites the project's files.
+Jupyter's config, data and runtime folders are temporary too; the venv's
+share/jupyter stays on JUPYTER_PATH so the widget extensions (ipywidgets,
+pythreejs, bqplot, ipycanvas) load. The news/update toast is switched off in
+the temporary user settings so it cannot cover the page.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = PROJECT_ROOT / "notebooks"
+SAMPLE_DATA = PROJECT_ROOT / "sample_data"
+SHARED = PROJECT_ROOT.parent / "shared"
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = PROJECT_ROOT / "test-artifacts" / "browser"
+
+# From ../shared/notes/3d-stack.md: SwiftShader gives WebGL without a GPU.
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+# Browser console errors that are known and harmless, with the reason.
+HARMLESS_CONSOLE_ERRORS = (
+    # pythreejs 2.4 logs this once when a BufferAttribute's state is set before
+    # its three.js object exists; the attribute is set again right after and the
+    # scene renders (seen and documented in ../shared/notes/3d-stack.md).
+    "Error setting state: t.on is not a function",
+    # The browser asks for a favicon/static file the server does not have.
+    "Failed to load resource: the server responded with a status of 404",
+    # JupyterLab probes optional server extensions (lsp, terminals...) that are
+    # not installed; these are the lab's, not our widgets'.
+    "Failed to fetch",
+)
+
+# Settings written to the temporary user-settings folder before the lab starts.
+LAB_SETTINGS = {
+    "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
+        "fetchNews": "false",
+        "checkForUpdates": False,
+    },
+}
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _stop(process: subprocess.Popen) -> None:
+    """Ask the server to shut down; kill it if it is still there after 20 s."""
+    process.terminate()
+    for _ in range(200):
+        if process.poll() is not None:
+            return
+        time.sleep(0.1)
+    process.kill()
+    process.wait()
+
+
+@dataclass
+class LabServer:
+    """A running JupyterLab: where it listens and which folder it serves."""
+
+    url: str
+    root: Path  # the temporary project copy (notebooks/, sample_data/)
+    notebooks: Path
+    log: Path
+
+    def workspace_url(self, notebook: str) -> str:
+        """A URL that opens ``notebook`` alone, in a workspace nobody used before."""
+        return f"{self.url}/lab/workspaces/t{uuid.uuid4().hex[:10]}/tree/{notebook}?reset"
+
+
+@contextmanager
+def start_lab(base: Path, artifacts: Path = ARTIFACTS):
+    """Run JupyterLab on a copy of notebooks/ and sample_data/ made in ``base``; yield a LabServer.
+
+    The token is off: the server listens on 127.0.0.1 only and lives as long as
+    the tests (``workbench lab`` keeps JupyterLab's token for people).
+    """
+    root = base / "project"
+    shutil.copytree(NOTEBOOKS, root / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    if SAMPLE_DATA.exists():
+        shutil.copytree(SAMPLE_DATA, root / "sample_data")
+    if SHARED.exists():
+        (base / "shared").symlink_to(SHARED, target_is_directory=True)
+    home = base / "jupyter"
+    settings = home / "user-settings"
+    for name, values in LAB_SETTINGS.items():
+        target = settings / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(json.dumps(values))
+    env = dict(os.environ)
+    env.update(
+        JUPYTER_CONFIG_DIR=str(home / "config"),
+        JUPYTER_DATA_DIR=str(home / "data"),
+        JUPYTER_RUNTIME_DIR=str(home / "runtime"),
+        JUPYTER_PATH=str(Path(sys.prefix) / "share" / "jupyter"),
+        IPYTHONDIR=str(home / "ipython"),
+        WORKBENCH_SAMPLE_DATA=str(root / "sample_data"),
+        WORKBENCH_RECORDINGS=str(root / "recordings"),
+        JUPYTER_PLATFORM_DIRS="1",
+        PYDEVD_DISABLE_FILE_VALIDATION="1",
+    )
+    port = _free_port()
+    log = base / "jupyterlab.log"
+    command = [
+        sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
+        "--ServerApp.port_retries=0",
+        "--ServerApp.token=", "--ServerApp.password=", "--ServerApp.ip=127.0.0.1",
+        "--ServerApp.disable_check_xsrf=True",
+        "--LabApp.expose_app_in_browser=True", "--allow-root",
+        f"--ServerApp.root_dir={root / 'notebooks'}",
+        f"--LabApp.user_settings_dir={settings}",
+        f"--LabApp.workspaces_dir={home / 'workspaces'}",
+    ]
+    with open(log, "w") as log_file:
+        process = subprocess.Popen(command, env=env, stdout=log_file, stderr=subprocess.STDOUT, cwd=root)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 90
+        while True:
+            if process.poll() is not None:
+                raise RuntimeError(f"JupyterLab exited with {process.returncode}:\n{log.read_text()[-3000:]}")
+            try:
+                with urllib.request.urlopen(f"{url}/api/status", timeout=2) as response:
+                    if response.status == 200:
+                        break
+            except (urllib.error.URLError, ConnectionError, TimeoutError):
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"JupyterLab did not answer in 90 s:\n{log.read_text()[-3000:]}")
+            time.sleep(0.3)
+        yield LabServer(url=url, root=root, notebooks=root / "notebooks", log=log)
+    finally:
+        _stop(process)
+        artifacts.mkdir(parents=True, exist_ok=True)
+        if log.exists():
+            shutil.copy(log, artifacts / "jupyterlab.log")
+
+
+@dataclass
+class ConsoleLog:
+    """Console messages and page errors seen by one page."""
+
+    messages: list[tuple[str, str]] = field(default_factory=list)
+
+    def errors(self) -> list[str]:
+        """Errors that are not on the known-harmless list."""
+        return [
+            text for kind, text in self.messages
+            if kind in ("error", "pageerror") and not any(h in text for h in HARMLESS_CONSOLE_ERRORS)
+        ]
+
+
+
+def chromium_missing() -> str | None:
+    """Why the browser cannot run here (with how to fix it), or None when it can."""
+    if not CHROMIUM.exists():
+        return (f"{CHROMIUM} not found: the browser tests need Debian's chromium "
+                "(sudo apt-get install chromium, or `make browser`)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the browser tests need the playwright package (pip install -e '.[test]')"
+    return None
+
+
+@contextmanager
+def launch_chromium():
+    """Headless Debian Chromium driven by Playwright (never Playwright's own download)."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        instance = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        try:
+            yield instance
+        finally:
+            instance.close()
+
+
+@contextmanager
+def recorded_page(browser, width: int = 1280, height: int = 900):
+    """A fresh page whose console is recorded in ``page.console_log``; closed afterwards."""
+    context = browser.new_context(viewport={"width": width, "height": height})
+    page = context.new_page()
+    log = ConsoleLog()
+    page.on("console", lambda message: log.messages.append((message.type, message.text)))
+    page.on("pageerror", lambda error: log.messages.append(("pageerror", str(error))))
+    page.console_log = log
+    try:
+        yield page
+    finally:
+        context.close()
