@@ -17,7 +17,7 @@ from traitlets import Any, Bool, Dict, Float, HasTraits, Int, List, TraitError, 
 
 from workbench.motion.bodymap import GROUP_NAMES
 
-NOISE_KINDS = ("gaussian", "uniform")
+NOISE_KINDS = ("gaussian", "uniform", "none")  # as workbench.recognition.augment
 METHODS = ("paper", "smooth", "caf")  # quadratic F(t), its smoothed form, Cartoon Animation Filter
 _CHOICES = {"noise_kind": NOISE_KINDS, "method": METHODS, "order_group": GROUP_NAMES}
 EXPANSION_RANGE = (1.2, 3.3)  # the paper's best-looking range for F (section 7)

@@ -59,14 +59,27 @@ class Stage:
         self.mixer = None
         self.action = None
 
-    def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None):
-        """Place the camera (metres) and aim the orbit controls at ``target``."""
-        with self.camera.hold_sync():
-            self.camera.position = tuple(float(v) for v in position)
-            self.camera.up = tuple(float(v) for v in up)
+    def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
+        """Place the camera (metres) and aim the orbit controls at ``target``.
+        ``view`` is a (camera, controls, renderer) from ``add_view`` (default: the main one)."""
+        camera, controls = (self.camera, self.controls) if view is None else view[:2]
+        with camera.hold_sync():
+            camera.position = tuple(float(v) for v in position)
+            camera.up = tuple(float(v) for v in up)
             if fov is not None:
-                self.camera.fov = float(fov)
-        self.controls.target = tuple(float(v) for v in target)
+                camera.fov = float(fov)
+        controls.target = tuple(float(v) for v in target)
+
+    def add_view(self, width: int, height: int):
+        """Another camera and renderer on the same scene: the clip is not sent
+        again. Returns (camera, controls, renderer)."""
+        light = three.DirectionalLight(color="white", position=[3, 5, 4], intensity=0.7)
+        camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40, aspect=width / height,
+                                         near=0.05, far=200, children=[light])
+        controls = three.OrbitControls(controlling=camera, target=[0.0, 1.0, 0.0])
+        renderer = three.Renderer(camera=camera, scene=self.scene, controls=[controls], width=int(width),
+                                  height=int(height), antialias=True)
+        return camera, controls, renderer
 
     def frame(self, points, direction=(0.3, 0.25, 1.0)):
         """Aim at the middle of ``points`` (N, 3) from ``direction``, far enough to see them."""
@@ -225,4 +238,14 @@ class MeshView:
             self.meshes[name].morphTargetInfluences = [float(v) for v in values]
 
     def animate(self, tracks, duration: float):
-        return self.stage.play_clip(make_clip(tracks, duration, name="character"))
+        """Play ``workbench.ui.tracks`` dicts (made into new track widgets)."""
+        return self.animate_tracks([make_track(t) for t in tracks], duration)
+
+    def animate_tracks(self, track_widgets, duration: float):
+        """Play already-made track widgets: those reused from an earlier clip are
+        not sent again, only the new ones."""
+        clip = three.AnimationClip(name="character", tracks=list(track_widgets),
+                                   duration=float(max(duration, 1e-3)))
+        action = self.stage.play_clip(clip)
+        action.play()
+        return action

@@ -77,12 +77,20 @@ class Panel:
 
     # -- helpers ------------------------------------------------------------------
     def refresh_lock(self) -> str | None:
+        if not hasattr(self, "widget"):  # still being built
+            return None
         reason = self.locked_reason() if self.available else None
         self.lock_note.value = ("" if reason is None else
                                 f"<p style='font-size:15px;color:#e67700'>Locked: {html.escape(reason)}</p>")
         if self.available:
             self.body.layout.display = "none" if reason else None
         return reason
+
+    def bound(self, name: str, widget):
+        """``widget`` showing and setting the session trait ``name`` (two-way link)."""
+        widget.value = getattr(self.state, name)
+        widgets.link((widget, "value"), (self.state, name))
+        return widget
 
     def say(self, message: str, colour: str = "#2b8a3e"):
         self.status.value = f"<span style='font-size:15px;color:{colour}'>{html.escape(message)}</span>"

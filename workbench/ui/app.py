@@ -1,0 +1,104 @@
+"""The workbench app: the panels in the paper's order around one SessionState.
+
+``Workbench()`` displays itself in JupyterLab (``_ipython_display_``) or through
+``.widget``. The step bar and Next/Back move between panels; a step unlocks
+once its inputs exist in the session (for example Train needs two gestures).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import ipywidgets as widgets
+
+from workbench.ui.panels.augment import AugmentPanel
+from workbench.ui.panels.camera import CameraPanel
+from workbench.ui.panels.exaggerate import ExaggeratePanel
+from workbench.ui.panels.features import FeaturesPanel
+from workbench.ui.panels.mesh import MeshPanel
+from workbench.ui.panels.recognise import RecognisePanel
+from workbench.ui.panels.record import RecordPanel
+from workbench.ui.panels.train import TrainPanel
+from workbench.ui.state import SessionState
+
+__all__ = ["Workbench", "PANELS", "default_sample_data"]
+
+PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognisePanel, ExaggeratePanel,
+          MeshPanel, CameraPanel)
+
+
+def default_sample_data() -> Path:
+    """sample_data/ of this checkout (beside the workbench package)."""
+    return Path(__file__).resolve().parents[2] / "sample_data"
+
+
+class Workbench:
+    """The guided workbench.
+
+    Parameters
+    ----------
+    state : SessionState, optional
+        Share a session (a new one by default).
+    recordings_dir : path, optional
+        Where recordings are saved the moment they end (default ``./recordings``).
+    sample_data : path, optional
+        The bundled gestures and clips (default: this checkout's ``sample_data``).
+    realtime : bool
+        Replayed files play at their own rate (False: as fast as possible).
+    """
+
+    def __init__(self, state: SessionState | None = None, *, recordings_dir=None, sample_data=None,
+                 realtime: bool = True):
+        self.state = state if state is not None else SessionState()
+        options = {"recordings_dir": recordings_dir, "sample_data": Path(sample_data or default_sample_data()),
+                   "realtime": realtime}
+        self.panels = [panel(self.state, **options) for panel in PANELS]
+        self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
+                             for p in self.panels]
+        for index, button in enumerate(self.step_buttons):
+            button.on_click(lambda _, index=index: self.go(index))
+        self.stack = widgets.Stack([p.widget for p in self.panels], selected_index=0)
+        self.back_button = widgets.Button(description="Back", icon="arrow-left")
+        self.next_button = widgets.Button(description="Next", icon="arrow-right", button_style="primary")
+        self.back_button.on_click(lambda _: self.go(self.index - 1))
+        self.next_button.on_click(lambda _: self.go(self.index + 1))
+        self.widget = widgets.VBox([
+            widgets.HTML("<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
+            widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
+            self.stack, widgets.HBox([self.back_button, self.next_button])])
+        self.state.observe(lambda _: self.refresh())
+        self.refresh()
+
+    @property
+    def index(self) -> int:
+        return int(self.stack.selected_index or 0)
+
+    def panel(self, key: str):
+        for panel in self.panels:
+            if panel.key == key:
+                return panel
+        raise KeyError(f"no panel {key!r}; the panels are {[p.key for p in self.panels]}")
+
+    def go(self, index: int) -> bool:
+        """Show step ``index`` if it exists and is unlocked; return whether it moved."""
+        if not 0 <= index < len(self.panels) or self.panels[index].refresh_lock() is not None:
+            return False
+        self.stack.selected_index = index
+        self.refresh()
+        return True
+
+    def refresh(self):
+        for index, (panel, button) in enumerate(zip(self.panels, self.step_buttons)):
+            locked = panel.refresh_lock() is not None
+            button.disabled = locked
+            button.button_style = "info" if index == self.index else ""
+            button.tooltip = panel.lock_note.value and "locked" or panel.title
+        self.back_button.disabled = self.index == 0
+        following = self.index + 1
+        self.next_button.disabled = (following >= len(self.panels)
+                                     or self.panels[following].refresh_lock() is not None)
+
+    def _ipython_display_(self):
+        from IPython.display import display
+
+        display(self.widget)

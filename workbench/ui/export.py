@@ -1,0 +1,143 @@
+"""A standalone HTML page of a widget (its embedded state) that opens offline.
+
+``ipywidgets.embed.embed_minimal_html`` writes the widget state, but its page
+loads require.js, the widget manager and each widget library from CDNs, so it
+stays blank without a network. Here the same state is written with every
+script inlined from this installation:
+
+- ``@jupyter-widgets/html-manager``'s ``embed-amd.js`` (installed by
+  ``.ci/install-node-tools.sh`` into ``.node/node_modules``), which defines its
+  modules by name and asks ``window.requirejs`` for the widget libraries;
+- each library's AMD bundle from the venv's ``share/jupyter/nbextensions``
+  (``jupyter-threejs/index.js`` with ``three.js``, ``jupyter-datawidgets``,
+  ``bqplot``, ``bqscales``), given its module name;
+- a 40-line AMD loader (``_AMD_LOADER``) standing in for require.js, which is
+  not installed locally: named ``define`` plus ``requirejs(deps, ok, fail)``
+  over the modules already on the page is all the manager needs offline.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+__all__ = ["standalone_html", "asset_paths", "MissingAssets"]
+
+_ROOT = Path(__file__).resolve().parents[2]
+# module name -> (folder under nbextensions, file)
+_LIBRARIES = {
+    "three": ("jupyter-threejs", "three.js"),
+    "jupyter-threejs": ("jupyter-threejs", "index.js"),
+    "jupyter-datawidgets": ("jupyter-datawidgets", "index.js"),
+    "bqscales": ("bqscales", "index.js"),
+    "bqplot": ("bqplot", "index.js"),
+}
+
+_AMD_LOADER = """
+(function () {
+  var factories = {}, modules = {};
+  function resolve(name) {
+    if (name in modules) return modules[name].exports;
+    if (!(name in factories)) { var e = new Error('module ' + name + ' is not on this page');
+      e.requireModules = [name]; throw e; }
+    var entry = factories[name], module = {id: name, uri: name, exports: {}, config: function () { return {}; }};
+    modules[name] = module;
+    var args = entry.deps.map(function (dep) {
+      if (dep === 'exports') return module.exports;
+      if (dep === 'module') return module;
+      if (dep === 'require') return window.requirejs;
+      return resolve(dep);
+    });
+    var value = typeof entry.factory === 'function' ? entry.factory.apply(null, args) : entry.factory;
+    if (value !== undefined) module.exports = value;
+    return module.exports;
+  }
+  window.define = function (name, deps, factory) {
+    if (typeof name !== 'string') throw new Error('offline page: anonymous define() is not supported');
+    if (!Array.isArray(deps)) { factory = deps; deps = []; }
+    factories[name] = {deps: deps, factory: factory};
+  };
+  window.define.amd = {};
+  window.requirejs = window.require = function (deps, ok, fail) {
+    if (typeof deps === 'string') return resolve(deps);
+    setTimeout(function () {
+      var values;
+      try { values = deps.map(resolve); } catch (error) { if (fail) { fail(error); return; } throw error; }
+      if (ok) ok.apply(null, values);
+    }, 0);
+  };
+  window.requirejs.config = function () {};
+  window.requirejs.undef = function (name) { delete modules[name]; };
+})();
+"""
+
+
+class MissingAssets(FileNotFoundError):
+    """A script the offline page needs is not installed."""
+
+
+def _nbextensions() -> Path:
+    for base in (Path(sys.prefix), _ROOT / ".venv"):
+        folder = base / "share" / "jupyter" / "nbextensions"
+        if (folder / "jupyter-threejs" / "index.js").exists():
+            return folder
+    raise MissingAssets(f"{Path(sys.prefix) / 'share/jupyter/nbextensions/jupyter-threejs/index.js'}: "
+                        "pythreejs's browser bundle is not installed (pip install pythreejs)")
+
+
+def asset_paths() -> dict:
+    """Name -> path of every script inlined in a standalone page."""
+    manager = _ROOT / ".node" / "node_modules" / "@jupyter-widgets" / "html-manager" / "dist" / "embed-amd.js"
+    if not manager.exists():
+        raise MissingAssets(f"{manager}: the widget HTML manager is not installed "
+                            "(run bash .ci/install-node-tools.sh)")
+    folder = _nbextensions()
+    paths = {name: folder / sub / file for name, (sub, file) in _LIBRARIES.items()}
+    paths = {name: path for name, path in paths.items() if path.exists()}
+    paths["@jupyter-widgets/html-manager"] = manager
+    return paths
+
+
+def _named(source: str, name: str) -> str:
+    """Give the bundle's anonymous AMD ``define([...`` the module name ``name``."""
+    if name == "three":  # UMD: define.amd?define(["exports"],ia)
+        pattern = r'define\.amd\s*\?\s*define\(\s*\['
+        replacement = f'define.amd?define("{name}",['
+    else:
+        pattern = r'(?m)^define\(\s*\['
+        replacement = f'define("{name}",['
+    named, count = re.subn(pattern, replacement, source, count=1)
+    if count != 1:
+        raise MissingAssets(f"the bundle for {name!r} has no anonymous AMD define to name")
+    return named
+
+
+def _script(source: str) -> str:
+    return "<script>\n" + source.replace("</script", "<\\/script") + "\n</script>"
+
+
+def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Path:
+    """Write an HTML page of ``views`` (a widget or list) with its state and every
+    script inlined; it opens in a browser without a kernel or a network."""
+    from ipywidgets.embed import dependency_state, embed_data
+
+    views = views if isinstance(views, (list, tuple)) else [views]
+    data = embed_data(views=views, state=dependency_state(views, drop_defaults=True), drop_defaults=True)
+    assets = asset_paths()
+    scripts = [_script(_AMD_LOADER)]
+    for name, file in assets.items():
+        source = file.read_text(encoding="utf-8")
+        scripts.append(_script(source if name == "@jupyter-widgets/html-manager" else _named(source, name)))
+    state = json.dumps(data["manager_state"]).replace("</", "<\\/")
+    view_tags = "\n".join(
+        '<script type="application/vnd.jupyter.widget-view+json">\n'
+        + json.dumps(spec).replace("</", "<\\/") + "\n</script>" for spec in data["view_specs"])
+    page = (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"UTF-8\">\n<title>{title}</title>\n"
+            + "\n".join(scripts) + "\n</head>\n<body>\n"
+            + f'<script type="application/vnd.jupyter.widget-state+json">\n{state}\n</script>\n'
+            + view_tags + "\n</body>\n</html>\n")
+    path = Path(path)
+    path.write_text(page, encoding="utf-8")
+    return path

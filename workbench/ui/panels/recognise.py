@@ -1,0 +1,107 @@
+"""Recognise: a performed or replayed gesture -> every model's log-likelihood,
+the winner (or "unknown"), and its magnitude and duration as the exaggeration order."""
+
+from __future__ import annotations
+
+import html
+
+import ipywidgets as widgets
+import numpy as np
+
+from workbench.ui import plots
+from workbench.ui.panels.base import Panel, stage
+
+WINNER, OTHER = "#2b8a3e", "#74c0fc"
+
+
+class RecognisePanel(Panel):
+    key = "recognise"
+    title = "5. Recognise a gesture"
+    explanation = ("The performed gesture is scored by every gesture's HMM (log-likelihood: higher is "
+                   "more likely); the best wins unless it is implausible for all, then it is unknown.<br>"
+                   "How far and how long the hand moved become the magnitude and the duration of the "
+                   "exaggeration order.")
+    requires = ("workbench.recognition.recognizer", "workbench.capture.measure")
+
+    def build(self):
+        self.simulated = stage("workbench.capture.simulated")
+        options = [("a test repetition", "test"), ("the last recording", "last")]
+        if self.simulated is not None:
+            options.insert(0, ("the simulated remote", "simulated"))
+        self.source = widgets.Dropdown(options=options, description="perform with")
+        self.gesture = widgets.Dropdown(options=list(getattr(self.simulated, "GESTURES", ())) or ["-"],
+                                        description="gesture")
+        self.seed = widgets.IntText(value=100, description="seed", layout={"width": "160px"})
+        self.size = widgets.FloatSlider(value=1.0, min=0.3, max=2.0, step=0.05, description="size")
+        self.test_choice = widgets.Dropdown(description="repetition")
+        self.go = widgets.Button(description="Recognise", icon="search", button_style="primary")
+        self.go.on_click(lambda _: self.run(self.recognise))
+        self.figure, self.bars = plots.bar_plot("Log-likelihood of each gesture", "log-likelihood",
+                                                width=560, height=300)
+        self.verdict = widgets.HTML("")
+        self.source.observe(lambda _: self._show_options(), "value")
+        self.options_box = widgets.HBox([])
+        self.state.observe(lambda _: self._refresh(), ["recognizer", "test_vocabulary", "recordings"])
+        self._refresh()
+        self._show_options()
+        return [widgets.HBox([self.source, self.go]), self.options_box,
+                widgets.HBox([self.figure, self.verdict])]
+
+    def locked_reason(self):
+        return None if self.state.recognizer is not None else "train the recogniser first"
+
+    def _refresh(self):
+        tests = [(f"{label} #{i + 1}", (label, i)) for label in sorted(self.state.test_vocabulary)
+                 for i in range(len(self.state.test_vocabulary[label]))]
+        self.test_choice.options = tests
+        self.refresh_lock()
+
+    def _show_options(self):
+        self.options_box.children = {"simulated": [self.gesture, self.seed, self.size],
+                                     "test": [self.test_choice]}.get(self.source.value, [])
+
+    def performance(self):
+        """The Recording to recognise, from the selected source."""
+        kind = self.source.value
+        if kind == "simulated":
+            return self.simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
+                                                   size=float(self.size.value))
+        if kind == "test":
+            if self.test_choice.value is None:
+                raise ValueError("there are no test repetitions: add the bundled vocabulary")
+            label, index = self.test_choice.value
+            return self.state.test_vocabulary[label][index]
+        if not self.state.recordings:
+            raise ValueError("nothing recorded yet")
+        return self.state.recordings[-1]
+
+    def recognise(self, recording=None):
+        recording = self.performance() if recording is None else recording
+        state = self.state
+        prediction = state.recognizer.predict(recording)
+        measurement = stage("workbench.capture.measure").measure(recording)
+        labels = sorted(prediction.log_likelihoods)
+        values = np.array([prediction.log_likelihoods[label] for label in labels], dtype=np.float64)
+        with self.bars.hold_sync():
+            self.bars.x = labels
+            self.bars.y = np.where(np.isfinite(values), values, np.nan)
+            self.bars.colors = [WINNER if label == prediction.best_label else OTHER for label in labels]
+        winner = prediction.label if prediction.accepted else None
+        with state.hold_trait_notifications():
+            state.performed = recording
+            state.prediction = prediction
+            state.measurement = measurement
+            if winner is not None:
+                state.order_group = state.limb_groups.get(winner, state.order_group)
+            state.order_magnitude = float(measurement.magnitude)
+            state.order_duration = float(max(measurement.duration_s, 0.05))
+            state.order_ready = True
+        name = (f"<b style='color:{WINNER}'>{html.escape(winner)}</b>" if winner else
+                f"<b style='color:#c92a2a'>unknown</b> (closest: {html.escape(prediction.best_label)})")
+        self.verdict.value = (
+            f"<div style='font-size:17px;line-height:1.6'>Recognised: {name}<br>"
+            f"magnitude B = {measurement.magnitude:.2f}<br>"
+            f"hand moved {measurement.displacement_m:.2f} m<br>"
+            f"duration {measurement.duration_s:.2f} s<br>"
+            f"order: exaggerate <code>{html.escape(state.order_group)}</code></div>")
+        return prediction

@@ -1,0 +1,297 @@
+"""Record: one gesture from a Wii Remote, a file, the simulated remote or a drawing pad.
+
+Every recording is written to ``state.recordings_dir`` the moment it ends
+(``workbench.capture.io.save_recording``) and that folder is read back when the
+panel starts, so a kernel restart loses nothing. The live plot shows ax, ay, az
+while samples arrive (updated in place, at most every ``LIVE_EVERY`` samples).
+"""
+
+from __future__ import annotations
+
+import html
+import time
+from pathlib import Path
+
+import ipywidgets as widgets
+import numpy as np
+
+from workbench.motion.bodymap import GROUP_NAMES
+from workbench.ui import plots
+from workbench.ui.panels.base import Panel, stage
+
+SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
+           "drawing": "Drawing pad (mouse or pen)"}
+LIVE_EVERY = 5
+PAD_SIZE = (420, 300)
+
+
+def _find_remotes() -> list:
+    """Wii Remotes the driver can see (empty without a driver, hidapi or a remote)."""
+    driver = stage("workbench.capture.wiimote")
+    finder = getattr(driver, "find_remotes", None) or getattr(driver, "enumerate_remotes", None)
+    if finder is None:
+        return []
+    try:
+        return list(finder())
+    except (OSError, ImportError):
+        return []
+
+
+class RecordPanel(Panel):
+    key = "record"
+    title = "1. Record a gesture"
+    explanation = ("Hold the record button (B on a Wii Remote) while you make the gesture: the "
+                   "accelerometer stream between press and release is one recording.<br>"
+                   "It is saved to disk at once and joins the vocabulary under its label; each "
+                   "gesture selects the limb group it will exaggerate.")
+    requires = ("workbench.capture.io",)
+
+    def build(self):
+        state = self.state
+        if not state.recordings_dir:
+            state.recordings_dir = str(Path(self.options.get("recordings_dir") or "recordings").resolve())
+        self.simulated = stage("workbench.capture.simulated")
+        self.sources = stage("workbench.capture.sources")
+        self.remotes = _find_remotes()
+        options = [(SOURCES["replay"], "replay")]
+        if self.remotes:
+            options.insert(0, (SOURCES["wiimote"], "wiimote"))
+        if self.simulated is not None:
+            options.append((SOURCES["simulated"], "simulated"))
+        options.append((SOURCES["drawing"], "drawing"))
+        self.source = widgets.Dropdown(options=options, value=options[0][1] if not self.simulated
+                                       or self.remotes else "simulated", description="source")
+        gestures = tuple(getattr(self.simulated, "GESTURES", ()))
+        self.gesture = widgets.Dropdown(options=gestures or ["-"], description="gesture")
+        self.seed = widgets.IntText(value=0, description="seed", layout={"width": "160px"})
+        self.path = widgets.Text(placeholder="path/to/recording.csv", description="file")
+        self.label = widgets.Combobox(value=gestures[0] if gestures else "", options=list(gestures),
+                                      description="label", ensure_option=False)
+        self.record_button = widgets.ToggleButton(
+            value=False, description="Hold to record", icon="circle", button_style="danger",
+            tooltip="Pressed: recording. Release (click again) to stop and save.")
+        self.record_button.observe(self._on_toggle, "value")
+        self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)", "g",
+                                                     ["ax", "ay", "az"], height=260)
+        self.pad_note = widgets.HTML("")
+        self.pad = self._make_pad()
+        self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
+        self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
+        self.vocabulary_box = widgets.VBox([])
+        self.source.observe(lambda _: self._show_source_options(), "value")
+        self.source_options = widgets.HBox([])
+        self._capture = None
+        self._live_t, self._live_a = [], []
+        state.observe(lambda _: self._refresh_vocabulary(), ["vocabulary", "limb_groups"])
+        self._reload_saved()
+        self._show_source_options()
+        self._refresh_vocabulary()
+        return [widgets.HBox([self.source, self.label]), self.source_options,
+                widgets.HBox([self.record_button, self.bundled_button]),
+                widgets.HBox([self.live, self.pad]), self.pad_note,
+                widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
+                self.vocabulary_box]
+
+    # -- sources ------------------------------------------------------------------
+    def _make_pad(self):
+        if self.sources is None or not hasattr(self.sources, "drawing_to_recording"):
+            self.pad_note.value = ("<i>Drawing pad: not available yet (needs "
+                                   "<code>workbench.capture.sources.drawing_to_recording</code>).</i>")
+            return widgets.HTML("")
+        from ipycanvas import Canvas
+
+        canvas = Canvas(width=PAD_SIZE[0], height=PAD_SIZE[1], layout={"border": "1px solid #999"})
+        self._stroke: list = []
+        self._stroke_t0 = None
+        canvas.on_mouse_down(self._pad_down)
+        canvas.on_mouse_move(self._pad_move)
+        canvas.on_mouse_up(self._pad_up)
+        canvas.on_touch_start(lambda touches: self._pad_down(*touches[0]))
+        canvas.on_touch_move(lambda touches: self._pad_move(*touches[0]))
+        canvas.on_touch_end(lambda touches: self._pad_up(*touches[0]))
+        self.canvas = canvas
+        return canvas
+
+    def _show_source_options(self):
+        kind = self.source.value
+        children = {"simulated": [self.gesture, self.seed], "replay": [self.path]}.get(kind, [])
+        self.source_options.children = children
+        self.pad.layout.display = None if kind == "drawing" else "none"
+        self.record_button.disabled = kind == "drawing"
+        if kind == "drawing":
+            self.say("Draw the gesture on the pad: pen down starts the recording, pen up ends it.",
+                     "#1864ab")
+
+    def _on_sample(self, t: float, accel):
+        self._live_t.append(float(t))
+        self._live_a.append(np.asarray(accel, dtype=np.float64).reshape(3))
+        if len(self._live_t) % LIVE_EVERY == 0:
+            plots.set_lines(self.live_lines, self._live_t, np.array(self._live_a).T)
+
+    def _sample_callback(self):
+        """Adapter for a source's on_sample, which may give (t, accel) or a Recording-like row."""
+        def on_sample(*args):
+            if len(args) >= 2:
+                self._on_sample(args[0], args[1])
+            else:
+                sample = args[0]
+                self._on_sample(getattr(sample, "t", len(self._live_t) / 100.0), getattr(sample, "accel", sample))
+        return on_sample
+
+    def _make_source(self):
+        kind = self.source.value
+        sources = self.sources
+        if kind == "replay":
+            path = self.path.value.strip()
+            if not path:
+                raise ValueError("give the path of a recording file to replay")
+            if sources is not None and hasattr(sources, "ReplaySource"):
+                return sources.ReplaySource(path, realtime=self.options.get("realtime", True))
+            return _Replay(stage("workbench.capture.io").load_recording(path))
+        if kind == "simulated":
+            if sources is not None and hasattr(sources, "SimulatedSource"):
+                return sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value))
+            return _Replay(self.simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value)))
+        if kind == "wiimote":
+            return sources.WiimoteSource(self.remotes[0]) if self.remotes else None
+        raise ValueError(f"source {kind!r} records from the drawing pad, not the record button")
+
+    def _on_toggle(self, change):
+        if change["new"]:
+            self.run(self.start)
+        else:
+            self.run(self.stop)
+
+    def start(self):
+        """Start a recording from the selected source (the button going down)."""
+        self._live_t, self._live_a = [], []
+        plots.set_lines(self.live_lines, [], np.zeros((3, 0)))
+        source = self._make_source()
+        if hasattr(source, "start"):
+            source.start(self._sample_callback())
+        self._capture = source
+        self.say("Recording... release the button to stop.", "#c92a2a")
+
+    def stop(self):
+        """Stop, label, save and add the recording (the button coming up)."""
+        source, self._capture = self._capture, None
+        if source is None:
+            return None
+        if hasattr(source, "stop"):
+            recording = source.stop()
+        else:
+            recording = source.record(on_sample=self._sample_callback())
+        return self.keep(recording)
+
+    def keep(self, recording):
+        """Label the recording, save it at once and add it to the session."""
+        label = self.label.value.strip() or recording.label
+        if not label:
+            raise ValueError("give the gesture a label before recording")
+        recording = recording.with_label(label)
+        io = stage("workbench.capture.io")
+        folder = Path(self.state.recordings_dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        path = folder / f"{label}-{stamp}-{len(self.state.recordings):03d}.csv"
+        io.save_recording(recording, path)
+        self.state.add_recording(recording)
+        plots.set_lines(self.live_lines, recording.t, recording.accel.T)
+        self.say(f"Saved {recording.n_samples} samples ({recording.duration:.2f} s) as {path.name}")
+        self.last_path = path
+        return recording
+
+    # -- drawing pad --------------------------------------------------------------
+    def _pad_down(self, x, y):
+        self._stroke = [(x, y, 0.0)]
+        self._stroke_t0 = time.monotonic()
+        self.canvas.clear()
+        self.canvas.stroke_style = "#d9480f"
+        self.canvas.line_width = 4
+
+    def _pad_move(self, x, y):
+        if self._stroke_t0 is None:
+            return
+        last = self._stroke[-1]
+        self._stroke.append((x, y, time.monotonic() - self._stroke_t0))
+        self.canvas.stroke_line(last[0], last[1], x, y)
+
+    def _pad_up(self, x, y):
+        if self._stroke_t0 is None:
+            return
+        self._stroke.append((x, y, time.monotonic() - self._stroke_t0))
+        self._stroke_t0 = None
+        stroke = np.array(self._stroke, dtype=np.float64)
+        self.run(self.keep_stroke, stroke[:, :2], stroke[:, 2])
+
+    def keep_stroke(self, xy, t):
+        """Turn a drawn stroke (xy (n, 2) pixels, t (n,) seconds) into a saved recording."""
+        label = self.label.value.strip()
+        if not label:
+            raise ValueError("give the gesture a label before drawing it")
+        recording = self.sources.drawing_to_recording(np.asarray(xy), np.asarray(t), label=label)
+        return self.keep(recording)
+
+    # -- vocabulary ---------------------------------------------------------------
+    def _reload_saved(self):
+        folder = Path(self.state.recordings_dir)
+        if not folder.is_dir() or not any(folder.glob("*.csv")):
+            return
+        io = stage("workbench.capture.io")
+        vocabulary = io.load_vocabulary(folder, errors="report")
+        for label in sorted(vocabulary):
+            for recording in vocabulary[label]:
+                self.state.add_recording(recording)
+        problems = "; ".join(f"{p.path.name}: {p.message}" for p in vocabulary.problems)
+        self.say(f"Reloaded {sum(map(len, vocabulary.values()))} recordings from {folder}"
+                 + (f" (skipped: {problems})" if problems else ""))
+
+    def load_bundled(self):
+        """Add sample_data/gestures (train split) and its test split for the confusion matrix."""
+        folder = Path(self.options.get("sample_data") or "sample_data") / "gestures"
+        io = stage("workbench.capture.io")
+        if not (folder / io.MANIFEST_NAME).exists():
+            raise FileNotFoundError(f"{folder / io.MANIFEST_NAME}: the bundled vocabulary is not there")
+        train = io.load_vocabulary(folder, split="train")
+        test = io.load_vocabulary(folder, split="test")
+        state = self.state
+        with state.hold_trait_notifications():
+            vocabulary = dict(state.vocabulary)
+            for label, recordings in train.items():
+                vocabulary[label] = [*vocabulary.get(label, []), *recordings]
+            state.vocabulary = vocabulary
+            state.test_vocabulary = {**state.test_vocabulary, **dict(test)}
+            groups = {label: group for label, group in train.groups.items() if group in GROUP_NAMES}
+            state.limb_groups = {**{label: "right_arm" for label in vocabulary}, **state.limb_groups, **groups}
+        self.say(f"Added {sum(map(len, train.values()))} training and {sum(map(len, test.values()))} "
+                 f"test recordings of {len(train)} gestures from {folder}")
+
+    def _refresh_vocabulary(self):
+        rows = []
+        for label in sorted(self.state.vocabulary):
+            group = widgets.Dropdown(options=GROUP_NAMES, value=self.state.limb_groups.get(label, "right_arm"),
+                                     layout={"width": "160px"})
+            group.observe(lambda change, label=label: self._set_group(label, change["new"]), "value")
+            rows.append(widgets.HBox([
+                widgets.HTML(f"<code style='font-size:15px'>{html.escape(label)}</code>",
+                             layout={"width": "200px"}),
+                widgets.HTML(f"{len(self.state.vocabulary[label])}", layout={"width": "50px"}), group]))
+        self.group_selectors = {label: row.children[2] for label, row in
+                                zip(sorted(self.state.vocabulary), rows)}
+        self.vocabulary_box.children = rows or [widgets.HTML("<i>No gesture yet.</i>")]
+
+    def _set_group(self, label, group):
+        self.state.limb_groups = {**self.state.limb_groups, label: group}
+
+
+class _Replay:
+    """A finished Recording played back sample by sample into the live plot."""
+
+    def __init__(self, recording):
+        self.recording = recording
+
+    def record(self, on_sample=None):
+        if on_sample is not None:
+            for t, accel in zip(self.recording.t, self.recording.accel):
+                on_sample(t, accel)
+        return self.recording

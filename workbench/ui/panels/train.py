@@ -1,0 +1,140 @@
+"""Train: one Gaussian-mixture HMM per gesture, trained in a thread.
+
+Training runs in a background thread so the kernel keeps answering widget
+messages; the recogniser's ``on_iteration(label, iteration, loglik)`` moves the
+progress bar and grows each gesture's log-likelihood curve in place.
+"""
+
+from __future__ import annotations
+
+import inspect
+import threading
+
+import ipywidgets as widgets
+import numpy as np
+
+from workbench.ui import plots
+from workbench.ui.panels.base import Panel, stage
+
+ITERATION_NAMES = ("n_iter", "n_iterations", "max_iter")
+
+
+def recognizer_options(state) -> dict:
+    """GestureRecognizer keyword arguments from the session (only those it accepts)."""
+    recognizer = stage("workbench.recognition.recognizer")
+    accepted = inspect.signature(recognizer.GestureRecognizer).parameters
+    wanted = {"n_states": state.n_states, "n_mix": state.n_mixtures, "n_frames": state.n_frames,
+              "n_components": state.n_components, "n_copies": state.n_copies, "snr": state.snr,
+              "noise": state.noise_kind, "random_state": 0}
+    wanted.update({name: state.n_iterations for name in ITERATION_NAMES})
+    return {name: value for name, value in wanted.items() if name in accepted}
+
+
+def confusion(recognizer, vocabulary) -> dict:
+    """Performed x recognised counts over ``vocabulary`` (label -> recordings)."""
+    labels = sorted(set(recognizer.models) | set(vocabulary))
+    matrix = np.zeros((len(labels), len(labels)), dtype=np.int64)
+    rejected = 0
+    for label, recordings in vocabulary.items():
+        for recording in recordings:
+            prediction = recognizer.predict(recording)
+            matrix[labels.index(label), labels.index(prediction.best_label)] += 1
+            rejected += not prediction.accepted
+    return {"labels": labels, "matrix": matrix, "rejected": rejected,
+            "accuracy": float(np.trace(matrix) / max(matrix.sum(), 1))}
+
+
+class TrainPanel(Panel):
+    key = "train"
+    title = "4. Train the hidden Markov models"
+    explanation = ("Each gesture gets an HMM: a few hidden states (phases of the movement) that emit "
+                   "the PCA features through a mixture of Gaussians.<br>Baum-Welch raises the "
+                   "likelihood of the training copies at every iteration; the curves show it converging.")
+    requires = ("workbench.recognition.recognizer",)
+
+    def build(self):
+        self.n_states = self.bound("n_states", widgets.IntSlider(min=1, max=8, description="states"))
+        self.n_mixtures = self.bound("n_mixtures", widgets.IntSlider(min=1, max=5, description="mixtures"))
+        self.n_iterations = self.bound("n_iterations", widgets.IntSlider(min=1, max=50,
+                                                                         description="iterations"))
+        self.train_button = widgets.Button(description="Train", icon="cogs", button_style="primary")
+        self.train_button.on_click(lambda _: self.train())
+        self.progress = widgets.IntProgress(value=0, min=0, max=1, description="progress")
+        self.curve_figure, self.curves = plots.line_plot("Log-likelihood per iteration", "iteration",
+                                                         "log-likelihood", ["-"], width=520, height=300)
+        self.matrix_figure, self.matrix = plots.matrix_plot("Confusion on test repetitions")
+        self.thread = None
+        self.state.observe(lambda _: self.refresh_lock(), "vocabulary")
+        return [widgets.HBox([self.n_states, self.n_mixtures, self.n_iterations]),
+                widgets.HBox([self.train_button, self.progress]),
+                widgets.HBox([self.curve_figure, self.matrix_figure])]
+
+    def locked_reason(self):
+        if len(self.state.vocabulary) < 2:
+            return "the vocabulary needs at least two gestures to tell apart"
+        return None
+
+    def train(self, wait: bool = False):
+        """Start training in a thread (``wait=True`` joins it and raises its error)."""
+        if self.thread is not None and self.thread.is_alive():
+            self.say("Already training...", "#e67700")
+            return self.thread
+        self.train_button.disabled = True
+        self.thread = threading.Thread(target=self._worker, name="workbench-train", daemon=True)
+        self.thread.start()
+        if wait:
+            self.thread.join()
+            if self.last_error is not None:
+                raise self.last_error
+        return self.thread
+
+    def _worker(self):
+        try:
+            self.run(self.fit)
+        except Exception:  # shown in the status line and kept in last_error by run()
+            pass
+        finally:
+            self.train_button.disabled = False
+
+    def fit(self):
+        recognizer_module = stage("workbench.recognition.recognizer")
+        state = self.state
+        vocabulary = dict(state.vocabulary)
+        labels = sorted(vocabulary)
+        total = len(labels) * state.n_iterations
+        self.progress.max, self.progress.value = total, 0
+        history = {label: [] for label in labels}
+        self.say(f"Training {len(labels)} models...", "#1864ab")
+
+        def on_iteration(label, iteration, loglik):
+            history.setdefault(label, []).append(float(loglik))
+            self.progress.value = min(total, sum(map(len, history.values())))
+            self._draw_curves(history)
+
+        recognizer = recognizer_module.GestureRecognizer(**recognizer_options(state))
+        recognizer.fit(vocabulary, on_iteration=on_iteration)
+        curves = {label: list(map(float, values)) for label, values in
+                  (getattr(recognizer, "training_history", None) or history).items()}
+        self._draw_curves(curves)
+        self.progress.value = total
+        test = dict(state.test_vocabulary) or vocabulary
+        result = confusion(recognizer, {label: recs for label, recs in test.items() if label in labels})
+        if len(result["labels"]) >= 2:
+            plots.set_matrix(self.matrix, result["labels"], result["matrix"])
+        with state.hold_trait_notifications():
+            state.training_curves = curves
+            state.confusion = result
+            state.recognizer = recognizer
+        where = "test repetitions" if state.test_vocabulary else "training recordings (no test split)"
+        self.say(f"Trained. Accuracy on the {where}: {100 * result['accuracy']:.1f}% "
+                 f"({result['rejected']} rejected as unknown)")
+        return recognizer
+
+    def _draw_curves(self, history):
+        labels = sorted(history)
+        longest = max([len(v) for v in history.values()] + [1])
+        ys = np.full((len(labels), longest), np.nan)
+        for row, label in enumerate(labels):
+            ys[row, :len(history[label])] = history[label]
+        plots.set_lines(self.curves, np.arange(1, longest + 1), ys, labels=labels,
+                        colors=(plots.PALETTE * 3)[:len(labels)])
