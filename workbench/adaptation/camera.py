@@ -1,0 +1,446 @@
+"""Automatic camera (paper section 6.2, method-math section 5) and the classic views.
+
+For the joints of the selected group, each link (J_n -> J_{n+1}, a parent and
+its child along one of the group's chains) and each pair of consecutive frames
+(t, t + 1) of the window give two cross products
+
+    U_nt = (J_{n+1,t} - J_{n,t}) x (J_{n+1,t+1} - J_{n,t})
+    V_nt = (J_{n+1,t+1} - J_{n,t}) x (J_{n,t+1} - J_{n,t})
+
+which are normal to the small surfaces the link sweeps. ``S = sum U/|U| +
+V/|V|`` (``weighted=True`` drops the normalisations: big links and fast
+motions count more) and the view direction is ``D = -S/|S|``. The centre of
+view ``CV`` is the mean position of the group's centre joint (the elbow for an
+arm, the knee for a leg: ``LimbGroup.centre``) over the window, and the camera
+sits at ``CV - distance * D`` looking along ``D``.
+
+Written by hand: it is the paper's formula on arrays of shape (F, P, 3); no
+library computes it. Choices the paper leaves open, made here:
+
+* Terms whose cross product is ~0 are skipped: a term counts when it is larger
+  than the cross product of a link a tenth of the character's height long whose
+  end moves at ``min_speed`` character heights per second (0.005, about 1 cm/s)
+  perpendicular to it. Links shared by several chains count once.
+* A limb swinging back and forth sweeps the same plane with normals of both
+  signs, and the signed sum cancels. When ``|S|`` is under 5 % of the sum of the
+  term lengths the direction is taken instead as the principal axis of the
+  terms (the eigenvector of ``sum u u^T`` with the largest eigenvalue), which is
+  the normal of the plane whatever the sign of each term; ``how`` says so.
+* No motion at all (every term skipped, or a window of fewer than two frames):
+  the fallback is the front view, the camera in front of the character looking
+  at CV (``how`` starts with ``"fallback"``).
+* Sign (which side of the motion plane): the paper does not discuss it. The
+  camera is put on the side the character faces when ``|D . front| >= 0.2``;
+  otherwise above the character when ``|D . up| >= 0.2``; otherwise (the normal
+  is along the character's left-right axis) on the side of the group's centre
+  relative to the body's centre (a right arm is seen from the right); and if
+  that is also undecided, the paper's sign of S is kept. ``how`` names the rule.
+* Whatever the rule, a camera that would sit below the character's lowest
+  point (under the floor) is flipped to the other side when that one is not.
+* The character's front is ``left x up``, with ``left`` the horizontal vector
+  from the right hip to the left hip (shoulders when there are no hips) of a
+  BodyMap, averaged over the window; BVH is right-handed, so with Y up and the
+  left at +X the front is +Z. Without a body map and without ``front=`` the
+  front is +Z (Z-up data: -Y), the BVH rest-pose convention.
+* The default distance frames the whole character: ``1.3 * H / (2 tan(fov/2))``
+  with H the character's median height over the window.
+
+Positions are in file units; the placement is in the same units
+(``unit_scale`` metres per unit is recorded with it).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+FORMAT = "workbench-camera"
+VERSION = 1
+DEFAULT_FOV_DEG = 40.0
+CANCEL_RATIO = 0.05
+SIGN_THRESHOLD = 0.2
+
+
+@dataclass(frozen=True, eq=False)
+class CameraPlacement:
+    """A camera: where it is, what it looks at, which way is up.
+
+    position : (3,)   camera position, file units
+    target : (3,)     the point looked at (the centre of view)
+    up : (3,)         unit vector, the top of the picture, perpendicular to direction
+    direction : (3,)  unit vector, the view direction D (from position to target)
+    fov_deg : float   vertical field of view
+    distance : float  |target - position|, file units
+    how : str         how the direction, its sign and the distance were chosen
+    unit_scale : float  metres per unit of position, target and distance
+    """
+
+    position: np.ndarray
+    target: np.ndarray
+    up: np.ndarray
+    direction: np.ndarray
+    fov_deg: float
+    distance: float
+    how: str = ""
+    unit_scale: float = 1.0
+
+    def to_dict(self) -> dict:
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "position": [float(x) for x in self.position],
+            "target": [float(x) for x in self.target],
+            "up": [float(x) for x in self.up],
+            "direction": [float(x) for x in self.direction],
+            "fov_deg": float(self.fov_deg),
+            "distance": float(self.distance),
+            "unit_scale": float(self.unit_scale),
+            "how": self.how,
+        }
+
+    def to_json(self, indent: int | None = 2) -> str:
+        """JSON text: position, target, up, direction, fov_deg, distance, unit_scale, how."""
+        return json.dumps(self.to_dict(), indent=indent)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<camera>") -> "CameraPlacement":
+        if not isinstance(data, dict):
+            raise ValueError(f"{source}: a camera must be a JSON object, got {type(data).__name__}")
+        if data.get("format", FORMAT) != FORMAT:
+            raise ValueError(f"{source}: field 'format' is {data.get('format')!r}, expected {FORMAT!r}")
+        if int(data.get("version", VERSION)) > VERSION:
+            raise ValueError(f"{source}: field 'version' {data['version']} is newer than {VERSION}")
+        vectors = {}
+        for name in ("position", "target", "up", "direction"):
+            if name not in data:
+                raise ValueError(f"{source}: missing field {name!r}")
+            value = np.asarray(data[name], dtype=float) if _is_number_list(data[name]) else None
+            if value is None or value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"{source}: field {name!r} must be 3 finite numbers, got {data[name]!r}")
+            vectors[name] = value
+        numbers = {}
+        for name, default in (("fov_deg", None), ("distance", None), ("unit_scale", 1.0)):
+            value = data.get(name, default)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
+                    or value <= 0:
+                raise ValueError(f"{source}: field {name!r} must be a positive number, got {value!r}")
+            numbers[name] = float(value)
+        how = data.get("how", "")
+        if not isinstance(how, str):
+            raise ValueError(f"{source}: field 'how' must be a string")
+        return cls(how=how, **vectors, **numbers)
+
+    @classmethod
+    def from_json(cls, text: str, source: str = "<camera>") -> "CameraPlacement":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{source}: line {error.lineno}: not JSON ({error.msg})") from None
+        return cls.from_dict(data, source)
+
+    def in_metres(self) -> "CameraPlacement":
+        """The same camera with lengths in metres."""
+        s = self.unit_scale
+        return CameraPlacement(self.position * s, self.target * s, self.up.copy(), self.direction.copy(),
+                               self.fov_deg, self.distance * s, self.how, 1.0)
+
+
+def _is_number_list(value) -> bool:
+    return isinstance(value, (list, tuple)) and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+
+
+# ---------------------------------------------------------------- inputs
+
+def _check_positions(positions) -> np.ndarray:
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.ndim != 3 or positions.shape[2] != 3 or positions.shape[0] == 0:
+        raise ValueError(f"positions must have shape (F, P, 3) with F >= 1, got {positions.shape}")
+    if not np.all(np.isfinite(positions)):
+        frame = int(np.flatnonzero(~np.isfinite(positions).all(axis=(1, 2)))[0])
+        raise ValueError(f"positions has a non-finite value at frame {frame}")
+    return positions
+
+
+def _window(window, n_frames: int) -> tuple[int, int]:
+    if window is None:
+        return 0, n_frames
+    window = getattr(window, "window", window)  # an ExaggerationResult works too
+    try:
+        first, stop = (int(w) for w in window)
+    except (TypeError, ValueError):
+        raise ValueError(f"window must be (first, stop) frame indices, got {window!r}") from None
+    if not 0 <= first < stop <= n_frames:
+        raise ValueError(f"window ({first}, {stop}) is not inside the clip's {n_frames} frames")
+    return first, stop
+
+
+def _group_points(body_map, group, centre, n_points: int):
+    """(chains as a tuple of index tuples, centre index, body map or None)."""
+    if hasattr(body_map, "groups"):
+        if group is None:
+            raise ValueError(f"group is required with a body map (one of {sorted(body_map.groups)})")
+        if group not in body_map.groups:
+            raise ValueError(f"unknown group {group!r}; the body map has {sorted(body_map.groups)}")
+        limb = body_map.groups[group]
+        chains = tuple(tuple(int(i) for i in c) for c in limb.chains) or (tuple(int(i) for i in limb.points),)
+        centre = int(limb.centre) if centre is None else int(centre)
+        found = body_map
+    else:
+        if body_map is None:
+            raise ValueError("pass a BodyMap and a group, or the group's point indices as a chain or chains")
+        items = list(body_map)
+        if items and all(isinstance(i, (int, np.integer)) for i in items):
+            chains = (tuple(int(i) for i in items),)
+        else:
+            chains = tuple(tuple(int(i) for i in c) for c in items)
+        if centre is None:
+            first = chains[0] if chains else ()
+            centre = first[len(first) // 2] if first else None
+        found = None
+    if not chains or any(len(c) == 0 for c in chains) or centre is None:
+        raise ValueError("the group has no points")
+    for c in chains + ((centre,),):
+        for i in c:
+            if not 0 <= int(i) < n_points:
+                raise ValueError(f"point index {i} out of range for {n_points} points")
+    return chains, int(centre), found
+
+
+def _links(chains) -> np.ndarray:
+    """(E, 2) unique consecutive pairs along the chains."""
+    pairs = []
+    seen = set()
+    for chain in chains:
+        for a, b in zip(chain, chain[1:]):
+            if (a, b) not in seen and a != b:
+                seen.add((a, b))
+                pairs.append((a, b))
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def _up_vector(up_axis: int) -> np.ndarray:
+    if up_axis not in (0, 1, 2):
+        raise ValueError(f"up_axis must be 0, 1 or 2, got {up_axis}")
+    e = np.zeros(3)
+    e[up_axis] = 1.0
+    return e
+
+
+def _horizontal(v, up) -> np.ndarray:
+    return v - np.dot(v, up) * up
+
+
+def character_height(positions, up_axis: int = 1) -> float:
+    """Median over frames of the vertical extent of all points, file units."""
+    h = np.asarray(positions)[..., up_axis]
+    return float(np.median(h.max(axis=1) - h.min(axis=1))) if h.size else 0.0
+
+
+def character_front(positions, body_map=None, up_axis: int = 1, front=None) -> tuple[np.ndarray, str]:
+    """Unit horizontal vector the character faces, and how it was found (module docstring)."""
+    up = _up_vector(up_axis)
+    if front is not None:
+        f = _unit(_horizontal(np.asarray(front, dtype=float), up))
+        if not np.linalg.norm(f) > 0:
+            raise ValueError(f"front {front!r} has no horizontal component")
+        return f, "given"
+    if body_map is not None and hasattr(body_map, "segments"):
+        for left, right, what in (("left_thigh", "right_thigh", "hips"),
+                                  ("left_upper_arm", "right_upper_arm", "shoulders")):
+            if left in body_map.segments and right in body_map.segments:
+                li, ri = body_map.segments[left].proximal, body_map.segments[right].proximal
+                lateral = _horizontal(np.mean(positions[:, li] - positions[:, ri], axis=0), up)
+                if np.linalg.norm(lateral) > 1e-9 * max(1.0, character_height(positions, up_axis)):
+                    return _unit(np.cross(_unit(lateral), up)), f"from the {what}"
+    z = np.array([0.0, -1.0, 0.0]) if up_axis == 2 else np.array([0.0, 0.0, 1.0])
+    return z, "convention (+Z, or -Y when Z is up)"
+
+
+# ---------------------------------------------------------------- the paper's direction
+
+def view_terms(positions, links, first: int, stop: int, weighted: bool, tiny: float) -> np.ndarray:
+    """(M, 3) the kept terms U/|U| and V/|V| (or U and V when weighted) of the window."""
+    if stop - first < 2 or links.size == 0:
+        return np.zeros((0, 3))
+    window = positions[first:stop]
+    a0, a1 = window[:-1, links[:, 0]], window[1:, links[:, 0]]   # (T-1, E, 3)
+    b0, b1 = window[:-1, links[:, 1]], window[1:, links[:, 1]]
+    u = np.cross(b0 - a0, b1 - a0)
+    v = np.cross(b1 - a0, a1 - a0)
+    terms = np.concatenate([u, v], axis=0).reshape(-1, 3)
+    norms = np.linalg.norm(terms, axis=1)
+    keep = norms > tiny
+    terms, norms = terms[keep], norms[keep]
+    return terms if weighted else terms / norms[:, None]
+
+
+def view_direction(terms) -> tuple[np.ndarray | None, str]:
+    """D = -S/|S| from the terms, the principal axis when the sum cancels, None without terms."""
+    if len(terms) == 0:
+        return None, "no motion"
+    s = terms.sum(axis=0)
+    total = np.linalg.norm(terms, axis=1).sum()
+    if np.linalg.norm(s) >= CANCEL_RATIO * total:
+        return -s / np.linalg.norm(s), "D = -S/|S|"
+    scatter = terms.T @ terms
+    values, vectors = np.linalg.eigh(scatter)
+    axis = vectors[:, -1]
+    # keep the sign of the (small) sum so that the result does not depend on eigh's sign
+    if np.dot(axis, s) > 0:
+        axis = -axis
+    return axis, "principal axis of the normals (the signed sum cancels: back-and-forth motion)"
+
+
+def _choose_sign(direction, front, up, side_hint, paper_sign_known: bool) -> tuple[np.ndarray, str]:
+    """Flip D so that the camera (at CV - distance * D) is on the preferred side."""
+    offset = -direction
+    along_front = float(np.dot(direction, front))
+    along_up = float(np.dot(direction, up))
+    if abs(along_front) >= SIGN_THRESHOLD:
+        flip, rule = np.dot(offset, front) < 0, "camera on the side the character faces"
+    elif abs(along_up) >= SIGN_THRESHOLD:
+        flip, rule = np.dot(offset, up) < 0, "camera above the character"
+    elif side_hint is not None and abs(np.dot(direction, side_hint)) >= SIGN_THRESHOLD:
+        flip, rule = np.dot(offset, side_hint) < 0, "camera on the side of the group"
+    else:
+        flip, rule = False, "the paper's sign of S" if paper_sign_known else "the sign of the summed normals"
+    return (-direction if flip else direction), rule
+
+
+def _camera_up(direction, up, front) -> np.ndarray:
+    camera_up = up - np.dot(up, direction) * direction
+    if np.linalg.norm(camera_up) < 1e-6:      # looking straight down or up
+        camera_up = front - np.dot(front, direction) * direction
+    return _unit(camera_up)
+
+
+def _default_distance(positions, up_axis: int, fov_deg: float) -> float:
+    height = character_height(positions, up_axis)
+    if height <= 0:
+        height = max(float(np.ptp(positions.reshape(-1, 3), axis=0).max()), 1.0)
+    return 1.3 * height / (2.0 * math.tan(math.radians(fov_deg) / 2.0))
+
+
+def _place(target, direction, distance, up, front, fov_deg, how, unit_scale) -> CameraPlacement:
+    direction = _unit(direction)
+    return CameraPlacement(position=target - distance * direction, target=np.asarray(target, dtype=float),
+                           up=_camera_up(direction, up, front), direction=direction, fov_deg=float(fov_deg),
+                           distance=float(distance), how=how, unit_scale=float(unit_scale))
+
+
+def auto_camera(positions, frame_time: float, body_map=None, group: str | None = None, window=None,
+                distance: float | None = None, weighted: bool = False, *, centre: int | None = None,
+                up_axis: int = 1, front=None, fov_deg: float = DEFAULT_FOV_DEG, min_speed: float = 0.005,
+                unit_scale: float = 1.0) -> CameraPlacement:
+    """Place the camera to show the motion of a group (the paper's section 6.2).
+
+    Parameters
+    ----------
+    positions : (F, P, 3)
+        Joint positions (the exaggerated ones), file units.
+    frame_time : float
+        Seconds per frame.
+    body_map : BodyMap, or a chain of point indices, or a sequence of chains
+        With a BodyMap the group's chains and centre joint are used.
+    group : str
+        A group of the body map (``"right_arm"``...); ignored with explicit indices.
+    window : (first, stop) frame indices, or an object with ``.window``, or None for the whole clip
+    distance : float or None
+        Camera to centre of view, file units; None frames the whole character.
+    weighted : bool
+        The size-weighted variant (no normalisation of U and V).
+    centre : int or None
+        Centre-of-view point (default: the group's centre joint, or the middle of the chain).
+    up_axis : int
+    front : (3,) or None
+        The direction the character faces; None finds it (module docstring).
+    fov_deg : float
+    min_speed : float
+        In character heights per second: slower terms are skipped as ~0.
+    unit_scale : float
+        Metres per file unit, recorded with the placement.
+
+    Returns
+    -------
+    CameraPlacement
+    """
+    positions = _check_positions(positions)
+    if not frame_time > 0:
+        raise ValueError(f"frame_time must be positive, got {frame_time}")
+    if not 0 < fov_deg < 180:
+        raise ValueError(f"fov_deg must be in (0, 180), got {fov_deg}")
+    if distance is not None and not distance > 0:
+        raise ValueError(f"distance must be positive, got {distance}")
+    up = _up_vector(up_axis)
+    first, stop = _window(window, positions.shape[0])
+    chains, centre, found = _group_points(body_map, group, centre, positions.shape[1])
+    span = positions[first:stop]
+    height = character_height(span, up_axis) or 1.0
+    front_vector, front_how = character_front(span, found, up_axis, front)
+    target = span[:, centre].mean(axis=0)
+    if distance is None:
+        distance = _default_distance(span, up_axis, fov_deg)
+        distance_how = "; distance frames the character"
+    else:
+        distance_how = "; distance given"
+    tiny = (min_speed * height * frame_time) * (0.1 * height)
+    terms = view_terms(positions, _links(chains), first, stop, weighted, tiny)
+    direction, how = view_direction(terms)
+    if direction is None:
+        direction = -front_vector
+        how = "fallback: front view (no motion of the group in the window)"
+    else:
+        body_centre = span.reshape(-1, 3).mean(axis=0)
+        side = _horizontal(target - body_centre, up)
+        side = _unit(side) if np.linalg.norm(side) > 0.05 * height else None
+        direction, rule = _choose_sign(direction, front_vector, up, side, how.startswith("D ="))
+        floor = float(span[..., up_axis].min())
+        below = target[up_axis] - distance * direction[up_axis] < floor
+        if below and target[up_axis] + distance * direction[up_axis] >= floor:
+            direction, rule = -direction, rule + ", flipped to keep the camera above the floor"
+        how = f"{how}{' (size-weighted)' if weighted else ''}; {rule}"
+    how += f"{distance_how}; front {front_how}"
+    return _place(target, direction, distance, up, front_vector, fov_deg, how, unit_scale)
+
+
+def classic_views(positions, body_map=None, group: str | None = None, *, window=None,
+                  distance: float | None = None, centre: int | None = None, up_axis: int = 1, front=None,
+                  fov_deg: float = DEFAULT_FOV_DEG, unit_scale: float = 1.0) -> dict:
+    """The front, side (from the character's right) and top views, for comparison.
+
+    They look at the group's centre of view when a group (or ``centre``) is
+    given, else at the mean of all points over the window; the distance is the
+    same default as :func:`auto_camera`. Returns ``{"front", "side", "top"}`` ->
+    CameraPlacement.
+    """
+    positions = _check_positions(positions)
+    up = _up_vector(up_axis)
+    first, stop = _window(window, positions.shape[0])
+    span = positions[first:stop]
+    found = body_map if hasattr(body_map, "segments") else None
+    if group is not None or centre is not None:
+        _, centre, _ = _group_points(body_map, group, centre, positions.shape[1])
+        target = span[:, centre].mean(axis=0)
+    else:
+        target = span.reshape(-1, 3).mean(axis=0)
+    front_vector, front_how = character_front(span, found, up_axis, front)
+    left = np.cross(up, front_vector)
+    if distance is None:
+        distance = _default_distance(span, up_axis, fov_deg)
+    views = {
+        "front": (-front_vector, "classic front view"),
+        "side": (left, "classic side view, from the character's right"),
+        "top": (-up, "classic top view, the character's front at the top of the picture"),
+    }
+    return {name: _place(target, d, distance, up, front_vector, fov_deg, f"{how}; front {front_how}", unit_scale)
+            for name, (d, how) in views.items()}
