@@ -91,3 +91,32 @@ def test_clear_errors():
     del segs["head"]
     with pytest.raises(ValueError, match="head"):
         build_character(skel, type(bmap)(segs, bmap.groups), np.zeros((len(skel.names), 3)))
+
+
+def test_a_zero_end_site_continues_the_bone_before_it():
+    from dataclasses import replace
+
+    from workbench.mesh.character import NOMINAL_LENGTHS, segment_ends
+    from workbench.mesh.deform import deform
+
+    from .helpers import make_motion_positions, stretch_result
+
+    skel = make_skeleton()
+    offsets = skel.offsets.copy()
+    hand_end = skel.index("LeftHand_end")
+    offsets[hand_end] = 0.0
+    skel = replace(skel, offsets=offsets)
+    bmap = make_body_map(skel)
+    from workbench.motion.kinematics import rest_positions
+
+    ch = build_character(skel, bmap, rest_positions(skel))
+    k = ch.names.index("left_hand")
+    assert ch.extend_from[k] == skel.index("LeftForeArm")
+    assert ch.segment("left_hand").rest_length == pytest.approx(NOMINAL_LENGTHS["hand"] * ch.height)
+    positions = make_motion_positions(skel, 30)
+    prox, dist = segment_ends(ch, positions)
+    forearm = positions[:, skel.index("LeftHand")] - positions[:, skel.index("LeftForeArm")]
+    along = np.einsum("fi,fi->f", dist[:, k] - prox[:, k], forearm) / np.linalg.norm(forearm, axis=1)
+    assert np.allclose(along, ch.segment("left_hand").rest_length)  # straight on, same length
+    d = deform(ch, stretch_result(positions, 1 / 30, bmap, window=(5, 25)), bmap)
+    assert d.lengths[:, k].max() > 1.2 * ch.segment("left_hand").rest_length  # stretched with the arm

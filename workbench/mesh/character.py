@@ -38,7 +38,8 @@ from workbench.motion.bodymap import SEGMENT_NAMES
 
 __all__ = [
     "SegmentMesh", "Character", "build_character", "segment_mesh", "PROFILE_EXPONENT",
-    "N_RINGS", "N_AROUND", "SIZES",
+    "N_RINGS", "N_AROUND", "SIZES", "NOMINAL_LENGTHS", "segment_ends", "body_frame",
+    "character_for_motion",
 ]
 
 #: exponent p of the length profile r(u) = (1 - |u|^p)^(1/p): 2 is an ellipsoid,
@@ -67,6 +68,11 @@ SIZES = {
     "shin": (0.060, 0.060, 0.27),
     "foot": (0.055, 0.045, 0.40),
 }
+
+
+#: Length of a segment that has to continue its parent bone (its distal End Site
+#: has a zero OFFSET), as a fraction of the character's height
+NOMINAL_LENGTHS = {"hand": 0.10, "head": 0.13, "foot": 0.12}
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +127,11 @@ class Character:
         The character's height in the rest pose, file units.
     unit_scale : float
         Metres per file unit.
+    extend_from : array of int, shape (S,)
+        -1, or for a segment whose joints coincide (a zero End Site) the point
+        before its proximal joint, whose bone it continues (``segment_ends``).
+    extend_ratio : array, shape (S,)
+        That segment's length as a fraction of the bone it continues.
     """
 
     segments: tuple
@@ -132,6 +143,8 @@ class Character:
     rest_body: np.ndarray
     height: float
     unit_scale: float
+    extend_from: np.ndarray
+    extend_ratio: np.ndarray
 
     @property
     def names(self) -> tuple:
@@ -274,7 +287,10 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
     body_map : BodyMap
         ``segments`` name -> Segment(proximal, distal) for all 16 names.
     rest_positions : array, shape (J, 3), file units
-        The pose the meshes are built in (``kinematics.rest_positions`` or a frame).
+        The pose the meshes are built in and the twist of each segment is measured
+        from: ``kinematics.rest_positions`` for rigs whose zero pose stands (CMU), a
+        frame of the clip for rigs whose zero pose is not a body (Bandai Namco: all
+        bones along X); ``character_for_motion`` takes the first frame.
     unit_scale : float
         Metres per file unit.
     """
@@ -293,7 +309,7 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
             int(body_map.segments["right_thigh"].proximal))
     frame0 = body_frame(rest[hips[0]], rest[hips[1]])
     right0, forward0 = frame0[:, 0], frame0[:, 2]
-    segments, rotations, prox, dist = [], [], [], []
+    segments, rotations, prox, dist, extend_from, extend_ratio = [], [], [], [], [], []
     for name in SEGMENT_NAMES:
         seg = body_map.segments[name]
         for index in (seg.proximal, seg.distal):
@@ -302,8 +318,17 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
                                  f"the {len(rest)} rest positions")
         bone = rest[seg.distal] - rest[seg.proximal]
         length = float(np.linalg.norm(bone))
+        before, ratio_ext = -1, 0.0
         if length < 1e-6 * height:
-            raise ValueError(f"body map segment {name!r}: its joints coincide in the rest pose")
+            # An End Site with a zero OFFSET: continue the bone that ends at the proximal joint.
+            before = _point_before(int(seg.proximal), skeleton, body_map)
+            previous = rest[seg.proximal] - rest[before]
+            if before < 0 or np.linalg.norm(previous) < 1e-6 * height:
+                raise ValueError(f"body map segment {name!r}: its joints coincide in the rest pose "
+                                 "and no bone leads to its proximal joint")
+            length = NOMINAL_LENGTHS.get(_kind(name), 0.08) * height
+            ratio_ext = length / float(np.linalg.norm(previous))
+            bone = previous * ratio_ext
         w_frac, h_frac, ratio = SIZES[_kind(name)]
         width, depth = w_frac * height, h_frac * height
         if ratio is not None:
@@ -317,7 +342,63 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
         rotations.append(np.stack([x_axis, y_axis, z_axis], axis=1))
         prox.append(int(seg.proximal))
         dist.append(int(seg.distal))
+        extend_from.append(before)
+        extend_ratio.append(ratio_ext)
     parents = None if skeleton is None else np.asarray(skeleton.parents, dtype=np.int64)
     return Character(segments=tuple(segments), proximal=np.array(prox), distal=np.array(dist),
                      parents=parents, rest_rotations=np.stack(rotations), hips=hips,
-                     rest_body=frame0, height=height, unit_scale=float(unit_scale))
+                     rest_body=frame0, height=height, unit_scale=float(unit_scale),
+                     extend_from=np.array(extend_from), extend_ratio=np.array(extend_ratio))
+
+
+def _point_before(point: int, skeleton, body_map) -> int:
+    """The point before ``point`` on the way to the root: its skeleton parent, or
+    without a skeleton the proximal joint of a segment ending at ``point``."""
+    if skeleton is not None:
+        return int(np.asarray(skeleton.parents)[point])
+    for seg in body_map.segments.values():
+        if int(seg.distal) == point and int(seg.proximal) != point:
+            return int(seg.proximal)
+    return -1
+
+
+def segment_ends(character: Character, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The proximal and distal ends of every segment in every frame.
+
+    A segment whose distal point coincides with its proximal one (an End Site
+    with a zero OFFSET) continues the bone before it: its distal end is
+    ``p + extend_ratio * (p - q)``, q the point before its proximal joint p.
+
+    Parameters
+    ----------
+    positions : array, shape (F, P, 3)
+
+    Returns
+    -------
+    proximal, distal : arrays, shape (F, S, 3)
+    """
+    prox = positions[:, character.proximal]
+    dist = positions[:, character.distal]
+    ext = np.flatnonzero(character.extend_from >= 0)
+    if ext.size:
+        dist = dist.copy()
+        before = positions[:, character.extend_from[ext]]
+        dist[:, ext] = prox[:, ext] + character.extend_ratio[ext][None, :, None] * (prox[:, ext] - before)
+    return prox, dist
+
+
+def character_for_motion(motion, body_map, positions=None) -> Character:
+    """The character of a clip, built in its first frame.
+
+    Parameters
+    ----------
+    motion : Motion
+    body_map : BodyMap
+    positions : array, shape (F, P, 3), optional
+        Forward kinematics of ``motion`` when already computed.
+    """
+    if positions is None:
+        from workbench.motion.kinematics import forward_kinematics
+
+        positions = forward_kinematics(motion)
+    return build_character(motion.skeleton, body_map, np.asarray(positions)[0], motion.unit_scale)

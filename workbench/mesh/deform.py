@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.mesh.character import Character, body_frame
+from workbench.mesh.character import Character, body_frame, segment_ends
 
 __all__ = [
     "MS_UNIT_FRACTION", "DEFAULT_EXPANSION", "EXPANSION_RANGE", "DeformedFrames", "MorphTargets",
@@ -163,8 +163,8 @@ def segment_frames(character: Character, positions: np.ndarray):
     if positions.shape[1] < needed:
         raise ValueError(f"positions have {positions.shape[1]} points; the character's body map "
                          f"needs {needed}")
-    prox = positions[:, character.proximal]
-    bone = positions[:, character.distal] - prox
+    prox, dist = segment_ends(character, positions)
+    bone = dist - prox
     lengths = np.linalg.norm(bone, axis=-1)
     R0 = character.rest_rotations
     rest_dir = -R0[:, :, 1]
@@ -333,7 +333,7 @@ def deform(character: Character, result, body_map, expansion: float = DEFAULT_EX
     hierarchy = hierarchy_index(character, body_map, order.group)
     scale = mesh_scale(hierarchy, order.magnitude, expansion)
     rotations, translations, lengths = segment_frames(character, positions)
-    L0 = np.linalg.norm(original[:, character.distal] - original[:, character.proximal], axis=-1)
+    L0 = np.linalg.norm(np.subtract(*segment_ends(character, original)[::-1]), axis=-1)
     unit = MS_UNIT_FRACTION * character.height if ms_unit is None else float(ms_unit)
     return DeformedFrames(character=character, rotations=rotations, translations=translations,
                           lengths=lengths, original_lengths=L0, fade=fade, hierarchy=hierarchy,
