@@ -177,7 +177,7 @@ def segment_frames(character: Character, positions: np.ndarray):
     b = np.einsum("fji,fsj->fsi", B, direction)
     S = _swing(a, b, perpendicular)
     rest_in_body = np.einsum("ji,sjk->sik", B0, R0)  # B0^T R0, (S, 3, 3)
-    rotations = np.einsum("fij,fsjk,skl->fsil", B, S, rest_in_body)
+    rotations = B[:, None] @ S @ rest_in_body[None]
     return rotations, prox, lengths
 
 
@@ -281,17 +281,22 @@ class DeformedFrames:
 
         Returns
         -------
-        array, shape (F', S, V, 3), file units
+        array, shape (F', S, V, 3), file units (a view of a component-major block)
         """
         ch = self.character
         sel = self._frames(frames)
         stretch = self.stretch[sel]
         growth = self.growth[sel] * self.ms_unit
-        nxz = ch.normals * np.array([1.0, 0.0, 1.0])
-        out = np.empty(stretch.shape + nxz.shape[1:])
-        np.multiply(growth[..., None, None], nxz, out=out)  # equation 9: N_xz * MS * ratio * fade
-        out += ch.vertices
-        out[..., 1] -= stretch[..., None] * ch.distal_mask  # the distal half follows the length
+        # component by component, each a contiguous (F', S, V) block: x, y, z
+        base = np.moveaxis(ch.vertices, -1, 0)
+        normals = np.moveaxis(ch.normals, -1, 0)
+        out = np.empty((3,) + stretch.shape + base.shape[-1:])
+        for axis in (0, 2):  # equation 9: v_xz += N_xz * MS * ratio * fade
+            np.multiply(growth[..., None], normals[axis], out=out[axis])
+            out[axis] += base[axis]
+        np.multiply(stretch[..., None], ch.distal_mask, out=out[1])  # the distal half follows
+        np.subtract(base[1], out[1], out=out[1])  # the new length along -y
+        out = np.moveaxis(out, 0, -1)
         return out
 
     def world_vertices(self, frames=None) -> np.ndarray:
