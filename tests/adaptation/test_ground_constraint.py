@@ -27,8 +27,14 @@ def _checked_heights(result, up_axis=1):
     return result.positions[:, keep, up_axis] - result.ground
 
 
-def _assert_support_kept(result, original, atol, up_axis=1):
-    frames, feet = np.nonzero(result.support_joint >= 0)
+def _assert_support_kept(result, original, atol, up_axis=1, missed_at_most=0.0):
+    """Support joints at their original height, except in the frames reported missed (a
+    fraction of the support frames at most ``missed_at_most``)."""
+    missed = result.support_missed
+    in_support = (result.support_joint >= 0).any(axis=1)
+    assert missed.sum() <= missed_at_most * in_support.sum()
+    assert not (missed & ~in_support).any()
+    frames, feet = np.nonzero((result.support_joint >= 0) & ~missed[:, None])
     joints = result.support_joint[frames, feet]
     np.testing.assert_allclose(result.positions[frames, joints, up_axis],
                                original[frames, joints, up_axis], atol=atol, rtol=0)
@@ -190,7 +196,7 @@ def test_other_support_foot_gets_its_leg_shrunk():
     pushed = stretch(original, PARENTS, 13, 1.2)    # both feet in support, the right leg stretched
     result = apply_ground_constraint(pushed, original, FEET, PARENTS, 1.0, frame_time=DT)
     assert result.support.all()
-    np.testing.assert_allclose(result.lift, 0.0, atol=1e-12)   # the left foot did not move: no lift
+    np.testing.assert_array_equal(result.lift, 0.0)   # the left foot did not move: no lift
     np.testing.assert_array_equal(result.positions[:, :13], pushed[:, :13])
     _assert_support_kept(result, original, atol=1e-12)
     assert _checked_heights(result).min() >= -1e-12
@@ -376,3 +382,33 @@ def test_arm_groups_are_independent():
     result = apply_ground_constraint(pushed, original, FEET, PARENTS, 1.0, frame_time=DT, ground=0.0)
     np.testing.assert_allclose(result.positions[:, [5, 8], 1], 0.0, atol=1e-12)
     np.testing.assert_array_equal(result.positions[:, [4, 7]], pushed[:, [4, 7]])
+
+
+@pytest.fixture(scope="module")
+def exaggeration():
+    try:
+        from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
+        from workbench.motion.bodymap import body_map
+    except ImportError as error:
+        pytest.skip(f"the exaggeration or the body map is not there yet ({error})")
+    return ExaggerationOrder, exaggerate, body_map
+
+
+@pytest.mark.shared_data
+@pytest.mark.parametrize("group", ["right_leg", "both_legs", "left_arm"])
+@pytest.mark.parametrize("path", CLIPS, ids=[p.name for p in CLIPS])
+def test_real_clip_after_the_papers_exaggeration(path, group, loaded, exaggeration):
+    ExaggerationOrder, exaggerate, body_map = exaggeration
+    motion, original = loaded(path)
+    body = body_map(motion.skeleton)
+    order = ExaggerationOrder(group, 3.0, 0.2 * motion.duration, 0.5 * motion.duration)
+    exaggerated = exaggerate(original, motion.frame_time, body, order)
+    result = apply_ground_constraint(exaggerated.positions, exaggerated.original, body, motion.skeleton,
+                                     motion.unit_scale, frame_time=motion.frame_time)
+    metre = 1.0 / motion.unit_scale
+    assert result.feet == foot_points(body)
+    assert result.case == ("upper_body" if group == "left_arm" else "lower_body")
+    assert _checked_heights(result).min() >= -MM * metre
+    # an extreme exaggeration can put a support foot above the hips: those frames are reported
+    _assert_support_kept(result, original, atol=1e-6 * metre, missed_at_most=0.05)
+    assert result.frames_corrected >= result.penetrating_before

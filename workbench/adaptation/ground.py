@@ -76,6 +76,14 @@ in flight or swing phases, and are then shrunk like the others.
 Lower body not exaggerated: ``dy = 0``; every point under the ground is put on
 it by shrinking its limbs.
 
+When the two aims conflict (an exaggerated support foot above the hips: planting
+it would put the body under the floor) the ground wins and the frame is
+reported in ``support_missed``; the loop is bounded (64 rounds, then a last pass
+with the lift frozen that only shrinks), so "nothing under the ground" always
+holds. When a shrink's branch holds the support joint the lift is taken into
+account: ``scale = (h0(S) - ground) / (h(S) - h(J_under))`` lands J_under on
+the ground after the support joint S is brought back to its original height.
+
 Shrinking (the paper's formula): for the lowest point under its level J_under,
 J_above is its first ancestor above that level, and the branch below J_above on
 the path to J_under is scaled about J_above by
@@ -132,6 +140,8 @@ class GroundResult:
     feet : tuple                the (ankle, toe) pairs used
     helpers : tuple             helper points left out of the checks
     unit_scale : float          metres per file unit
+    support_missed : (F,) bool  support frames where a support joint could not keep its original
+                                height without a point going under the ground (the ground wins)
     """
 
     positions: np.ndarray
@@ -150,6 +160,7 @@ class GroundResult:
     helpers: tuple = ()
     unit_scale: float = 1.0
     phases: SupportPhases | None = field(default=None, repr=False)
+    support_missed: np.ndarray | None = None
 
     def summary(self) -> dict:
         """JSON-ready numbers (metres where a length)."""
@@ -161,6 +172,8 @@ class GroundResult:
             "ground_how": self.ground_how,
             "lowest_before_m": float(self.lowest_before * self.unit_scale),
             "lowest_after_m": float(self.lowest_after * self.unit_scale),
+            "support_frames_missed": int(np.count_nonzero(self.support_missed))
+            if self.support_missed is not None else 0,
             "max_lift_m": float(np.max(np.abs(self.lift)) * self.unit_scale) if self.lift.size else 0.0,
             "support_fraction": [float(x) for x in self.support.mean(axis=0)] if self.support.size else [],
         }
@@ -391,13 +404,18 @@ def estimate_ground(original, phases: SupportPhases, parents=None, *, up_axis: i
 
 # ---------------------------------------------------------------- correction
 
-def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, eligible_anchor, up_axis):
+def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, eligible_anchor,
+                  keep=None, keep_height=None):
     """Shrink, in each frame of ``frames``, the branch from the first ancestor of
     ``under`` above ``level`` so that ``under`` lands on ``level``.
 
     positions (F, P, 3) is changed in place; heights (F, P) are the heights the
-    test is made on (positions' heights plus the lift). Returns the frames where
-    no ancestor was above the level (to be lifted instead).
+    test is made on (positions' heights plus the lift). ``keep`` (n,) is the
+    support joint whose height the lift will restore to ``keep_height`` (-1 for
+    none): when it is inside the branch the lift changes with the shrink, and
+    ``scale = (keep_height - level) / (h(keep) - h(under))`` puts ``under`` on the
+    level after that lift. Returns the frames and points where no ancestor was
+    above the level (to be lifted instead).
     """
     chain = ancestors[under]                                              # (n, D)
     valid = chain >= 0
@@ -413,7 +431,14 @@ def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, 
         child = np.where(first[rows] > 0, chain[rows, np.maximum(first[rows] - 1, 0)], under[rows])
         h_a = heights[f, anchor]
         h_u = heights[f, under[rows]]
-        scale = (h_a - level[rows]) / (h_a - h_u)
+        scale = (h_a - level[rows]) / (h_a - h_u)                         # the paper's formula
+        if keep is not None:
+            k = keep[rows]
+            inside = (k >= 0) & subtree[child, np.maximum(k, 0)]
+            if inside.any():
+                h_k = heights[f[inside], k[inside]]
+                scale[inside] = np.clip((keep_height[rows][inside] - level[rows][inside])
+                                        / (h_k - h_u[inside]), 0.0, 1.0)
         origin = positions[f, anchor, :][:, None, :]                      # (n, 1, 3)
         mask = subtree[child][:, :, None]                                 # (n, P, 1)
         block = positions[f]
@@ -421,25 +446,97 @@ def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, 
     return frames[~has], under[~has]
 
 
-def _fix_under(positions, lift, ground, checked, ancestors, subtree, up_axis, tol):
-    """Shrink limbs (or lift) until no checked point is under the ground after the lift."""
-    n_frames, n_points = positions.shape[:2]
-    eligible = np.zeros(n_points, dtype=bool)
-    eligible[checked] = True
-    for _ in range(4 * n_points + 4):
-        heights = positions[..., up_axis] + lift[:, None]
-        masked = np.where(eligible[None, :], heights, np.inf)
-        under = np.argmin(masked, axis=1)
-        low = masked[np.arange(n_frames), under]
-        frames = np.flatnonzero(low < ground - tol)
+def _lowest_under(heights, eligible, ground, tol):
+    """Frames with a checked point under the ground, and that lowest point."""
+    masked = np.where(eligible[None, :], heights, np.inf)
+    under = np.argmin(masked, axis=1)
+    low = masked[np.arange(heights.shape[0]), under]
+    frames = np.flatnonzero(low < ground - tol)
+    return frames, under[frames]
+
+
+class _Corrector:
+    """The correction loop on arrays: see "Corrections" in the module docstring."""
+
+    def __init__(self, positions, original, joint, ground, eligible, parents, up_axis, tol):
+        self.out = positions.copy()
+        self.original = original
+        self.joint = joint                      # (F, K) support joints, -1 outside support; None: no lift
+        self.ground = ground
+        self.eligible = eligible
+        self.ancestors = _ancestor_table(parents)
+        self.subtree = _subtree_table(parents)
+        self.up = up_axis
+        self.tol = tol
+        n_frames = positions.shape[0]
+        self.extra = np.zeros(n_frames)         # lifts for frames where no limb could be shrunk
+        self.lift = np.zeros(n_frames)
+        self.primary = np.full(n_frames, -1)
+        self.primary_height = np.zeros(n_frames)
+
+    def _update_lift(self) -> np.ndarray:
+        """Lift from the support joints; shrink the other support feet. Returns True if any shrunk."""
+        n_frames = self.out.shape[0]
+        self.lift = self.extra.copy()
+        if self.joint is None:
+            return False
+        joint = self.joint
+        in_support = joint >= 0
+        frames_s = np.flatnonzero(in_support.any(axis=1))
+        if frames_s.size == 0:
+            return False
+        safe = np.maximum(joint, 0)
+        t = np.arange(n_frames)[:, None]
+        target = self.original[t, safe, self.up]
+        need = np.where(in_support, target - self.out[t, safe, self.up], np.inf)
+        best = need.argmin(axis=1)
+        dy_s = need[frames_s, best[frames_s]]
+        base = np.interp(np.arange(n_frames), frames_s, dy_s)
+        base[frames_s] = dy_s
+        base[np.abs(base) <= self.tol] = 0.0
+        self.lift = base + self.extra
+        self.primary[:] = -1
+        self.primary[frames_s] = joint[frames_s, best[frames_s]]
+        self.primary_height[frames_s] = target[frames_s, best[frames_s]]
+        shrunk = False
+        for k in range(joint.shape[1]):
+            rows = frames_s[(need[frames_s, k] > dy_s + self.tol) & np.isfinite(need[frames_s, k])]
+            if rows.size == 0:
+                continue
+            shrunk = True
+            heights = self.out[..., self.up] + self.lift[:, None]
+            level = target[rows, k]
+            stuck, points = _scale_branch(self.out, heights, rows, joint[rows, k], level, self.ancestors,
+                                          self.subtree, self.eligible)
+            if stuck.size:  # no ancestor above: lift to that foot instead
+                self.extra[stuck] += target[stuck, k] - heights[stuck, points]
+        return shrunk
+
+    def _shrink_under(self, keep_support: bool) -> bool:
+        heights = self.out[..., self.up] + self.lift[:, None]
+        frames, under = _lowest_under(heights, self.eligible, self.ground, self.tol)
         if frames.size == 0:
-            return
-        level = np.full(frames.size, ground)
-        stuck, stuck_points = _scale_branch(positions, heights, frames, under[frames], level,
-                                            ancestors, subtree, eligible, up_axis)
+            return False
+        level = np.full(frames.size, self.ground)
+        keep = self.primary[frames] if keep_support else None
+        keep_height = self.primary_height[frames] + self.extra[frames] if keep_support else None
+        stuck, points = _scale_branch(self.out, heights, frames, under, level, self.ancestors, self.subtree,
+                                      self.eligible, keep, keep_height)
         if stuck.size:
-            lift[stuck] += ground - heights[stuck, stuck_points]
-    raise RuntimeError("ground correction did not converge")  # pragma: no cover - bounded by the tree
+            self.extra[stuck] += self.ground - heights[stuck, points]
+            self.lift[stuck] += self.ground - heights[stuck, points]
+        return True
+
+    def run(self, max_rounds: int = 64) -> None:
+        for _ in range(max_rounds):
+            shrunk = self._update_lift()
+            if not self._shrink_under(keep_support=True) and not shrunk:
+                break
+        # with the lift frozen, make sure nothing is left under the ground
+        for _ in range(4 * self.out.shape[1] + 4):
+            if not self._shrink_under(keep_support=False):
+                break
+        self.out[..., self.up] += self.lift[:, None]
 
 
 def apply_ground_constraint(positions, original=None, feet=None, parents=None, unit_scale: float = 1.0,
@@ -503,36 +600,18 @@ def apply_ground_constraint(positions, original=None, feet=None, parents=None, u
     lowest_before = float(heights_before.min()) if heights_before.size else 0.0
     penetrating = int(np.count_nonzero((heights_before < -0.001 / unit_scale).any(axis=1)))
 
-    out = positions.copy()
-    lift = np.zeros(n_frames)
-    ancestors = _ancestor_table(parents)
-    subtree = _subtree_table(parents)
     eligible = np.zeros(n_points, dtype=bool)
     eligible[checked] = True
+    corrector = _Corrector(positions, original, phases.joint if lower_body else None, ground, eligible,
+                           parents, up_axis, tol)
+    corrector.run()
+    out, lift = corrector.out, corrector.lift
+    missed = np.zeros(n_frames, dtype=bool)
     if lower_body and n_frames:
-        joint = phases.joint                                              # (F, K)
-        in_support = joint >= 0
-        frames_s = np.flatnonzero(in_support.any(axis=1))
-        if frames_s.size:
-            safe = np.maximum(joint, 0)
-            t = np.arange(n_frames)[:, None]
-            need = np.where(in_support, original[t, safe, up_axis] - positions[t, safe, up_axis], np.inf)
-            dy_s = need.min(axis=1)[frames_s]
-            lift[:] = np.interp(np.arange(n_frames), frames_s, dy_s)
-            lift[frames_s] = dy_s
-            # other feet in support: shrink their legs until the support joint is at its original height
-            for k in range(len(feet)):
-                rows = frames_s[(need[frames_s, k] > dy_s + tol) & np.isfinite(need[frames_s, k])]
-                if rows.size == 0:
-                    continue
-                heights = out[..., up_axis] + lift[:, None]
-                level = original[rows, joint[rows, k], up_axis]
-                stuck, _ = _scale_branch(out, heights, rows, joint[rows, k], level, ancestors, subtree,
-                                         eligible, up_axis)
-                if stuck.size:  # no ancestor above: lift to that foot instead
-                    lift[stuck] += level[np.isin(rows, stuck)] - heights[stuck, joint[stuck, k]]
-    _fix_under(out, lift, ground, checked, ancestors, subtree, up_axis, tol)
-    out[..., up_axis] += lift[:, None]
+        frames, feet_s = np.nonzero(phases.joint >= 0)
+        joints = phases.joint[frames, feet_s]
+        off = np.abs(out[frames, joints, up_axis] - original[frames, joints, up_axis]) > 1e-6 / unit_scale
+        missed[frames[off]] = True
 
     heights_after = out[:, checked, up_axis] - ground
     lowest_after = float(heights_after.min()) if heights_after.size else 0.0
@@ -543,4 +622,5 @@ def apply_ground_constraint(positions, original=None, feet=None, parents=None, u
                         lift=lift, ground=ground, ground_how=how, lowest_before=lowest_before,
                         lowest_after=lowest_after, penetrating_before=penetrating,
                         case="lower_body" if lower_body else "upper_body", feet=feet,
-                        helpers=helpers, unit_scale=float(unit_scale), phases=phases)
+                        helpers=helpers, unit_scale=float(unit_scale), phases=phases,
+                        support_missed=missed)
