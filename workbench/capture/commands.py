@@ -1,0 +1,118 @@
+"""``workbench record`` and ``workbench measure``: capture a gesture, size it up.
+
+    workbench record --source wiimote [PATH] --label NAME -o FILE
+    workbench record --source replay FILE --label NAME -o FILE
+    workbench record --source simulated GESTURE [--seed N --speed S --size S --tilt DEG] -o FILE
+    workbench measure FILE [--json]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+SOURCES = ("wiimote", "replay", "simulated")
+
+
+def register(subparsers) -> None:
+    record = subparsers.add_parser(
+        "record", help="record one gesture to a file (Wii Remote, replay or simulated remote)",
+        description=(
+            "Record one gesture. With a Wii Remote, hold B while moving and release it to end; "
+            "the samples just before and after are kept as the remote's rest. 'replay FILE' "
+            "plays a recording again, 'simulated GESTURE' runs the simulated remote through "
+            "the same driver."),
+    )
+    record.add_argument("--source", nargs="+", required=True, metavar=("KIND", "ARG"),
+                        help="wiimote [HIDRAW_PATH] | replay FILE | simulated GESTURE")
+    record.add_argument("--label", help="the gesture's name (default: the source's)")
+    record.add_argument("-o", "--output", required=True, help="recording file to write (.csv)")
+    record.add_argument("--seed", type=int, default=0, help="simulated: the performance's seed")
+    record.add_argument("--speed", type=float, default=1.0, help="simulated: speed factor")
+    record.add_argument("--size", type=float, default=1.0, help="simulated: size factor")
+    record.add_argument("--tilt", type=float, default=0.0, metavar="DEG",
+                        help="simulated: roll of the remote in degrees")
+    record.add_argument("--realtime", action="store_true",
+                        help="replay/simulated: run at the real rate instead of at once")
+    record.add_argument("--timeout", type=float, default=120.0, metavar="S",
+                        help="wiimote: give up when no complete order came in S seconds")
+    record.set_defaults(handler=_record)
+
+    measure = subparsers.add_parser(
+        "measure", help="magnitude, displacement and duration of a recorded gesture",
+        description=(
+            "Double-integrate the acceleration between B's press and release (gravity from "
+            "the rest around it, zero velocity at both ends) and map the size to the "
+            "exaggeration magnitude (paper section 4.2)."),
+    )
+    measure.add_argument("file", help="a recording file")
+    measure.add_argument("--json", action="store_true", help="print one JSON object")
+    measure.set_defaults(handler=_measure)
+
+
+def _make_source(args):
+    from workbench.capture import sources
+
+    kind, extra = args.source[0], args.source[1:]
+    if kind not in SOURCES:
+        raise ValueError(f"--source must be one of {', '.join(SOURCES)}, got {kind!r}")
+    if kind == "wiimote":
+        if len(extra) > 1:
+            raise ValueError("--source wiimote takes at most one hidraw path")
+        return sources.WiimoteSource(extra[0] if extra else None, label=args.label)
+    if len(extra) != 1:
+        what = "FILE" if kind == "replay" else "GESTURE"
+        raise ValueError(f"--source {kind} needs one {what}")
+    if kind == "replay":
+        return sources.ReplaySource(extra[0], realtime=args.realtime, label=args.label)
+    from workbench.capture.simulated import GESTURES
+
+    if extra[0] not in GESTURES:
+        raise ValueError(f"unknown gesture {extra[0]!r}; known: {', '.join(GESTURES)}")
+    return sources.SimulatedSource(extra[0], seed=args.seed, speed=args.speed, size=args.size,
+                                   tilt_deg=args.tilt, realtime=args.realtime, label=args.label)
+
+
+def _record(args) -> int:
+    from workbench.capture.io import save_recording
+    from workbench.capture.wiimote import RemoteDisconnected
+
+    source = _make_source(args)
+    live = args.source[0] == "wiimote"
+    try:
+        source.start()
+        if live:
+            print("Wii Remote ready: hold B while you move, release it to end.",
+                  file=sys.stderr)
+        recording = source.wait(timeout=args.timeout if live else None)
+    except RemoteDisconnected as error:
+        if error.recording is None:
+            raise
+        save_recording(error.recording, args.output)
+        raise RemoteDisconnected(f"{error}; the {error.recording.n_samples} samples recorded "
+                                 f"before it were saved to {args.output}",
+                                 error.recording) from None
+    path = save_recording(recording, args.output)
+    first, stop = recording.press_window()
+    print(f"wrote {path}: {recording.n_samples} samples ({recording.duration:.2f} s, "
+          f"B held over {stop - first}), label {recording.label!r}, source {recording.source}")
+    return 0
+
+
+def _measure(args) -> int:
+    from workbench.capture.io import load_recording
+    from workbench.capture.measure import measure
+
+    recording = load_recording(args.file)
+    result = measure(recording)
+    if args.json:
+        print(json.dumps({"file": str(args.file), "label": recording.label, **result.to_json()},
+                         sort_keys=True))
+        return 0
+    first, stop = result.window
+    print(f"{args.file}: {recording.label or 'no label'}")
+    print(f"  magnitude     {result.magnitude:.2f}")
+    print(f"  displacement  {result.displacement_m:.3f} m (path {result.path_length_m:.3f} m)")
+    print(f"  duration      {result.duration_s:.2f} s ({result.n_samples} samples at "
+          f"{recording.rate:g} Hz, samples {first}..{stop - 1})")
+    return 0
