@@ -45,6 +45,9 @@ __all__ = [
 #: exponent p of the length profile r(u) = (1 - |u|^p)^(1/p): 2 is an ellipsoid,
 #: larger values give flatter, more limb-like sides with rounded ends
 PROFILE_EXPONENT = 3.0
+#: flatter ends for the trunk, so its three parts meet over their width, and a
+#: rounder head
+EXPONENTS = {"pelvis": 5.0, "abdomen": 5.0, "chest": 5.0, "head": 2.5}
 #: rings of vertices between the two poles (even, so no ring lies on the middle
 #: of the segment, where N_y would be exactly 0)
 N_RINGS = 16
@@ -55,7 +58,8 @@ N_AROUND = 20
 #: (width along x, height along z, width / bone length or None). Limbs take
 #: ``ratio * bone length`` clamped to [0.6, 1.6] x the nominal width, so long or
 #: short bones give proportionate meshes; the trunk and head, whose bone lengths
-#: depend on the rig far more than on the body, take the nominal size.
+#: depend on the rig far more than on the body, take the nominal size, the chest
+#: widened up to 1.6 x to reach the shoulder joints and the pelvis the hip joints.
 SIZES = {
     "pelvis": (0.19, 0.12, None),
     "abdomen": (0.16, 0.11, None),
@@ -309,6 +313,12 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
             int(body_map.segments["right_thigh"].proximal))
     frame0 = body_frame(rest[hips[0]], rest[hips[1]])
     right0, forward0 = frame0[:, 0], frame0[:, 2]
+    shoulders = np.linalg.norm(rest[body_map.segments["left_upper_arm"].proximal]
+                               - rest[body_map.segments["right_upper_arm"].proximal])
+    hip_span = np.linalg.norm(rest[hips[0]] - rest[hips[1]])
+    thigh = SIZES["thigh"][0] * height
+    spans = {"chest": 0.9 * shoulders, "pelvis": hip_span + thigh,
+             "abdomen": 0.5 * (0.9 * shoulders + hip_span + thigh) * 0.9}
     segments, rotations, prox, dist, extend_from, extend_ratio = [], [], [], [], [], []
     for name in SEGMENT_NAMES:
         seg = body_map.segments[name]
@@ -333,8 +343,11 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
         width, depth = w_frac * height, h_frac * height
         if ratio is not None:
             scale = np.clip(ratio * length / width, 0.6, 1.6)
-            width, depth = width * scale, depth * scale
-        segments.append(segment_mesh(name, length, width, depth))
+        else:  # the trunk reaches the shoulders and the hips
+            scale = np.clip(spans.get(name, width) / width, 1.0, 1.6)
+        width, depth = width * scale, depth * scale
+        segments.append(segment_mesh(name, length, width, depth,
+                                     exponent=EXPONENTS.get(_kind(name), PROFILE_EXPONENT)))
         y_axis = -bone / length
         candidate = min((right0, forward0), key=lambda c: abs(float(c @ y_axis)))
         x_axis = _unit(candidate - (candidate @ y_axis) * y_axis, [1.0, 0.0, 0.0])
