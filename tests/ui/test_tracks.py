@@ -79,3 +79,17 @@ def test_morph_and_transform_tracks():
         transform_tracks("seg", times, np.zeros((4, 3)), np.zeros((5, 4)))
     with pytest.raises(ValueError, match="weights"):
         morph_weight_tracks("seg", times, np.zeros(5))
+
+
+def test_look_at_quaternion_points_the_camera_minus_z_at_the_target():
+    from workbench.ui.tracks import look_at_quaternion
+
+    position, target = np.array([1.0, 2.0, 3.0]), np.array([0.0, 1.0, 0.0])
+    q = look_at_quaternion(position, target)
+    forward = _rotate(q, np.array([0.0, 0.0, -1.0]))
+    np.testing.assert_allclose(forward, (target - position) / np.linalg.norm(target - position), atol=1e-9)
+    assert _rotate(q, np.array([0.0, 1.0, 0.0]))[1] > 0  # picture stays upright
+    top = look_at_quaternion([0.0, 5.0, 0.0], [0.0, 0.0, 0.0])  # straight down
+    np.testing.assert_allclose(_rotate(top, np.array([0.0, 0.0, -1.0])), [0, -1, 0], atol=1e-9)
+    with pytest.raises(ValueError, match="target"):
+        look_at_quaternion(target, target)

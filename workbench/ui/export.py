@@ -11,6 +11,8 @@ script inlined from this installation:
 - each library's AMD bundle from the venv's ``share/jupyter/nbextensions``
   (``jupyter-threejs/index.js`` with ``three.js``, ``jupyter-datawidgets``,
   ``bqplot``, ``bqscales``), given its module name;
+- the manager's icon font (Font Awesome, woff2) as data URIs in place of the
+  files its CSS points to, so icons show and nothing is fetched;
 - a 40-line AMD loader (``_AMD_LOADER``) standing in for require.js, which is
   not installed locally: named ``define`` plus ``requirejs(deps, ok, fail)``
   over the modules already on the page is all the manager needs offline.
@@ -18,6 +20,7 @@ script inlined from this installation:
 
 from __future__ import annotations
 
+import base64
 import json
 import re
 import sys
@@ -114,6 +117,17 @@ def _named(source: str, name: str) -> str:
     return named
 
 
+def _inline_fonts(source: str, folder: Path) -> str:
+    """Replace the bundle's ``<publicPath> + "<hash>.woff2"`` font URLs by data URIs."""
+    def data_uri(match):
+        font = folder / match.group(2)
+        if not font.exists():
+            return match.group(0)
+        return json.dumps("data:font/woff2;base64," + base64.b64encode(font.read_bytes()).decode("ascii"))
+
+    return re.sub(r'\b([A-Za-z_$][\w$]*)\.p\+"([0-9a-f]{16,}\.woff2)"', data_uri, source)
+
+
 def _script(source: str) -> str:
     return "<script>\n" + source.replace("</script", "<\\/script") + "\n</script>"
 
@@ -129,7 +143,10 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
     scripts = [_script(_AMD_LOADER)]
     for name, file in assets.items():
         source = file.read_text(encoding="utf-8")
-        scripts.append(_script(source if name == "@jupyter-widgets/html-manager" else _named(source, name)))
+        if name == "@jupyter-widgets/html-manager":
+            scripts.append(_script(_inline_fonts(source, file.parent)))
+        else:
+            scripts.append(_script(_named(source, name)))
     state = json.dumps(data["manager_state"]).replace("</", "<\\/")
     view_tags = "\n".join(
         '<script type="application/vnd.jupyter.widget-view+json">\n'

@@ -27,7 +27,7 @@ import numpy as np
 
 __all__ = [
     "keyframe_indices", "bone_pairs", "quaternions_from_y", "skeleton_tracks",
-    "morph_weight_tracks", "transform_tracks", "track_bytes",
+    "morph_weight_tracks", "transform_tracks", "track_bytes", "look_at_quaternion",
 ]
 
 _EPS = 1e-9
@@ -160,3 +160,21 @@ def morph_weight_tracks(name: str, times, weights) -> list[dict]:
 def track_bytes(tracks) -> int:
     """Bytes of keyframe data in a list of track dicts (what goes to the browser)."""
     return int(sum(t["times"].nbytes + t["values"].nbytes for t in tracks))
+
+
+def look_at_quaternion(position, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    """The orientation (x, y, z, w) of a three.js camera at ``position`` looking at
+    ``target`` (a camera looks down its own -Z with +Y up), shape (4,)."""
+    position, target, up = (np.asarray(v, dtype=np.float64) for v in (position, target, up))
+    z = position - target
+    if np.linalg.norm(z) < _EPS:
+        raise ValueError("the camera is at its target: no direction to look in")
+    z = z / np.linalg.norm(z)
+    x = np.cross(up, z)
+    if np.linalg.norm(x) < 1e-9:  # looking along up: pick any side
+        x = np.cross([0.0, 0.0, 1.0] if abs(z[2]) < 0.9 else [1.0, 0.0, 0.0], z)
+    x = x / np.linalg.norm(x)
+    y = np.cross(z, x)
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(np.stack([x, y, z], axis=1)).as_quat()

@@ -16,7 +16,7 @@ import ipywidgets as widgets
 import numpy as np
 import pythreejs as three
 
-from workbench.ui.tracks import skeleton_tracks
+from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
 
@@ -49,10 +49,16 @@ class Stage:
         self.root = three.Group(name="root")
         self.grid = three.GridHelper(size=10, divisions=20, colorCenterLine="#888888",
                                      colorGrid="#dddddd")
-        self.scene = three.Scene(children=[self.root, self.grid, self.camera,
+        # OrbitControls start orbiting the origin whatever their target says (the
+        # target is not applied when the view is created, in JupyterLab as in a
+        # standalone page), so the world is moved instead: ``world.position`` is
+        # minus the centre of view and the controls orbit (0, 0, 0).
+        self.world = three.Group(children=[self.root, self.grid])
+        self.offset = np.zeros(3)
+        self.scene = three.Scene(children=[self.world, self.camera,
                                            three.AmbientLight(color="#ffffff", intensity=0.5)],
                                  background="#f8f9fa")
-        self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 1.0, 0.0])
+        self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 0.0, 0.0])
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
                                        width=self.width, height=self.height, antialias=True)
         self.title = widgets.HTML(f"<b style='font-size:16px'>{title}</b>")
@@ -62,13 +68,22 @@ class Stage:
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
         """Place the camera (metres) and aim the orbit controls at ``target``.
         ``view`` is a (camera, controls, renderer) from ``add_view`` (default: the main one)."""
-        camera, controls = (self.camera, self.controls) if view is None else view[:2]
+        position, target = np.asarray(position, dtype=np.float64), np.asarray(target, dtype=np.float64)
+        if view is None:
+            camera, controls = self.camera, self.controls
+            self.offset = target.copy()
+            self.world.position = tuple(float(v) for v in -target)
+        else:
+            camera, controls = view[:2]
+        # The orientation is set here too, so the view is right before the orbit
+        # controls first run (and in a page without a kernel).
         with camera.hold_sync():
-            camera.position = tuple(float(v) for v in position)
+            camera.position = tuple(float(v) for v in position - self.offset)
             camera.up = tuple(float(v) for v in up)
+            camera.quaternion = tuple(float(v) for v in look_at_quaternion(position, target, up))
             if fov is not None:
                 camera.fov = float(fov)
-        controls.target = tuple(float(v) for v in target)
+        controls.target = tuple(float(v) for v in target - self.offset)
 
     def add_view(self, width: int, height: int):
         """Another camera and renderer on the same scene: the clip is not sent
@@ -76,7 +91,7 @@ class Stage:
         light = three.DirectionalLight(color="white", position=[3, 5, 4], intensity=0.7)
         camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40, aspect=width / height,
                                          near=0.05, far=200, children=[light])
-        controls = three.OrbitControls(controlling=camera, target=[0.0, 1.0, 0.0])
+        controls = three.OrbitControls(controlling=camera, target=[0.0, 0.0, 0.0])
         renderer = three.Renderer(camera=camera, scene=self.scene, controls=[controls], width=int(width),
                                   height=int(height), antialias=True)
         return camera, controls, renderer
@@ -121,15 +136,20 @@ class SkeletonView:
         self._trails = []
         self.duration = 0.0
         self.tracks: list[dict] = []
-        self.play_button = widgets.Button(description="Play", icon="play", layout={"width": "90px"})
-        self.pause_button = widgets.Button(description="Pause", icon="pause", layout={"width": "90px"})
+        # Plain-text buttons: icon fonts would be fetched from files a standalone page lacks.
+        self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
+        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
         self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.01, description="time (s)",
                                          continuous_update=True, layout={"width": "60%"})
         self.play_button.on_click(lambda _: self.play())
         self.pause_button.on_click(lambda _: self.pause())
         self.scrub.observe(lambda change: self.seek(change["new"]), "value")
+        # The AnimationAction's own view (play / pause / stop in the browser) works
+        # without a kernel, in a standalone page too.
+        self.action_box = widgets.HBox([])
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.play_button, self.pause_button, self.scrub])])
+                                    widgets.HBox([self.action_box, self.play_button, self.pause_button,
+                                                  self.scrub])])
 
     def _nodes(self, prefix: str, parents) -> list:
         material = self._materials[prefix]
@@ -162,15 +182,30 @@ class SkeletonView:
         trails = [self._trail(np.asarray(positions)[:, p], COLOURS["trail_x"]) for p in trail_points]
         if ghost is not None:
             trails += [self._trail(np.asarray(ghost)[:, p], COLOURS["trail_o"]) for p in trail_points]
-        stage.scene.children = tuple(c for c in stage.scene.children if c not in self._trails) + tuple(trails)
+        stage.world.children = (stage.root, stage.grid, *trails)
         self._trails = trails
         self.tracks = tracks
         self.duration = description["duration"]
-        stage.play_clip(make_clip(tracks, self.duration))
+        self._pose(tracks)
+        self.action_box.children = (stage.play_clip(make_clip(tracks, self.duration)),)
         self.scrub.max = max(self.duration, 0.01)
         if frame_camera:
             stage.frame(np.asarray(positions)[:: max(1, len(positions) // 20)])
         return stage.action
+
+    def _pose(self, tracks):
+        """Put every node at its first keyframe, so the still picture is right
+        before the animation runs (and in a page without a kernel)."""
+        nodes = {node.name: node for node in self.stage.root.children}
+        poses: dict = {}
+        for track in tracks:
+            name, prop = track["name"].split(".", 1)
+            width = 4 if track["kind"] == "quaternion" else 3
+            poses.setdefault(name, {})[prop] = tuple(float(v) for v in track["values"][:width])
+        for name, values in poses.items():
+            with nodes[name].hold_sync():
+                for prop, value in values.items():
+                    setattr(nodes[name], prop, value)
 
     def play(self):
         if self.stage.action is not None:
