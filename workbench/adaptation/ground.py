@@ -38,6 +38,11 @@ the thresholds times ``hysteresis`` are met. Gaps and phases shorter than
 joint of a foot is the lower of its two points in the original (the paper's
 rule).
 
+Defaults: height 4 cm (method-math), speed 15 cm/s rather than the 8 cm/s of
+method-math: on the raw real clips 8 cm/s cuts stances into pieces (the Bandai
+Namco punch: 17 support phases instead of 11; the CMU walk 02_01 finds a stance
+of 0.26 of the cycle per foot instead of 0.32, where a walk has about 0.6).
+
 Ground height (documented choice)
 ---------------------------------
 ``ground = min over the support frames of the original height of any point of a
@@ -474,7 +479,7 @@ class _Corrector:
         self.primary = np.full(n_frames, -1)
         self.primary_height = np.zeros(n_frames)
 
-    def _update_lift(self) -> np.ndarray:
+    def _update_lift(self) -> bool:
         """Lift from the support joints; shrink the other support feet. Returns True if any shrunk."""
         n_frames = self.out.shape[0]
         self.lift = self.extra.copy()
