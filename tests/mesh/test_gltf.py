@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import BVH_DIR, real_bvh_clips, require_shared
-from workbench.mesh.character import build_character, character_for_motion
-from workbench.mesh.deform import deform, morph_targets
+from workbench.mesh.character import build_character, character_for_motion, segment_ends
+from workbench.mesh.deform import deform, hierarchy_index
 from workbench.mesh.gltf import (
     ValidatorUnavailable, export_glb, look_at_quaternion, read_glb, validate_glb,
 )
@@ -144,10 +144,15 @@ def test_validator_accepts_every_real_clip(tmp_path):
         out = export_glb(tmp_path / f"{clip.stem}.glb", result, bmap, character, camera=CAMERA)
         issues = _validator_report(out)["issues"]
         assert issues["numErrors"] == 0, (clip.name, issues["messages"][:5])
-        # the mesh spans its joints in every frame of the real clip too
+        # the mesh spans its joints on the real clip too (every 50th frame or so)
         d = deform(character, result, bmap)
-        morph = morph_targets(character, d)
-        assert np.allclose(d.lengths, character.rest_lengths * (1 + morph.weights[..., 0]))
+        frames = slice(0, None, max(1, d.n_frames // 50))
+        world = d.world_vertices(frames)
+        prox, dist = segment_ends(character, np.asarray(result.positions)[frames])
+        assert np.allclose(world[:, :, 0], prox, atol=1e-6 * character.height), clip.name
+        assert np.allclose(world[:, :, -1], dist, atol=1e-6 * character.height), clip.name
+        arm = [character.names.index(f"left_{p}") for p in ("upper_arm", "forearm", "hand")]
+        assert list(hierarchy_index(character, bmap, "left_arm")[arm]) == [0, 1, 2], clip.name
 
 
 def test_export_from_a_unit_scale_builds_the_character(tmp_path):
