@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from adaptation.figures import (
     FEET, L_ARM, PARENTS, R_ARM, bump, clip_feet, limb_root, standing, stretch, subtree,
@@ -412,3 +414,26 @@ def test_real_clip_after_the_papers_exaggeration(path, group, loaded, exaggerati
     # an extreme exaggeration can put a support foot above the hips: those frames are reported
     _assert_support_kept(result, original, atol=1e-6 * metre, missed_at_most=0.05)
     assert result.frames_corrected >= result.penetrating_before
+
+
+@settings(max_examples=60, deadline=None)
+@given(root=st.sampled_from([3, 6, 9, 13]), peak=st.one_of(st.floats(0.6, 0.95), st.floats(1.05, 2.5)),
+       start=st.integers(0, 30), length=st.integers(3, 40), lifted=st.booleans())
+def test_property_both_aims_hold_on_the_figure(root, peak, start, length, lifted):
+    n = 48
+    original = standing(n)
+    if lifted:  # the left foot steps: up and forward in the middle of the clip, planted at both ends
+        step = np.sin(np.linspace(0.0, np.pi, n)) ** 2
+        original[:, 10:13, 1] += 0.15 * step[:, None]
+        original[:, 10:13, 2] += 0.3 * np.linspace(0.0, 1.0, n)[:, None]
+    factor = np.ones(n)
+    stop = min(n, start + length)
+    factor[start:stop] = 1.0 + (peak - 1.0) * np.sin(np.linspace(0.0, np.pi, stop - start)) ** 2
+    pushed = stretch(original, PARENTS, root, factor)
+    result = apply_ground_constraint(pushed, original, FEET, PARENTS, 1.0, frame_time=DT)
+    assert result.case == ("lower_body" if root in (9, 13) else "upper_body")
+    assert _checked_heights(result).min() >= -1e-9
+    _assert_support_kept(result, original, atol=1e-9)
+    assert np.isfinite(result.positions).all()
+    untouched = ~result.corrected
+    np.testing.assert_array_equal(result.positions[untouched], pushed[untouched])
