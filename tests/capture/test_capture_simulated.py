@@ -132,11 +132,12 @@ def test_drift_removed_with_zero_velocity_at_both_ends():
 
 
 def test_gesture_sizes_are_measured():
-    for name in ("swipe_left", "swipe_up", "push", "swipe_down_right"):
+    for name, reach in (("swipe_left", 1.0), ("swipe_up", 1.0), ("push", 1.0),
+                        ("down_then_right", math.sqrt(2))):   # an L ends sqrt(2) away
         for seed in (0, 5):
             recording = simulate_gesture(name, seed=seed)
             assert measure(recording).displacement_m == pytest.approx(
-                recording.metadata["extent_m"], rel=0.05), (name, seed)
+                reach * recording.metadata["extent_m"], rel=0.05), (name, seed)
 
 
 def test_recording_without_buttons_or_rest():

@@ -38,8 +38,8 @@ DEFAULT_GROUPS = {
     "shake": "head",
     "push": "right_arm",
     "pull": "left_arm",
-    "swipe_down_left": "left_leg",
-    "swipe_down_right": "right_leg",
+    "down_then_left": "left_leg",
+    "down_then_right": "right_leg",
 }
 
 TRAIN_VARIATION = {"speed": 1.0, "size": 1.0, "tilt_deg": 0.0}

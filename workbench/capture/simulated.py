@@ -59,17 +59,18 @@ _GESTURES = {
     "shake": (0.90, 0.07, "three left-right shakes of 7 cm amplitude"),
     "push": (0.50, 0.35, "the hand pushes 35 cm forward"),
     "pull": (0.50, 0.35, "the hand pulls 35 cm back"),
-    "swipe_down_left": (0.65, 0.40, "a diagonal swipe 40 cm down and to the left"),
-    "swipe_down_right": (0.65, 0.40, "a diagonal swipe 40 cm down and to the right"),
+    "down_then_left": (0.90, 0.30, "an L: 30 cm down, then 30 cm to the left"),
+    "down_then_right": (0.90, 0.30, "an L: 30 cm down, then 30 cm to the right"),
 }
 GESTURES = tuple(_GESTURES)
 
 _DIRECTIONS = {
     "swipe_left": (-1, 0, 0), "swipe_right": (1, 0, 0), "swipe_up": (0, 0, 1),
     "swipe_down": (0, 0, -1), "push": (0, 1, 0), "pull": (0, -1, 0),
-    "swipe_down_left": (-math.sqrt(0.5), 0, -math.sqrt(0.5)),
-    "swipe_down_right": (math.sqrt(0.5), 0, -math.sqrt(0.5)),
 }
+# Two strokes one after the other, the second starting before the first ends.
+_CORNERS = {"down_then_left": ((0, 0, -1), (-1, 0, 0)), "down_then_right": ((0, 0, -1), (1, 0, 0))}
+_CORNER_OVERLAP = 0.1
 
 
 def describe(name: str) -> str:
@@ -130,14 +131,18 @@ def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: fl
     if speed <= 0 or size <= 0 or rate <= 0:
         raise ValueError("speed, size and rate must be positive")
     rng = np.random.default_rng(seed)
+
+    def normal():   # a person varies, within reason: a normal draw kept within 2 sigma
+        return float(np.clip(rng.standard_normal(), -2.0, 2.0))
+
     base_duration, base_size, _ = _GESTURES[name]
-    duration = base_duration / speed * math.exp(variation * 0.08 * rng.standard_normal())
-    extent = base_size * size * math.exp(variation * 0.08 * rng.standard_normal())
+    duration = base_duration / speed * math.exp(variation * 0.08 * normal())
+    extent = base_size * size * math.exp(variation * 0.08 * normal())
     lead = PRESS_LEAD_S * (1 + variation * 0.3 * rng.uniform(-1, 1))
     rest_before = REST_BEFORE_S + variation * 0.05 * rng.uniform(-1, 1)
     rest_after = REST_AFTER_S + variation * 0.05 * rng.uniform(-1, 1)
-    curve = variation * 0.12 * rng.standard_normal()       # sideways bow of a straight move
-    wrist = variation * math.radians(3.0) * rng.standard_normal()  # wrist pitch during a move
+    curve = variation * 0.06 * normal()      # sideways bow of a straight move
+    wrist = variation * math.radians(3.0) * normal()   # wrist pitch during a move
 
     n_move = max(int(round(duration * rate)), 2)
     n_before = int(round((rest_before + lead) * rate))
@@ -155,6 +160,12 @@ def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: fl
         side = np.cross(direction, (0.0, 1.0, 0.0) if abs(direction[1]) < 0.5 else (0, 0, 1.0))
         side /= np.linalg.norm(side)
         positions = extent * (s[:, None] * direction + curve * bump[:, None] * side)
+    elif name in _CORNERS:
+        first, second = (np.asarray(d, dtype=np.float64) for d in _CORNERS[name])
+        part = (1 + _CORNER_OVERLAP) / 2
+        s1, s2 = minimum_jerk(u / part), minimum_jerk((u - (1 - part)) / part)
+        positions = extent * (s1[:, None] * first + s2[:, None] * second)
+        pitch = wrist * np.sin(np.pi * minimum_jerk(u))
     elif name == "circle":
         phase = 2 * np.pi * s
         positions[:, 0] = extent * np.sin(phase)
