@@ -29,7 +29,8 @@ import numpy as np
 
 from workbench.motion.skeleton import CHANNEL_NAMES, Motion, Skeleton
 
-__all__ = ["BVHError", "load_bvh", "save_bvh", "parse_bvh", "format_bvh", "detect_unit_scale"]
+__all__ = ["BVHError", "load_bvh", "save_bvh", "parse_bvh", "format_bvh", "detect_unit_scale",
+           "motion_with_positions", "save_exaggerated_bvh"]
 
 # A standing adult, used only to guess the unit of a file.
 ASSUMED_HEIGHT_M = 1.7
@@ -338,3 +339,98 @@ def save_bvh(motion: Motion, path) -> Path:
     path = Path(path)
     path.write_text(format_bvh(motion), encoding="utf-8", newline="\n")
     return path
+
+
+POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+
+
+def motion_with_positions(motion: Motion, positions: np.ndarray, points=None) -> Motion:
+    """A Motion that reproduces ``positions`` exactly, for export.
+
+    The rotations stay those of ``motion`` (so every bone keeps its orientation
+    and a viewer such as Blender shows the same pose), and every joint gets
+    position channels holding the local translation that puts it at its new
+    place: t_j = R_parent^T (p_j - p_parent), with R_parent the parent's global
+    rotation. This is how stretched limbs travel in a BVH file: the Bandai Namco
+    clips carry position channels on every joint the same way.
+
+    End Sites among ``points`` (default: every End Site whose position changes)
+    cannot hold channels, so each becomes a joint with the three position
+    channels and a zero-length End Site of its own named ``"<name>_end"``.
+
+    Parameters
+    ----------
+    motion : Motion
+    positions : array (F, J, 3), file units, for the J points of ``motion.skeleton``
+    points : iterable of int, optional
+
+    Returns
+    -------
+    Motion whose forward kinematics equals ``positions`` for every original point
+    (looked up by name; converted End Sites keep their names).
+    """
+    from workbench.motion.kinematics import forward_kinematics_full
+
+    skeleton = motion.skeleton
+    positions = np.asarray(positions, dtype=np.float64)
+    expected = (motion.n_frames, skeleton.n_points, 3)
+    if positions.shape != expected:
+        raise ValueError(f"positions must have shape {expected}, got {positions.shape}")
+    original, rotations = forward_kinematics_full(motion)
+    parents = np.asarray(skeleton.parents)
+    if points is None:
+        moved = np.abs(positions - original).max(axis=(0, 2)) > 0
+        points = np.flatnonzero(moved)
+    convert = {int(p) for p in points if skeleton.is_end_site[int(p)]}
+
+    # Local translations of every point in its parent's (original) frame, (F, J, 3).
+    local = np.empty_like(positions)
+    root = parents < 0
+    local[:, root] = positions[:, root]
+    child = np.flatnonzero(~root)
+    delta = positions[:, child] - positions[:, parents[child]]
+    local[:, child] = np.einsum("fjik,fji->fjk", rotations[:, parents[child]], delta)
+
+    from workbench.motion.kinematics import channel_columns
+
+    columns = channel_columns(skeleton)
+    names, new_parents, offsets, channels, ends, blocks = [], [], [], [], [], []
+    new_index = {}
+    for index in range(skeleton.n_points):
+        parent = int(parents[index])
+        new_index[index] = len(names)
+        names.append(skeleton.names[index])
+        new_parents.append(-1 if parent < 0 else new_index[parent])
+        offsets.append(skeleton.offsets[index])
+        if skeleton.is_end_site[index] and index not in convert:
+            channels.append(())
+            ends.append(True)
+            continue
+        rotation_names = tuple(c for c in skeleton.channels[index] if c.endswith("rotation"))
+        channels.append(POSITION_CHANNELS + rotation_names)
+        ends.append(False)
+        block = [local[:, index]]
+        if rotation_names:
+            block.append(motion.values[:, [columns[index][c] for c in rotation_names]])
+        blocks.append(np.concatenate(block, axis=1))
+        if index in convert:
+            end_name = f"{skeleton.names[index]}_end"
+            while end_name in skeleton.names or end_name in names:
+                end_name += "_"
+            names.append(end_name)
+            new_parents.append(new_index[index])
+            offsets.append(np.zeros(3))
+            channels.append(())
+            ends.append(True)
+    exported = Skeleton(names=tuple(names), parents=np.asarray(new_parents, dtype=np.int64),
+                        offsets=np.asarray(offsets, dtype=np.float64).reshape(-1, 3),
+                        channels=tuple(channels), is_end_site=np.asarray(ends, dtype=bool))
+    return Motion(skeleton=exported, values=np.concatenate(blocks, axis=1), frame_time=motion.frame_time,
+                  unit_scale=motion.unit_scale, source=motion.source,
+                  metadata={**motion.metadata, "exported_positions": True})
+
+
+def save_exaggerated_bvh(motion: Motion, positions: np.ndarray, path, points=None) -> Path:
+    """Write ``positions`` (F, J, 3) of ``motion``'s skeleton as a BVH file with
+    per-joint position channels (see :func:`motion_with_positions`)."""
+    return save_bvh(motion_with_positions(motion, positions, points), path)
