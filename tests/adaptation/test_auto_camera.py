@@ -189,6 +189,8 @@ def test_json_round_trip_and_errors(tmp_path):
         CameraPlacement.from_dict(broken)
     with pytest.raises(ValueError, match="'fov_deg'"):
         CameraPlacement.from_dict(dict(data, fov_deg=-3))
+    with pytest.raises(ValueError, match="'version'"):
+        CameraPlacement.from_dict(dict(data, version=7))
     with pytest.raises(ValueError, match="line 1"):
         CameraPlacement.from_json("{not json", "cam.json")
     with pytest.raises(ValueError, match="'target'"):

@@ -111,8 +111,9 @@ class CameraPlacement:
             raise ValueError(f"{source}: a camera must be a JSON object, got {type(data).__name__}")
         if data.get("format", FORMAT) != FORMAT:
             raise ValueError(f"{source}: field 'format' is {data.get('format')!r}, expected {FORMAT!r}")
-        if int(data.get("version", VERSION)) > VERSION:
-            raise ValueError(f"{source}: field 'version' {data['version']} is newer than {VERSION}")
+        version = data.get("version", VERSION)
+        if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= VERSION:
+            raise ValueError(f"{source}: field 'version' is {version!r}, this reader knows 1..{VERSION}")
         vectors = {}
         for name in ("position", "target", "up", "direction"):
             if name not in data:
