@@ -18,7 +18,7 @@ def test_record_simulated_then_measure(tmp_path, capsys):
     out = tmp_path / "c.csv"
     assert main(["record", "--source", "simulated", "circle", "--label", "circle",
                  "-o", str(out)]) == 0
-    assert "wrote" in capsys.readouterr().out
+    assert "calibration eeprom-0x16" in capsys.readouterr().out
     recording = load_recording(out)
     assert recording.label == "circle" and recording.source == "simulated"
     np.testing.assert_allclose(recording.accel, simulate_gesture("circle").accel, atol=1e-4)

@@ -94,8 +94,10 @@ def _record(args) -> int:
                                  error.recording) from None
     path = save_recording(recording, args.output)
     first, stop = recording.press_window()
+    origin = (recording.calibration or {}).get("origin", "none")
     print(f"wrote {path}: {recording.n_samples} samples ({recording.duration:.2f} s, "
-          f"B held over {stop - first}), label {recording.label!r}, source {recording.source}")
+          f"B held over {stop - first}), label {recording.label!r}, source {recording.source}, "
+          f"calibration {origin}")
     return 0
 
 
