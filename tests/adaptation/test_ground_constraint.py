@@ -294,6 +294,9 @@ def test_minimum_duration_and_gaps():
     s = phases.support[:, 0]
     assert s[10:50].all()
     assert not s[80:83].any() and not s[:10].any() and not s[50:].any()
+    # at the clip's ends a short phase may be a cut one: kept
+    edge = support_phases(positions[80:], FEET, 1.0, 1 / 120, speed_threshold=1e9, min_duration=0.05)
+    assert edge.support[:3, 0].all() and not edge.support[3:, 0].any()
     again = support_phases(positions, FEET, 1.0, 1 / 120, speed_threshold=1e9, min_duration=0.0)
     assert not again.support[30:33, 0].any() and again.support[80:83, 0].all()
 
@@ -366,6 +369,18 @@ def test_errors_name_the_field(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         apply_ground_constraint(standing(10), frame_time=DT, **args)
+
+
+def test_empty_clip_is_refused():
+    with pytest.raises(ValueError, match="F, P >= 1"):
+        apply_ground_constraint(np.zeros((0, 17, 3)), None, FEET, PARENTS, 1.0, frame_time=DT)
+
+
+def test_single_frame():
+    result = apply_ground_constraint(stretch(standing(1), PARENTS, 13, 1.3), standing(1), FEET, PARENTS, 1.0,
+                                     frame_time=DT)
+    assert result.support.all() and _checked_heights(result).min() >= -1e-12
+    _assert_support_kept(result, standing(1), atol=1e-12)
 
 
 def test_non_finite_positions_are_refused():

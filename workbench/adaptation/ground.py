@@ -34,7 +34,8 @@ when ``height - r < height_threshold`` and ``speed < speed_threshold``
 support when at least one of its two points is (the paper's rule). Hysteresis:
 a support phase starts when the strict thresholds are met and goes on while
 the thresholds times ``hysteresis`` are met. Gaps and phases shorter than
-``min_duration`` seconds are then removed (gaps filled first). The support
+``min_duration`` seconds are then removed (gaps filled first), except at the
+clip's ends, where the clip may have cut them. The support
 joint of a foot is the lower of its two points in the original (the paper's
 rule).
 
@@ -232,8 +233,8 @@ def _resolve_parents(parents, n_points: int) -> np.ndarray:
 
 def _check_positions(name: str, array, shape=None) -> np.ndarray:
     array = np.asarray(array, dtype=np.float64)
-    if array.ndim != 3 or array.shape[2] != 3:
-        raise ValueError(f"{name} must have shape (F, P, 3), got {array.shape}")
+    if array.ndim != 3 or array.shape[2] != 3 or array.shape[0] == 0 or array.shape[1] == 0:
+        raise ValueError(f"{name} must have shape (F, P, 3) with F, P >= 1, got {array.shape}")
     if shape is not None and array.shape != shape:
         raise ValueError(f"{name} has shape {array.shape}, expected {shape} like positions")
     if not np.all(np.isfinite(array)):
@@ -309,9 +310,8 @@ def _remove_short(mask: np.ndarray, min_frames: int, value: bool) -> np.ndarray:
     for k in range(mask.shape[1]):
         starts = np.flatnonzero(edges[:, k] == 1)
         stops = np.flatnonzero(edges[:, k] == -1)
-        short = (stops - starts) < min_frames
-        if not value:  # gaps touching the clip's ends are not gaps between phases
-            short &= (starts > 0) & (stops < mask.shape[0])
+        # runs touching the clip's ends may be cut by the clip: a stance or a gap there is kept
+        short = ((stops - starts) < min_frames) & (starts > 0) & (stops < mask.shape[0])
         if short.any():
             lengths = stops[short] - starts[short]
             index = np.repeat(starts[short], lengths) + (np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths))
