@@ -11,8 +11,15 @@ the plots read on a projector.
 
 from __future__ import annotations
 
-import bqplot as bq
+import warnings
+
 import numpy as np
+
+with warnings.catch_warnings():
+    # bqscales 0.3 declares a trait the pre-4.1 way; traitlets warns once, at import.
+    warnings.filterwarnings("ignore", message="metadata .* was set from the constructor",
+                            category=DeprecationWarning)
+    import bqplot as bq
 
 __all__ = ["FONT", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "set_lines", "set_matrix"]
 

@@ -52,8 +52,9 @@ class AugmentPanel(Panel):
                    for i in range(len(self.state.vocabulary[label]))]
         current = self.sample.value
         self.sample.options = options
-        if current in [value for _, value in options]:
-            self.sample.value = current
+        values = [value for _, value in options]
+        if values:  # keep the choice when it still exists, else the first gesture
+            self.sample.value = current if current in values else values[0]
         self.refresh_lock()
 
     def copies_of(self, recording):

@@ -48,6 +48,7 @@ def run_order(state):
         caf = stage("workbench.exaggeration.caf")
         if caf is None:
             raise ValueError("the Cartoon Animation Filter (workbench.exaggeration.caf) is not available yet")
+        # The filter has its own amplitude A (0: no change); B - 1 keeps "1 = unchanged".
         return caf.cartoon_filter(state.clip_positions, frame_time, state.body_map, order,
                                   amplitude=float(state.order_magnitude) - 1.0)
     return velocity.exaggerate(state.clip_positions, frame_time, state.body_map, order)
@@ -83,8 +84,8 @@ class ExaggeratePanel(Panel):
                              (self.start, "order_start"), (self.duration, "order_duration"),
                              (self.method, "method")):
             self.bound(name, widget)
-        self.factor_figure, self.factor_lines = plots.line_plot("F(t) on the group's end point", "time (s)",
-                                                                "F", ["F(t)"], width=440, height=260)
+        self.factor_figure, self.factor_lines = plots.line_plot(
+            "F(t) on the group's end point", "time (s)", "F", ["x", "y", "z"], width=440, height=260)
         self.speed_figure, self.speed_lines = plots.line_plot(
             "Speed of the group's end point", "time (s)", "m/s", ["original", "exaggerated"],
             colors=["#868e96", "#d9480f"], width=440, height=260)
@@ -106,6 +107,8 @@ class ExaggeratePanel(Panel):
         motion, positions, body_map = load_clip(path)
         state = self.state
         duration = motion.duration
+        self.loaded = (f"Loaded {path}: {motion.n_frames} frames at {motion.fps:.0f} fps, "
+                       f"{motion.skeleton.n_points} points, body map by {body_map.how}.")
         for slider in (self.start, self.duration):
             slider.max = max(duration, 0.1)
         with state.hold_trait_notifications():
@@ -115,8 +118,6 @@ class ExaggeratePanel(Panel):
                 state.order_start = 0.0
                 state.order_duration = min(state.order_duration, duration)
             state.clip = motion
-        self.say(f"Loaded {path}: {motion.n_frames} frames at {motion.fps:.0f} fps, "
-                 f"{motion.skeleton.n_points} points, body map by {body_map.how}")
         return motion
 
     def apply(self):
@@ -127,7 +128,7 @@ class ExaggeratePanel(Panel):
         state.result = result
         self.draw(result)
         fallbacks = list(getattr(result, "fallbacks", []) or [])
-        self.say(f"Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
+        self.say(f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
                  f"{state.order_start:.2f} s for {state.order_duration:.2f} s ({state.method})"
                  + (f"; fallbacks: {fallbacks}" if fallbacks else ""))
         return result
@@ -139,9 +140,14 @@ class ExaggeratePanel(Panel):
         ends = trail_points(state.body_map, state.order_group)
         t = np.arange(result.positions.shape[0]) * frame_time
         end = ends[0] if ends else 0
-        factor = np.asarray(result.factor)[:, end]
-        plots.set_lines(self.factor_lines, t, factor.mean(axis=-1) if factor.ndim == 2 else factor)
-        plots.set_lines(self.speed_lines, t, np.stack([speeds(result.original, frame_time)[:, end],
-                                                       speeds(result.positions, frame_time)[:, end]]) * scale)
+        plots.set_lines(self.factor_lines, t, np.asarray(result.factor)[:, end].T)  # one curve per coordinate
+        if result.velocities_original is not None and result.velocities_exaggerated is not None:
+            pair = [np.linalg.norm(np.asarray(v)[:, end], axis=-1)
+                    for v in (result.velocities_original, result.velocities_exaggerated)]
+            self.speed_figure.title = "Speed of the group's end point, relative to the group's root"
+        else:
+            pair = [speeds(p, frame_time)[:, end] for p in (result.original, result.positions)]
+            self.speed_figure.title = "Speed of the group's end point"
+        plots.set_lines(self.speed_lines, t, np.stack(pair) * scale)
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
                        ghost=np.asarray(result.original) * scale, trail_points=ends)

@@ -54,6 +54,8 @@ class RecognisePanel(Panel):
         tests = [(f"{label} #{i + 1}", (label, i)) for label in sorted(self.state.test_vocabulary)
                  for i in range(len(self.state.test_vocabulary[label]))]
         self.test_choice.options = tests
+        if tests:
+            self.test_choice.value = tests[0][1]
         self.refresh_lock()
 
     def _show_options(self):

@@ -1,5 +1,11 @@
 """Record: one gesture from a Wii Remote, a file, the simulated remote or a drawing pad.
 
+Hold to record: with a Wii Remote the gesture is what happens while B is held
+on the remote (the simulated remote and a replayed file hold it in their
+stream); the record button starts listening, and the recording ends by itself at
+the release (a thread waits for it, so the kernel stays free), or early when the
+button is clicked again. On the drawing pad, pen down to pen up is the gesture.
+
 Every recording is written to ``state.recordings_dir`` the moment it ends
 (``workbench.capture.io.save_recording``) and that folder is read back when the
 panel starts, so a kernel restart loses nothing. The live plot shows ax, ay, az
@@ -9,6 +15,7 @@ while samples arrive (updated in place, at most every ``LIVE_EVERY`` samples).
 from __future__ import annotations
 
 import html
+import threading
 import time
 from pathlib import Path
 
@@ -26,13 +33,12 @@ PAD_SIZE = (420, 300)
 
 
 def _find_remotes() -> list:
-    """Wii Remotes the driver can see (empty without a driver, hidapi or a remote)."""
+    """Wii Remotes the driver can see (empty without hidapi or a remote)."""
     driver = stage("workbench.capture.wiimote")
-    finder = getattr(driver, "find_remotes", None) or getattr(driver, "enumerate_remotes", None)
-    if finder is None:
+    if driver is None:
         return []
     try:
-        return list(finder())
+        return list(driver.find_remotes())
     except (OSError, ImportError):
         return []
 
@@ -44,7 +50,7 @@ class RecordPanel(Panel):
                    "accelerometer stream between press and release is one recording.<br>"
                    "It is saved to disk at once and joins the vocabulary under its label; each "
                    "gesture selects the limb group it will exaggerate.")
-    requires = ("workbench.capture.io",)
+    requires = ("workbench.capture.io", "workbench.capture.sources")
 
     def build(self):
         state = self.state
@@ -68,12 +74,11 @@ class RecordPanel(Panel):
         self.label = widgets.Combobox(value=gestures[0] if gestures else "", options=list(gestures),
                                       description="label", ensure_option=False)
         self.record_button = widgets.ToggleButton(
-            value=False, description="Hold to record", icon="circle", button_style="danger",
-            tooltip="Pressed: recording. Release (click again) to stop and save.")
+            value=False, description="Record (hold B)", icon="circle", button_style="danger",
+            tooltip="Pressed: listening; the gesture is what happens while B is held. Click again to stop early.")
         self.record_button.observe(self._on_toggle, "value")
         self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)", "g",
                                                      ["ax", "ay", "az"], height=260)
-        self.pad_note = widgets.HTML("")
         self.pad = self._make_pad()
         self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
@@ -81,6 +86,7 @@ class RecordPanel(Panel):
         self.source.observe(lambda _: self._show_source_options(), "value")
         self.source_options = widgets.HBox([])
         self._capture = None
+        self.capture_thread = None
         self._live_t, self._live_a = [], []
         state.observe(lambda _: self._refresh_vocabulary(), ["vocabulary", "limb_groups"])
         self._reload_saved()
@@ -88,18 +94,15 @@ class RecordPanel(Panel):
         self._refresh_vocabulary()
         return [widgets.HBox([self.source, self.label]), self.source_options,
                 widgets.HBox([self.record_button, self.bundled_button]),
-                widgets.HBox([self.live, self.pad]), self.pad_note,
+                widgets.HBox([self.live, self.pad]),
                 widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
                 self.vocabulary_box]
 
     # -- sources ------------------------------------------------------------------
     def _make_pad(self):
-        if self.sources is None or not hasattr(self.sources, "drawing_to_recording"):
-            self.pad_note.value = ("<i>Drawing pad: not available yet (needs "
-                                   "<code>workbench.capture.sources.drawing_to_recording</code>).</i>")
-            return widgets.HTML("")
         from ipycanvas import Canvas
 
+        self.clock = time.monotonic  # seconds; the stroke's timing
         canvas = Canvas(width=PAD_SIZE[0], height=PAD_SIZE[1], layout={"border": "1px solid #999"})
         self._stroke: list = []
         self._stroke_t0 = None
@@ -129,59 +132,69 @@ class RecordPanel(Panel):
             plots.set_lines(self.live_lines, self._live_t, np.array(self._live_a).T)
 
     def _sample_callback(self):
-        """Adapter for a source's on_sample, which may give (t, accel) or a Recording-like row."""
-        def on_sample(*args):
-            if len(args) >= 2:
-                self._on_sample(args[0], args[1])
-            else:
-                sample = args[0]
-                self._on_sample(getattr(sample, "t", len(self._live_t) / 100.0), getattr(sample, "accel", sample))
-        return on_sample
+        """A source's on_sample gets a ``wiimote.Sample`` (t, accel, buttons, raw)."""
+        return lambda sample: self._on_sample(sample.t, sample.accel)
 
     def _make_source(self):
         kind = self.source.value
-        sources = self.sources
+        realtime = bool(self.options.get("realtime", True))
         if kind == "replay":
             path = self.path.value.strip()
             if not path:
                 raise ValueError("give the path of a recording file to replay")
-            if sources is not None and hasattr(sources, "ReplaySource"):
-                return sources.ReplaySource(path, realtime=self.options.get("realtime", True))
-            return _Replay(stage("workbench.capture.io").load_recording(path))
+            return self.sources.ReplaySource(path, realtime=realtime)
         if kind == "simulated":
-            if sources is not None and hasattr(sources, "SimulatedSource"):
-                return sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value))
-            return _Replay(self.simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value)))
+            return self.sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value), realtime=realtime)
         if kind == "wiimote":
-            return sources.WiimoteSource(self.remotes[0]) if self.remotes else None
+            return self.sources.WiimoteSource(self.remotes[0].path)
         raise ValueError(f"source {kind!r} records from the drawing pad, not the record button")
 
     def _on_toggle(self, change):
-        if change["new"]:
-            self.run(self.start)
-        else:
+        if not change["new"]:
             self.run(self.stop)
+            return
+        try:
+            self.run(self.start)
+        except Exception:
+            self.record_button.value = False
+            raise
 
     def start(self):
-        """Start a recording from the selected source (the button going down)."""
+        """Start listening to the selected source (the button going down); a
+        thread waits for the release of B and keeps the recording."""
         self._live_t, self._live_a = [], []
         plots.set_lines(self.live_lines, [], np.zeros((3, 0)))
         source = self._make_source()
-        if hasattr(source, "start"):
-            source.start(self._sample_callback())
+        source.start(self._sample_callback())
         self._capture = source
-        self.say("Recording... release the button to stop.", "#c92a2a")
+        self.capture_thread = threading.Thread(target=self._wait_for_release, args=(source,),
+                                               name="workbench-record", daemon=True)
+        self.capture_thread.start()
+        self.say("Recording: hold B while you move, release it to end.", "#c92a2a")
+
+    def _wait_for_release(self, source):
+        try:
+            recording = source.wait()
+        except Exception as error:  # shown in the status line (run() is for the main thread)
+            self.last_error = error
+            self.say(f"{type(error).__name__}: {error}", "#c92a2a")
+            return
+        finally:
+            if self._capture is source:
+                self._capture = None
+        try:
+            self.run(self.keep, recording)
+        except Exception:  # shown in the status line and kept in last_error by run()
+            pass
+        finally:
+            self.record_button.value = False  # the button comes back up
 
     def stop(self):
-        """Stop, label, save and add the recording (the button coming up)."""
+        """The button clicked again before the release: keep what was recorded."""
         source, self._capture = self._capture, None
         if source is None:
             return None
-        if hasattr(source, "stop"):
-            recording = source.stop()
-        else:
-            recording = source.record(on_sample=self._sample_callback())
-        return self.keep(recording)
+        return self.keep(source.stop())
 
     def keep(self, recording):
         """Label the recording, save it at once and add it to the session."""
@@ -204,7 +217,7 @@ class RecordPanel(Panel):
     # -- drawing pad --------------------------------------------------------------
     def _pad_down(self, x, y):
         self._stroke = [(x, y, 0.0)]
-        self._stroke_t0 = time.monotonic()
+        self._stroke_t0 = self.clock()
         self.canvas.clear()
         self.canvas.stroke_style = "#d9480f"
         self.canvas.line_width = 4
@@ -213,13 +226,13 @@ class RecordPanel(Panel):
         if self._stroke_t0 is None:
             return
         last = self._stroke[-1]
-        self._stroke.append((x, y, time.monotonic() - self._stroke_t0))
+        self._stroke.append((x, y, self.clock() - self._stroke_t0))
         self.canvas.stroke_line(last[0], last[1], x, y)
 
     def _pad_up(self, x, y):
         if self._stroke_t0 is None:
             return
-        self._stroke.append((x, y, time.monotonic() - self._stroke_t0))
+        self._stroke.append((x, y, self.clock() - self._stroke_t0))
         self._stroke_t0 = None
         stroke = np.array(self._stroke, dtype=np.float64)
         self.run(self.keep_stroke, stroke[:, :2], stroke[:, 2])
@@ -282,16 +295,3 @@ class RecordPanel(Panel):
 
     def _set_group(self, label, group):
         self.state.limb_groups = {**self.state.limb_groups, label: group}
-
-
-class _Replay:
-    """A finished Recording played back sample by sample into the live plot."""
-
-    def __init__(self, recording):
-        self.recording = recording
-
-    def record(self, on_sample=None):
-        if on_sample is not None:
-            for t, accel in zip(self.recording.t, self.recording.accel):
-                on_sample(t, accel)
-        return self.recording

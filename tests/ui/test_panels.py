@@ -1,0 +1,241 @@
+"""The workbench's panels without a browser: widget values are set and buttons
+clicked as the front end would, then the session state and the results are checked."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from traitlets import TraitError
+
+from workbench.ui.app import Workbench, default_sample_data
+
+SAMPLE = default_sample_data()
+CLIP = SAMPLE / "clips" / "wave.bvh"
+
+
+def _need(path: Path):
+    if not path.exists():
+        pytest.skip(f"bundled data not found at {path}")
+
+
+@pytest.fixture
+def bench(tmp_path):
+    return Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
+
+
+def _front_end_event(canvas, event, x, y):
+    canvas._handle_frontend_event(None, {"event": event, "x": x, "y": y}, [])
+
+
+def test_steps_unlock_when_their_inputs_exist(bench):
+    keys = [p.key for p in bench.panels]
+    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera"]
+    assert bench.next_button.disabled  # augment needs a recording
+    assert not bench.go(keys.index("mesh"))  # locked: no result yet
+    assert bench.index == 0
+    assert "Locked" in bench.panel("mesh").lock_note.value
+    for panel in bench.panels:  # every step explains itself in two lines
+        assert panel.explanation.count("<br>") == 1
+
+
+def test_record_with_the_simulated_remote_saves_at_once(bench, tmp_path):
+    record = bench.panel("record")
+    record.source.value = "simulated"
+    record.gesture.value = "circle"
+    record.label.value = "my_circle"
+    record.record_button.value = True          # pressed
+    record.capture_thread.join(timeout=20)
+    assert record.last_error is None
+    assert record.record_button.value is False  # came back up at the release of B
+    saved = sorted((tmp_path / "recordings").glob("*.csv"))
+    assert len(saved) == 1 and saved[0].name.startswith("my_circle-")
+    recording = bench.state.recordings[-1]
+    assert recording.label == "my_circle" and recording.source == "simulated"
+    assert bench.state.vocabulary["my_circle"] == [recording]
+    assert recording.pressed().any()
+    # the live plot shows what was recorded, ax ay az
+    assert np.asarray(record.live_lines.y).shape == (3, recording.n_samples)
+    assert not bench.next_button.disabled
+    # a new session on the same folder (a kernel restart) gets it back
+    again = Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
+    assert list(again.state.vocabulary) == ["my_circle"]
+    np.testing.assert_allclose(again.state.vocabulary["my_circle"][0].accel, recording.accel, atol=1e-4)
+
+
+def test_replay_a_file_and_edit_the_limb_group(bench, tmp_path):
+    from workbench.capture.io import save_recording
+    from workbench.capture.simulated import simulate_gesture
+
+    path = save_recording(simulate_gesture("push", seed=3), tmp_path / "push.csv")
+    record = bench.panel("record")
+    record.source.value = "replay"
+    record.path.value = str(path)
+    record.label.value = "push"
+    record.record_button.value = True
+    record.capture_thread.join(timeout=20)
+    assert [r.source for r in bench.state.recordings] == ["replay"]
+    record.group_selectors["push"].value = "left_leg"
+    assert bench.state.limb_groups["push"] == "left_leg"
+
+
+def test_replay_without_a_path_says_so(bench):
+    record = bench.panel("record")
+    record.source.value = "replay"
+    with pytest.raises(ValueError, match="path"):
+        record.record_button.value = True
+    assert record.record_button.value is False
+    assert "path" in record.status.value
+
+
+def test_drawing_pad_stroke_becomes_a_recording(bench, tmp_path):
+    record = bench.panel("record")
+    record.source.value = "drawing"
+    record.label.value = "stroke"
+    ticks = iter(np.arange(0, 10, 0.02))
+    record.clock = lambda: float(next(ticks))
+    canvas = record.canvas
+    _front_end_event(canvas, "mouse_down", 40, 150)
+    for x in range(50, 380, 10):
+        _front_end_event(canvas, "mouse_move", x, 150 - (x - 40) * 0.2)
+    _front_end_event(canvas, "mouse_up", 380, 80)
+    assert record.last_error is None
+    recording = bench.state.vocabulary["stroke"][0]
+    assert recording.source == "drawing" and recording.pressed().any()
+    assert len(list((tmp_path / "recordings").glob("stroke-*.csv"))) == 1
+
+
+def test_augment_and_features_follow_their_sliders(bench):
+    _need(SAMPLE / "gestures" / "vocabulary.json")
+    record = bench.panel("record")
+    record.bundled_button.click()
+    assert record.last_error is None
+    assert len(bench.state.vocabulary) >= 8 and bench.state.test_vocabulary
+    augment = bench.panel("augment")
+    augment.copies.value = 7
+    assert np.asarray(augment.lines.y).shape[0] == 8  # 7 copies + the original
+    spread_low = np.std(np.asarray(augment.lines.y)[:-1] - np.asarray(augment.lines.y)[-1])
+    augment.snr.value = 30.0
+    assert bench.state.snr == pytest.approx(30.0)
+    spread_high = np.std(np.asarray(augment.lines.y)[:-1] - np.asarray(augment.lines.y)[-1])
+    assert spread_high < spread_low  # a higher SNR means less noise
+    features = bench.panel("features")
+    features.n_components.value = 2
+    features.n_frames.value = 20
+    assert bench.state.pipeline.n_components_ == 2
+    assert list(features.variance.x) == ["PC1", "PC2"]
+    n_recordings = sum(map(len, bench.state.vocabulary.values()))
+    assert len(features.scatter.x) == n_recordings * 20
+    assert np.asarray(features.time_lines.y).shape == (2, 20)
+
+
+def test_train_and_recognise(bench):
+    pytest.importorskip("workbench.recognition.recognizer", reason="the recogniser has not landed")
+    _need(SAMPLE / "gestures" / "vocabulary.json")
+    bench.panel("record").bundled_button.click()
+    train = bench.panel("train")
+    train.n_iterations.value = 5
+    train.train_button.click()
+    train.thread.join(timeout=60)
+    assert train.last_error is None
+    assert bench.state.recognizer is not None
+    assert train.progress.value == train.progress.max
+    curves = bench.state.training_curves
+    assert set(curves) == set(bench.state.vocabulary)
+    confusion = bench.state.confusion
+    assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
+    assert confusion["accuracy"] > 0.5
+    recognise = bench.panel("recognise")
+    recognise.source.value = "simulated"
+    recognise.gesture.value = "swipe_up"
+    recognise.go.click()
+    assert recognise.last_error is None
+    prediction = bench.state.prediction
+    assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    assert bench.state.order_ready
+    assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
+    assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
+
+
+@pytest.fixture
+def exaggerated(bench):
+    _need(CLIP)
+    panel = bench.panel("exaggerate")
+    panel.path.value = str(CLIP)
+    panel.load_button.click()
+    assert panel.last_error is None
+    return bench
+
+
+def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
+    bench = exaggerated
+    panel = bench.panel("exaggerate")
+    state = bench.state
+    assert state.result is not None and state.result.method == "paper"
+    panel.magnitude.value = 3.0
+    assert state.result.order.magnitude == pytest.approx(3.0)
+    from workbench.ui.panels.exaggerate import trail_points
+
+    end = trail_points(state.body_map, "right_arm")[0]
+    shown = np.asarray(panel.factor_lines.y)
+    np.testing.assert_allclose(shown, state.result.factor[:, end].T)
+    assert 1.0 < shown.max() <= 3.0 + 1e-9
+    view = panel.view
+    n_points = state.clip.skeleton.n_points
+    n_bones = int((np.asarray(state.clip.skeleton.parents) >= 0).sum())
+    assert len(view.tracks) == 2 * (n_points + 3 * n_bones)  # result and ghost
+    assert len(view.stage.action.clip.tracks) == len(view.tracks)
+    view.scrub.value = 1.0
+    assert view.stage.action.time == pytest.approx(1.0)
+    assert view.stage.action.paused
+    panel.method.value = "caf"
+    assert state.result.method == "caf"
+    assert bench.go([p.key for p in bench.panels].index("mesh"))
+
+
+def test_mesh_slider_sends_only_new_weights(exaggerated):
+    bench = exaggerated
+    mesh = bench.panel("mesh")
+    assert mesh.last_error is None and len(mesh.deformed_view.meshes) == 16
+    before = list(mesh.deformed_view.stage.action.clip.tracks)
+    mesh.expansion.value = 3.3
+    after = list(mesh.deformed_view.stage.action.clip.tracks)
+    assert len(before) == len(after) == 16 * 4
+    moved = {t.name for t in before if ".morph" not in t.name}
+    assert {t.model_id for t in before if t.name in moved} == {t.model_id for t in after if t.name in moved}
+    old = {t.name: np.asarray(t.values) for t in before if ".morphTargetInfluences[1]" in t.name}
+    new = {t.name: np.asarray(t.values) for t in after if ".morphTargetInfluences[1]" in t.name}
+    assert any(not np.allclose(old[name], new[name]) for name in old)  # the girth follows F
+    mesh.expansion.value = 3.4  # the slider keeps to the paper's range...
+    assert mesh.expansion.value == bench.state.expansion == pytest.approx(3.3)
+    with pytest.raises(TraitError, match="expansion"):  # ...and so does the session
+        bench.state.expansion = 3.4
+
+
+def test_camera_and_exports(exaggerated, tmp_path):
+    bench = exaggerated
+    camera = bench.panel("camera")
+    assert camera.last_error is None and bench.state.grounded is not None
+    if bench.state.camera is not None:
+        camera.distance.value = 4.0
+        assert bench.state.camera.distance * bench.state.camera.unit_scale == pytest.approx(4.0)
+    camera.ground.value = False
+    assert bench.state.grounded is bench.state.result
+    camera.folder.value = str(tmp_path / "out")
+    for kind in ("bvh", "glb", "html"):
+        camera.export_buttons[kind].click()
+        assert camera.last_error is None, camera.status.value
+    paths = [Path(p) for p in bench.state.exports]
+    assert [p.suffix for p in paths] == [".bvh", ".glb", ".html"]
+
+    from workbench.motion.bvh import load_bvh
+    assert load_bvh(paths[0]).n_frames == bench.state.clip.n_frames
+    assert paths[1].read_bytes()[:4] == b"glTF"
+    page = paths[2].read_text(encoding="utf-8")
+    assert not re.search(r"<script[^>]+src=", page)  # everything inlined: opens offline
+    state = json.loads(re.search(r'widget-state\+json">\n(.*?)\n</script>', page, re.S).group(1))
+    models = {entry["model_name"] for entry in state["state"].values()}
+    assert {"AnimationActionModel", "VectorKeyframeTrackModel", "RendererModel"} <= models
