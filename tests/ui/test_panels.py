@@ -201,7 +201,15 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
     mesh = bench.panel("mesh")
     assert mesh.last_error is None and len(mesh.deformed_view.meshes) == 16
     before = list(mesh.deformed_view.stage.action.clip.tracks)
+    geometry = dict(mesh.deformed_view.meshes)
+    girth = {t.name: np.asarray(t.values) for t in before if ".morphTargetInfluences[1]" in t.name}
+    assert girth["right_hand.morphTargetInfluences[1]"].max() > 0  # the exaggerated arm swells
+    assert girth["left_hand.morphTargetInfluences[1]"].max() == 0
+    rest = [np.asarray(t.values) for t in mesh.rest_view.stage.action.clip.tracks
+            if ".morphTargetInfluences[1]" in t.name]
+    assert len(rest) == 16 and all(np.all(w == 0) for w in rest)  # the undeformed one does not
     mesh.expansion.value = 3.3
+    assert mesh.deformed_view.meshes == geometry  # geometry is not sent again
     after = list(mesh.deformed_view.stage.action.clip.tracks)
     assert len(before) == len(after) == 16 * 4
     moved = {t.name for t in before if ".morph" not in t.name}

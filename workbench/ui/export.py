@@ -26,7 +26,7 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["standalone_html", "asset_paths", "MissingAssets"]
+__all__ = ["standalone_html", "widget_state", "asset_paths", "MissingAssets"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 # module name -> (folder under nbextensions, file)
@@ -132,13 +132,45 @@ def _script(source: str) -> str:
     return "<script>\n" + source.replace("</script", "<\\/script") + "\n</script>"
 
 
+def _references(value):
+    """Widgets anywhere inside a trait value (lists, tuples and dicts, nested)."""
+    from ipywidgets import Widget
+
+    if isinstance(value, Widget):
+        yield value
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            yield from _references(item)
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from _references(item)
+
+
+def widget_state(views, drop_defaults: bool = True) -> dict:
+    """The embed state of ``views`` and of every widget they refer to.
+
+    ``ipywidgets.embed.dependency_state`` looks only one level into lists and
+    dicts, and so misses, for example, the morph-target attributes of a
+    pythreejs geometry (``morphAttributes = {"position": [BufferAttribute]}``).
+    """
+    state, pending = {}, list(views)
+    while pending:
+        widget = pending.pop()
+        if widget.model_id in state:
+            continue
+        state[widget.model_id] = widget._get_embed_state(drop_defaults=drop_defaults)
+        for key in widget.keys:
+            pending.extend(_references(getattr(widget, key)))
+    return state
+
+
 def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Path:
     """Write an HTML page of ``views`` (a widget or list) with its state and every
     script inlined; it opens in a browser without a kernel or a network."""
-    from ipywidgets.embed import dependency_state, embed_data
+    from ipywidgets.embed import embed_data
 
     views = views if isinstance(views, (list, tuple)) else [views]
-    data = embed_data(views=views, state=dependency_state(views, drop_defaults=True), drop_defaults=True)
+    data = embed_data(views=views, state=widget_state(views), drop_defaults=True)
     assets = asset_paths()
     scripts = [_script(_AMD_LOADER)]
     for name, file in assets.items():

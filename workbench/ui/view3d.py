@@ -240,7 +240,8 @@ class MeshView:
         self.stage = Stage(width, height, title)
         self.colour = colour
         self.meshes: dict = {}
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer])
+        self.action_box = widgets.HBox([])
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
         material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
@@ -282,5 +283,5 @@ class MeshView:
         clip = three.AnimationClip(name="character", tracks=list(track_widgets),
                                    duration=float(max(duration, 1e-3)))
         action = self.stage.play_clip(clip)
-        action.play()
+        self.action_box.children = (action,)
         return action
