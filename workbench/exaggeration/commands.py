@@ -84,17 +84,18 @@ def _optional(module: str):
 
 
 def exaggerate_motion(motion, order, *, method: str = "paper", ground: bool = True,
-                      camera: bool = True, body_map=None):
-    """Run the pipeline on a loaded Motion (no files). Returns an :class:`Outcome`."""
+                      camera: bool = True, body_map=None, export: bool = True):
+    """Run the pipeline on a loaded Motion (no files). Returns an :class:`Outcome`
+    (``exported`` is None when ``export`` is False)."""
     import numpy as np
 
     from workbench.exaggeration.caf import cartoon_filter
     from workbench.exaggeration.velocity import exaggerate, segment_stretch
     from workbench.motion.bodymap import body_map as find_body_map
     from workbench.motion.bvh import motion_with_positions
-    from workbench.motion.kinematics import forward_kinematics
+    from workbench.motion.kinematics import forward_kinematics_full
 
-    positions = forward_kinematics(motion)
+    positions, rotations = forward_kinematics_full(motion)
     bmap = body_map if body_map is not None else find_body_map(motion.skeleton, positions[0])
     if method == "paper":
         result = exaggerate(positions, motion.frame_time, bmap, order)
@@ -137,8 +138,10 @@ def exaggerate_motion(motion, order, *, method: str = "paper", ground: bool = Tr
     summary["frames_changed"] = result.frames_changed
     summary["largest_stretch"] = ({"segment": max(stretch, key=stretch.get), "ratio": max(stretch.values())}
                                   if stretch else None)
-    moved = np.abs(result.positions - result.original).max(axis=(0, 2)) > 0
-    exported = motion_with_positions(motion, result.positions, np.flatnonzero(moved))
+    exported = None
+    if export:
+        moved = np.abs(result.positions - result.original).max(axis=(0, 2)) > 0
+        exported = motion_with_positions(motion, result.positions, np.flatnonzero(moved), rotations)
     return Outcome(motion, bmap, result, exported, ground_result, placement, summary)
 
 

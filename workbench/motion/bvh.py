@@ -344,7 +344,7 @@ def save_bvh(motion: Motion, path) -> Path:
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 
 
-def motion_with_positions(motion: Motion, positions: np.ndarray, points=None) -> Motion:
+def motion_with_positions(motion: Motion, positions: np.ndarray, points=None, rotations=None) -> Motion:
     """A Motion that reproduces ``positions`` exactly, for export.
 
     The rotations stay those of ``motion`` (so every bone keeps its orientation
@@ -363,6 +363,9 @@ def motion_with_positions(motion: Motion, positions: np.ndarray, points=None) ->
     motion : Motion
     positions : array (F, J, 3), file units, for the J points of ``motion.skeleton``
     points : iterable of int, optional
+    rotations : array (F, J, 3, 3), optional
+        The global rotations of ``motion`` if already computed
+        (``forward_kinematics_full``).
 
     Returns
     -------
@@ -376,9 +379,11 @@ def motion_with_positions(motion: Motion, positions: np.ndarray, points=None) ->
     expected = (motion.n_frames, skeleton.n_points, 3)
     if positions.shape != expected:
         raise ValueError(f"positions must have shape {expected}, got {positions.shape}")
-    original, rotations = forward_kinematics_full(motion)
+    if rotations is None:
+        rotations = forward_kinematics_full(motion)[1]
     parents = np.asarray(skeleton.parents)
     if points is None:
+        original = forward_kinematics_full(motion)[0]
         moved = np.abs(positions - original).max(axis=(0, 2)) > 0
         points = np.flatnonzero(moved)
     convert = {int(p) for p in points if skeleton.is_end_site[int(p)]}
