@@ -52,7 +52,7 @@ def test_record_replay(tmp_path):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--source", "phone"], "must be one of wiimote, replay, simulated"),
+    (["--source", "phone"], "must be one of wiimote, joycon, replay, simulated"),
     (["--source", "simulated"], "needs one GESTURE"),
     (["--source", "replay"], "needs one FILE"),
     (["--source", "simulated", "wave"], "unknown gesture 'wave'"),

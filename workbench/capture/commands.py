@@ -1,6 +1,7 @@
 """``workbench record`` and ``workbench measure``: capture a gesture, size it up.
 
     workbench record --source wiimote [PATH] --label NAME -o FILE
+    workbench record --source joycon [PATH] --label NAME -o FILE
     workbench record --source replay FILE --label NAME -o FILE
     workbench record --source simulated GESTURE [--seed N --speed S --size S --tilt DEG] -o FILE
     workbench measure FILE [--json]
@@ -11,7 +12,7 @@ from __future__ import annotations
 import json
 import sys
 
-SOURCES = ("wiimote", "replay", "simulated")
+SOURCES = ("wiimote", "joycon", "replay", "simulated")
 
 
 def register(subparsers) -> None:
@@ -24,7 +25,8 @@ def register(subparsers) -> None:
             "the same driver."),
     )
     record.add_argument("--source", nargs="+", required=True, metavar=("KIND", "ARG"),
-                        help="wiimote [HIDRAW_PATH] | replay FILE | simulated GESTURE")
+                        help="wiimote [HIDRAW_PATH] | joycon [HIDRAW_PATH] | replay FILE | "
+                             "simulated GESTURE")
     record.add_argument("--label", help="the gesture's name (default: the source's)")
     record.add_argument("-o", "--output", required=True, help="recording file to write (.csv)")
     record.add_argument("--seed", type=int, default=0, help="simulated: the performance's seed")
@@ -56,10 +58,11 @@ def _make_source(args):
     kind, extra = args.source[0], args.source[1:]
     if kind not in SOURCES:
         raise ValueError(f"--source must be one of {', '.join(SOURCES)}, got {kind!r}")
-    if kind == "wiimote":
+    if kind in ("wiimote", "joycon"):
         if len(extra) > 1:
-            raise ValueError("--source wiimote takes at most one hidraw path")
-        return sources.WiimoteSource(extra[0] if extra else None, label=args.label)
+            raise ValueError(f"--source {kind} takes at most one hidraw path")
+        source = sources.WiimoteSource if kind == "wiimote" else sources.JoyConSource
+        return source(extra[0] if extra else None, label=args.label)
     if len(extra) != 1:
         what = "FILE" if kind == "replay" else "GESTURE"
         raise ValueError(f"--source {kind} needs one {what}")
@@ -78,11 +81,11 @@ def _record(args) -> int:
     from workbench.capture.wiimote import RemoteDisconnected
 
     source = _make_source(args)
-    live = args.source[0] == "wiimote"
+    live = args.source[0] in ("wiimote", "joycon")
     try:
         source.start()
         if live:
-            print("Wii Remote ready: hold B while you move, release it to end.",
+            print(f"{source.controller.name} ready: hold B while you move, release it to end.",
                   file=sys.stderr)
         recording = source.wait(timeout=args.timeout if live else None)
     except RemoteDisconnected as error:

@@ -79,6 +79,18 @@ class _Stream:
     rate: float
 
 
+def _accept_write(fake, data: bytes) -> bool:
+    """The write faults shared by the fakes: gone, or told to refuse (hidapi's -1)."""
+    if not fake.connected:
+        return False
+    fake._writes += 1
+    if fake.faults.writes_always_fail or fake._writes <= fake.faults.write_failures:
+        fake.writes_refused += 1
+        return False
+    fake.written.append(data)
+    return True
+
+
 class FakeRemote:
     """The remote's hardware: memory, mode, LEDs, and its stream of samples.
 
@@ -165,13 +177,8 @@ class FakeRemote:
 
     def write(self, data) -> int:
         data = bytes(data)
-        if not self.connected:
+        if not _accept_write(self, data):
             return -1
-        self._writes += 1
-        if self.faults.writes_always_fail or self._writes <= self.faults.write_failures:
-            self.writes_refused += 1
-            return -1
-        self.written.append(data)
         if len(data) < 2:
             return len(data)
         report, flags = data[0], data[1]
@@ -417,3 +424,113 @@ def wii_u_pro_entry(path=b"/dev/hidraw9") -> dict:
             "serial_number": "", "release_number": 0, "manufacturer_string": "Nintendo",
             "product_string": "Nintendo RVL-CNT-01-UC", "usage_page": 1, "usage": 5,
             "interface_number": -1, "bus_type": 2}
+
+
+class FakeJoyCon:
+    """A Joy-Con (or Pro Controller) in software, for ``workbench.capture.joycon``.
+
+    Answers every 0x01 subcommand with a 0x21 reply (IMU on/off 0x40, report
+    mode 0x03, player lights 0x30, anything else acknowledged), and once the
+    full mode 0x30 is selected sends a 0x30 report every 15 ms carrying three
+    IMU samples 5 ms apart from ``accel`` (n, 3) int16 counts (1/4096 g), the IMU
+    bytes zero while the IMU is off. ``buttons`` (n,) are Wii-style masks, sent
+    as the Joy-Con's bytes (B is ZL on a left Joy-Con). Faults used:
+    write_failures, writes_always_fail, disconnect_at (a sample index),
+    permission_denied. Time as FakeRemote (virtual unless ``realtime``).
+    """
+
+    report_period = 0.015
+
+    def __init__(self, accel, buttons=None, *, product_id: int = 0x2007,
+                 product_string: str | None = None, path: bytes = b"/dev/hidraw4",
+                 serial: str = "98:b6:e9:00:00:01", faults: Faults | None = None,
+                 realtime: bool = False):
+        from workbench.capture import joycon
+
+        self._joycon = joycon
+        self.accel = np.asarray(accel, dtype=np.int64).reshape(-1, 3)
+        self.buttons_stream = (np.zeros(self.accel.shape[0], dtype=np.int64) if buttons is None
+                               else np.asarray(buttons, dtype=np.int64).reshape(-1))
+        self.product_id = product_id
+        self.product_string = product_string or joycon.PRODUCTS[product_id]
+        self.path = path
+        self.serial = serial
+        self.faults = faults or Faults()
+        self.realtime = realtime
+        self.imu = False
+        self.mode = joycon.IN_SIMPLE
+        self.lights = 0
+        self.connected = True
+        self.opened = 0
+        self.written: list[bytes] = []
+        self.subcommands: list[tuple] = []
+        self.writes_refused = 0
+        self._writes = 0
+        self._pending: deque = deque()
+        self._next = 0
+        self._clock = 0.0
+        self._t0 = None
+        self._timer = 0
+
+    def now(self) -> float:
+        if self.realtime:
+            return 0.0 if self._t0 is None else time.monotonic() - self._t0
+        return self._clock
+
+    def _button_bytes(self, index: int) -> bytes:
+        mask = int(self.buttons_stream[min(index, self.buttons_stream.shape[0] - 1)]) \
+            if index < self.buttons_stream.shape[0] else 0
+        return self._joycon.encode_buttons(mask, self.product_id)
+
+    def write(self, data) -> int:
+        data = bytes(data)
+        if not _accept_write(self, data):
+            return -1
+        jc = self._joycon
+        if len(data) >= 11 and data[0] == jc.OUTPUT_SUBCOMMAND:
+            command, args = data[10], data[11:]
+            self.subcommands.append((command, args[:1]))
+            if command == jc.SUB_IMU:
+                self.imu = bool(args[0])
+            elif command == jc.SUB_REPORT_MODE:
+                self.mode = args[0]
+            elif command == jc.SUB_PLAYER_LIGHTS:
+                self.lights = args[0]
+            self._pending.append(jc.encode_subcommand_reply(self._timer, self._button_bytes(
+                self._next), command))
+        return len(data)
+
+    def read(self, max_length: int, timeout_ms: int) -> list:
+        if not self.connected:
+            raise OSError("read error")
+        if self._t0 is None:
+            self._t0 = time.monotonic()
+        if self.faults.disconnect_at is not None and self._next >= self.faults.disconnect_at:
+            self.connected = False
+            raise OSError("read error")
+        if self._pending:
+            return list(self._pending.popleft()[:max_length])
+        jc = self._joycon
+        if self.mode != jc.IN_FULL:
+            if self.realtime:
+                time.sleep(max(timeout_ms, 1) / 1000.0)
+            else:
+                self._clock += max(timeout_ms, 1) / 1000.0
+            return []
+        due = (self._next // jc.SAMPLES_PER_REPORT + 1) * self.report_period
+        if self.realtime:
+            remaining = due - self.now()
+            if remaining > timeout_ms / 1000.0:
+                time.sleep(max(timeout_ms, 0) / 1000.0)
+                return []
+            if remaining > 0:
+                time.sleep(remaining)
+        else:
+            self._clock = max(self._clock, due)
+        indices = range(self._next, self._next + jc.SAMPLES_PER_REPORT)
+        last = self.accel.shape[0] - 1
+        samples = [self.accel[min(i, last)] if self.imu else (0, 0, 0) for i in indices]
+        self._timer = (self._timer + 1) & 0xFF
+        report = jc.encode_full_report(self._timer, self._button_bytes(indices[-1]), samples)
+        self._next += jc.SAMPLES_PER_REPORT
+        return list(report[:max_length])

@@ -11,7 +11,8 @@ plots a remote in the user's hand:
   (``workbench.capture.simulated``) behind the fake HID device
   (``workbench.capture.fakeremote``), so the real driver and its B-delimited
   recorder do the work;
-- ``WiimoteSource(path=None)`` records from a real remote;
+- ``WiimoteSource(path=None)`` records from a real remote, ``JoyConSource``
+  from a Joy-Con;
 - ``drawing_to_recording(xy, t, ...)`` turns a stroke drawn on the pad into
   the accelerometer stream a remote moving along it would give.
 
@@ -214,31 +215,54 @@ class WiimoteSource(_Source):
 
     path : the hidraw path (default: the first remote found); backend : the
     hidapi module (default ``wiimote.hid_backend()``); the other options go to
-    ``wiimote.ButtonRecorder``.
+    the driver (``clock``, ``read_timeout_ms``, ...).
     """
+
+    source_name = "wiimote"
+
+    @staticmethod
+    def _driver():
+        from workbench.capture.wiimote import Wiimote
+
+        return Wiimote, 100.0
 
     def __init__(self, path=None, *, backend=None, label: str | None = None,
                  pre_roll_s: float = 0.5, post_roll_s: float = 0.4,
-                 max_wait_s: float | None = None, **wiimote_options):
+                 max_wait_s: float | None = None, **driver_options):
         super().__init__()
         self.path = path
         self.backend = backend
         self.label = label
         self.recorder_options = {"pre_roll_s": pre_roll_s, "post_roll_s": post_roll_s,
                                  "max_wait_s": max_wait_s}
-        self.wiimote_options = wiimote_options
-        self.wiimote = None
+        self.driver_options = driver_options
+        self.controller = None
 
     def _begin(self, on_sample):
-        from workbench.capture.wiimote import ButtonRecorder, Wiimote
+        from workbench.capture.wiimote import ButtonRecorder
 
-        self.wiimote = Wiimote.open(self.path, backend=self.backend, **self.wiimote_options)
-        return ButtonRecorder(self.wiimote, on_sample=on_sample, label=self.label,
+        driver, rate = self._driver()
+        self.controller = driver.open(self.path, backend=self.backend, **self.driver_options)
+        return ButtonRecorder(self.controller, on_sample=on_sample, label=self.label,
+                              source=self.source_name, rate=rate,
                               **self.recorder_options).start()
 
     def _end(self):
-        if self.wiimote is not None:
-            self.wiimote.close()
+        if self.controller is not None:
+            self.controller.close()
+
+
+class JoyConSource(WiimoteSource):
+    """A Nintendo Joy-Con or Pro Controller (``workbench.capture.joycon``): hold B
+    (or a shoulder trigger) while moving; 200 samples per second."""
+
+    source_name = "joycon"
+
+    @staticmethod
+    def _driver():
+        from workbench.capture.joycon import NOMINAL_RATE, JoyCon
+
+        return JoyCon, NOMINAL_RATE
 
 
 def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: float = 1000.0,

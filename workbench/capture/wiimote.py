@@ -126,17 +126,39 @@ def find_remotes(backend=None) -> list[RemoteInfo]:
     return found
 
 
-def permission_help(path) -> str:
+def permission_help(path, rule: str = UDEV_RULE, rule_file: str = UDEV_RULE_FILE,
+                    what: str = "remote") -> str:
     shown = path.decode(errors="replace") if isinstance(path, bytes) else str(path)
-    rule = "".join(f"    {line}\n" for line in UDEV_RULE.splitlines())
+    lines = "".join(f"    {line}\n" for line in rule.splitlines())
     return (f"permission denied opening {shown}: /dev/hidraw* is root-only by default. "
-            f"Allow your user with a udev rule: write\n{rule}to {UDEV_RULE_FILE}, run "
+            f"Allow your user with a udev rule: write\n{lines}to {rule_file}, run "
             f"'sudo udevadm control --reload-rules && sudo udevadm trigger', and reconnect the "
-            f"remote (for a quick test only: sudo chmod a+rw {shown})")
+            f"{what} (for a quick test only: sudo chmod a+rw {shown})")
 
 
-class Wiimote:
-    """One open Wii Remote.
+def open_hid_path(backend, path: bytes, what: str, rule: str = UDEV_RULE,
+                  rule_file: str = UDEV_RULE_FILE):
+    """``backend.device()`` opened at ``path``; a permission problem says which
+    udev rule fixes it, any other failure names the path and hidapi's reason."""
+    device = backend.device()
+    try:
+        device.open_path(path)
+    except OSError as error:
+        detail = f"{error} {_device_error(device)}"
+        denied = "permission denied" in detail.lower() or isinstance(error, PermissionError)
+        local = path.decode(errors="replace")
+        if not denied and local.startswith("/dev/") and os.path.exists(local):
+            denied = not os.access(local, os.R_OK | os.W_OK)
+        if denied:
+            raise PermissionError(permission_help(path, rule, rule_file, what)) from None
+        raise WiimoteError(f"cannot open the {what} at {local}: {detail.strip()}") from None
+    return device
+
+
+class HidController:
+    """What every handheld controller over hidapi shares: output reports with
+    retries when ``write`` returns -1, reads that turn a disconnect into
+    RemoteDisconnected, best-effort writes while streaming, and the counters.
 
     Parameters
     ----------
@@ -145,88 +167,70 @@ class Wiimote:
     info : RemoteInfo, for names in messages and recordings
     clock : seconds, monotonic; sample times come from it
     sleep : how to wait between write retries
-
-    Attributes
-    ----------
-    calibration : protocol.Calibration (``origin`` says which copy, or "defaults")
-    calibration_problems : list of str, why a copy was not used
-    stats : dict of counters (status reports, mode re-sends, foreign replies, ...)
     """
+
+    default_name = "controller"
+    default_product = 0
+    what = "controller"
+    not_found = "no controller found"
+    udev_rule, udev_rule_file = UDEV_RULE, UDEV_RULE_FILE
+    read_size = READ_SIZE
 
     def __init__(self, device, info: RemoteInfo | None = None, *, clock=time.monotonic,
                  sleep=time.sleep, read_timeout_ms: int = 20, reply_timeout_s: float = 1.0,
                  write_retries: int = 5):
         self.device = device
-        self.info = info or RemoteInfo(b"", 0x0306, "Nintendo RVL-CNT-01")
+        self.info = info or RemoteInfo(b"", self.default_product, self.default_name)
         self.clock = clock
         self.sleep = sleep
         self.read_timeout_ms = int(read_timeout_ms)
         self.reply_timeout_s = float(reply_timeout_s)
         self.write_retries = int(write_retries)
-        self.rumble = False
         self.leds = 0
         self.buttons = 0
         self.calibration = p.DEFAULT_CALIBRATION
         self.calibration_problems: list[str] = []
-        self.stats = {"reports": 0, "samples": 0, "status_reports": 0, "mode_sends": 0,
-                      "foreign_replies": 0, "acks": 0, "ack_errors": 0, "buttons_only": 0,
-                      "other_reports": 0, "silences": 0, "write_retries": 0,
-                      "write_failures": 0}
-        self._last_data = None
-        self._last_mode = -1e9
+        self.stats = {"reports": 0, "samples": 0, "mode_sends": 0, "silences": 0,
+                      "other_reports": 0, "write_retries": 0, "write_failures": 0}
         self._last_t = -np.inf
+        self._last_data = None     # clock of the last data report
+        self._last_mode = -1e9     # clock of the last reporting-mode request
 
     @property
     def name(self) -> str:
-        return self.info.product_string or "Nintendo RVL-CNT-01"
-
-    # -- opening ------------------------------------------------------------
+        return self.info.product_string or self.default_name
 
     @classmethod
-    def open(cls, path=None, *, backend=None, initialise: bool = True, **options) -> "Wiimote":
-        """Open the remote at ``path`` (bytes or str), or the first one found."""
+    def find(cls, backend) -> list[RemoteInfo]:
+        """The controllers of this kind that ``backend`` enumerates."""
+        raise NotImplementedError
+
+    @classmethod
+    def open(cls, path=None, *, backend=None, initialise: bool = True, **options):
+        """Open the controller at ``path`` (bytes or str), or the first one found,
+        and (with ``initialise``) set it up for streaming."""
         backend = hid_backend() if backend is None else backend
-        remotes = find_remotes(backend)
+        found = cls.find(backend)
         if path is None:
-            if not remotes:
-                raise WiimoteError(
-                    "no Wii Remote found: pair it over Bluetooth (press 1+2 or the red sync "
-                    "button; on Linux 'bluetoothctl', then 'scan on' and 'connect ADDRESS'), or "
-                    "use --source replay FILE / --source simulated GESTURE")
-            info = remotes[0]
+            if not found:
+                raise WiimoteError(cls.not_found)
+            info = found[0]
         else:
             path = path.encode() if isinstance(path, str) else bytes(path)
-            info = next((r for r in remotes if r.path == path),
-                        RemoteInfo(path, 0x0306, "Nintendo RVL-CNT-01"))
-        device = backend.device()
-        try:
-            device.open_path(info.path)
-        except OSError as error:
-            detail = f"{error} {_device_error(device)}"
-            denied = "permission denied" in detail.lower() or isinstance(error, PermissionError)
-            local = info.path.decode(errors="replace")
-            if not denied and local.startswith("/dev/") and os.path.exists(local):
-                denied = not os.access(local, os.R_OK | os.W_OK)
-            if denied:
-                raise PermissionError(permission_help(info.path)) from None
-            raise WiimoteError(f"cannot open the Wii Remote at {local}: {detail.strip()}") from None
-        remote = cls(device, info, **options)
+            info = next((r for r in found if r.path == path),
+                        RemoteInfo(path, cls.default_product, cls.default_name))
+        device = open_hid_path(backend, info.path, cls.what, cls.udev_rule, cls.udev_rule_file)
+        controller = cls(device, info, **options)
         if initialise:
             try:
-                remote.initialise()
+                controller.initialise()
             except BaseException:
-                remote.close()
+                controller.close()
                 raise
-        return remote
+        return controller
 
     def initialise(self):
-        """Blocking reads, calibration, LED 1, continuous 0x31 reports."""
-        set_nonblocking = getattr(self.device, "set_nonblocking", None)
-        if set_nonblocking is not None:
-            set_nonblocking(0)
-        self.read_calibration()
-        self.set_leds(p.LED_1)
-        self.set_mode()
+        self._initialise_device()
 
     def close(self):
         try:
@@ -240,24 +244,96 @@ class Wiimote:
     def __exit__(self, *exc):
         self.close()
 
-    # -- output -------------------------------------------------------------
+    def _prepare(self, report: bytes) -> bytes:
+        """Hook: the bytes actually sent for ``report``."""
+        return bytes(report)
 
     def write(self, report: bytes):
-        """Send one output report, keeping the rumble bit; retry when write returns -1."""
-        report = bytearray(report)
-        if len(report) > 1:
-            report[1] = (report[1] & 0xFE) | int(self.rumble)
+        """Send one output report; retry when write returns -1, then WriteRefused."""
+        report = self._prepare(report)
         for attempt in range(self.write_retries):
-            result = self.device.write(bytes(report))
+            result = self.device.write(report)
             if result is not None and result >= 0:
                 return
             self.stats["write_retries"] += 1
             self.sleep(0.002 * (attempt + 1))
         self.stats["write_failures"] += 1
-        raise WriteRefused(f"the Wii Remote refused report 0x{report[0]:02x} "
+        reason = _device_error(self.device)
+        raise WriteRefused(f"the {self.name} refused report 0x{report[0]:02x} "
                            f"{self.write_retries} times (write returned -1"
-                           f"{': ' + _device_error(self.device) if _device_error(self.device) else ''}"
-                           "); is it still connected?")
+                           f"{': ' + reason if reason else ''}); is it still connected?")
+
+    def _try(self, action, *args) -> bool:
+        """Best effort while streaming: a refused write is counted, not fatal
+        (a dead controller shows up as a read error right after)."""
+        try:
+            action(*args)
+            return True
+        except WiimoteError:
+            return False
+
+    def read_report(self, timeout_ms: int | None = None) -> list:
+        timeout_ms = self.read_timeout_ms if timeout_ms is None else timeout_ms
+        try:
+            return list(self.device.read(self.read_size, timeout_ms))
+        except (OSError, ValueError) as error:
+            reason = _device_error(self.device)
+            raise RemoteDisconnected(f"the {self.name} disconnected ({error}"
+                                     f"{'; ' + reason if reason else ''})") from None
+
+    def _timestamp(self) -> float:
+        """The clock now, kept strictly increasing from sample to sample."""
+        now = float(self.clock())
+        if now <= self._last_t:
+            now = self._last_t + 1e-6
+        self._last_t = now
+        return now
+
+    def _initialise_device(self):
+        set_nonblocking = getattr(self.device, "set_nonblocking", None)
+        if set_nonblocking is not None:
+            set_nonblocking(0)
+
+
+class Wiimote(HidController):
+    """One open Wii Remote (see HidController for the parameters).
+
+    Attributes
+    ----------
+    calibration : protocol.Calibration (``origin`` says which copy, or "defaults")
+    calibration_problems : list of str, why a copy was not used
+    stats : dict of counters (status reports, mode re-sends, foreign replies, ...)
+    """
+
+    default_name = "Nintendo RVL-CNT-01"
+    default_product = 0x0306
+    what = "Wii Remote"
+    not_found = ("no Wii Remote found: pair it over Bluetooth (press 1+2 or the red sync "
+                 "button; on Linux 'bluetoothctl', then 'scan on' and 'connect ADDRESS'), or "
+                 "use --source replay FILE / --source simulated GESTURE")
+
+    def __init__(self, device, info: RemoteInfo | None = None, **options):
+        super().__init__(device, info, **options)
+        self.rumble = False
+        self.stats.update({"status_reports": 0, "foreign_replies": 0, "acks": 0,
+                           "ack_errors": 0, "buttons_only": 0})
+
+    @classmethod
+    def find(cls, backend) -> list[RemoteInfo]:
+        return find_remotes(backend)
+
+    def initialise(self):
+        """Blocking reads, calibration, LED 1, continuous 0x31 reports."""
+        self._initialise_device()
+        self.read_calibration()
+        self.set_leds(p.LED_1)
+        self.set_mode()
+
+    def _prepare(self, report: bytes) -> bytes:
+        report = bytearray(report)       # bit 0 of byte 1 is rumble in every output report
+        if len(report) > 1:
+            report[1] = (report[1] & 0xFE) | int(self.rumble)
+        return bytes(report)
 
     def set_mode(self):
         self.write(p.mode_report(p.IN_BUTTONS_ACCEL, continuous=True))
@@ -267,26 +343,6 @@ class Wiimote:
     def set_leds(self, leds: int):
         self.write(p.leds_report(leds))
         self.leds = leds
-
-    def _try(self, action, *args) -> bool:
-        """Best effort while streaming: a refused write is counted, not fatal
-        (a dead remote shows up as a read error right after)."""
-        try:
-            action(*args)
-            return True
-        except WiimoteError:
-            return False
-
-    # -- input --------------------------------------------------------------
-
-    def read_report(self, timeout_ms: int | None = None) -> list:
-        timeout_ms = self.read_timeout_ms if timeout_ms is None else timeout_ms
-        try:
-            return list(self.device.read(READ_SIZE, timeout_ms))
-        except (OSError, ValueError) as error:
-            raise RemoteDisconnected(f"the Wii Remote disconnected ({error}"
-                                     f"{'; ' + _device_error(self.device) if _device_error(self.device) else ''})"
-                                     ) from None
 
     def read_memory(self, address: int, size: int, space: int = p.SPACE_EEPROM) -> bytes:
         """Read ``size`` bytes of EEPROM (or registers); other reports arriving
@@ -341,11 +397,8 @@ class Wiimote:
         if kind == p.IN_BUTTONS_ACCEL and len(report) >= 6:
             buttons, raw = p.decode_accel_report(report)
             self.buttons = buttons
-            now = float(self.clock())
+            now = self._timestamp()
             self._last_data = now
-            if now <= self._last_t:     # keep sample times strictly increasing
-                now = self._last_t + 1e-6
-            self._last_t = now
             self.stats["samples"] += 1
             accel = tuple(float(v) for v in self.calibration.counts_to_g(raw))
             return Sample(now, accel, buttons, raw)
