@@ -137,6 +137,10 @@ def test_train_and_recognise(bench):
     _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
+    train.config.value = "paper"  # the paper's settings move the sliders
+    assert (train.n_states.value, train.n_mixtures.value) == (3, 3)
+    train.config.value = "default"
+    assert bench.state.recognizer_config == "default"
     train.n_iterations.value = 5
     train.train_button.click()
     train.thread.join(timeout=60)
@@ -145,6 +149,8 @@ def test_train_and_recognise(bench):
     assert train.progress.value == train.progress.max
     curves = bench.state.training_curves
     assert set(curves) == set(bench.state.vocabulary)
+    assert all(1 <= len(curve) <= 5 for curve in curves.values())
+    assert np.asarray(train.curves.y).shape[0] == len(curves)  # one curve per gesture, drawn
     confusion = bench.state.confusion
     assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
     assert confusion["accuracy"] > 0.5

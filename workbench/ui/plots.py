@@ -106,7 +106,8 @@ def set_matrix(heatmap, labels, matrix):
     labels = [str(label) for label in labels]
     if matrix.shape != (len(labels), len(labels)) or len(labels) < 2:
         raise ValueError(f"need an (L, L) matrix with L >= 2 labels, got {matrix.shape} for {len(labels)}")
-    with heatmap.hold_sync():
+    # Cross-validated traits (row and column against color): validate together.
+    with heatmap.hold_sync(), heatmap.hold_trait_notifications():
+        heatmap.color = matrix
         heatmap.row = labels
         heatmap.column = labels
-        heatmap.color = matrix

@@ -42,17 +42,21 @@ class SessionState(HasTraits):
     noise_kind = Unicode("gaussian", help="Noise distribution added to make copies: 'gaussian' or 'uniform'.")
     snr = Float(4.0, help="Signal-to-noise ratio of the copies: signal variance / noise variance "
                           "(the paper finds about 4 works best).")
-    n_copies = Int(10, help="How many noisy copies each recorded sample gets.")
+    n_copies = Int(20, help="How many noisy copies each recorded sample gets.")
 
     # -- Features ----------------------------------------------------------------
-    n_frames = Int(32, help="Length every sample is resampled to (cubic spline) before PCA.")
+    n_frames = Int(40, help="Length every sample is resampled to (cubic spline) before PCA "
+                            "(Mantyjarvi et al. use 40).")
     n_components = Int(3, help="Number of PCA components kept as features.")
     pipeline = Any(None, allow_none=True, help="The fitted FeaturePipeline, or None.")
 
     # -- Train -------------------------------------------------------------------
+    recognizer_config = Unicode("default", help="The recogniser's base settings, a name in "
+                                                "workbench.recognition.recognizer.CONFIGS ('paper': "
+                                                "the paper's 3 states x 3 mixtures).")
     n_states = Int(3, help="Hidden states per gesture HMM (the paper uses 3).")
     n_mixtures = Int(3, help="Gaussian components per hidden state (the paper uses 3).")
-    n_iterations = Int(10, help="Baum-Welch iterations per gesture model.")
+    n_iterations = Int(20, help="Baum-Welch iterations per gesture model.")
     recognizer = Any(None, allow_none=True, help="The trained GestureRecognizer, or None.")
     training_curves = Dict(help="Gesture label -> log-likelihood after each Baum-Welch iteration.")
     confusion = Any(None, allow_none=True,

@@ -7,7 +7,6 @@ progress bar and grows each gesture's log-likelihood curve in place.
 
 from __future__ import annotations
 
-import inspect
 import threading
 
 import ipywidgets as widgets
@@ -16,18 +15,29 @@ import numpy as np
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 
-ITERATION_NAMES = ("n_iter", "n_iterations", "max_iter")
+# session trait -> GestureRecognizer setting
+SETTINGS = {"n_states": "n_states", "n_mixtures": "n_mix", "n_iterations": "n_iter",
+            "n_frames": "n_frames", "n_components": "n_components", "n_copies": "n_copies",
+            "snr": "snr", "noise_kind": "noise"}
 
 
 def recognizer_options(state) -> dict:
-    """GestureRecognizer keyword arguments from the session (only those it accepts)."""
-    recognizer = stage("workbench.recognition.recognizer")
-    accepted = inspect.signature(recognizer.GestureRecognizer).parameters
-    wanted = {"n_states": state.n_states, "n_mix": state.n_mixtures, "n_frames": state.n_frames,
-              "n_components": state.n_components, "n_copies": state.n_copies, "snr": state.snr,
-              "noise": state.noise_kind, "random_state": 0}
-    wanted.update({name: state.n_iterations for name in ITERATION_NAMES})
-    return {name: value for name, value in wanted.items() if name in accepted}
+    """GestureRecognizer keyword arguments: the session's config, overridden by its sliders."""
+    options = {setting: getattr(state, name) for name, setting in SETTINGS.items()}
+    return {"config": state.recognizer_config, "random_state": 0, **options}
+
+
+def adopt_config(state, name: str):
+    """Set the session's sliders to a recogniser config's values."""
+    config = stage("workbench.recognition.recognizer").CONFIGS[name]
+    with state.hold_trait_notifications():
+        state.recognizer_config = name
+        for trait, setting in SETTINGS.items():
+            value = config.get(setting)
+            if trait == "n_components" and value is None:
+                value = 3  # all of the remote's three axes
+            if value is not None:
+                setattr(state, trait, value)
 
 
 def confusion(recognizer, vocabulary) -> dict:
@@ -53,7 +63,13 @@ class TrainPanel(Panel):
     requires = ("workbench.recognition.recognizer",)
 
     def build(self):
-        self.n_states = self.bound("n_states", widgets.IntSlider(min=1, max=8, description="states"))
+        configs = stage("workbench.recognition.recognizer").CONFIGS
+        self.config = widgets.Dropdown(options=list(configs), value=self.state.recognizer_config
+                                       if self.state.recognizer_config in configs else list(configs)[0],
+                                       description="settings")
+        self.config.observe(lambda change: adopt_config(self.state, change["new"]), "value")
+        adopt_config(self.state, self.config.value)
+        self.n_states = self.bound("n_states", widgets.IntSlider(min=1, max=30, description="states"))
         self.n_mixtures = self.bound("n_mixtures", widgets.IntSlider(min=1, max=5, description="mixtures"))
         self.n_iterations = self.bound("n_iterations", widgets.IntSlider(min=1, max=50,
                                                                          description="iterations"))
@@ -65,7 +81,7 @@ class TrainPanel(Panel):
         self.matrix_figure, self.matrix = plots.matrix_plot("Confusion on test repetitions")
         self.thread = None
         self.state.observe(lambda _: self.refresh_lock(), "vocabulary")
-        return [widgets.HBox([self.n_states, self.n_mixtures, self.n_iterations]),
+        return [widgets.HBox([self.config, self.n_states, self.n_mixtures, self.n_iterations]),
                 widgets.HBox([self.train_button, self.progress]),
                 widgets.HBox([self.curve_figure, self.matrix_figure])]
 
