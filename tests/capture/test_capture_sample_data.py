@@ -45,8 +45,11 @@ def test_test_repetitions_vary_in_speed_size_and_tilt():
         meta = [r.metadata for r in recordings]
         assert len({m["speed"] for m in meta}) > 1 and len({m["size"] for m in meta}) > 1
         assert any(m["tilt_deg"] != 0 for m in meta), label
-        durations = [measure(r).duration_s for r in recordings]
-        assert max(durations) > 1.2 * min(durations), label
+        # The hand moves for visibly different times; the orders (B held, which
+        # adds the time around the movement) differ too.
+        moving = [m["duration_s"] for m in meta]
+        assert max(moving) > 1.4 * min(moving), label
+        assert len({measure(r).duration_s for r in recordings}) > 1, label
 
 
 def test_small_enough_to_bundle():

@@ -44,23 +44,29 @@ from workbench.capture.recording import BUTTON_B, Recording
 STANDARD_GRAVITY = 9.80665  # m/s^2
 SIMULATED_DEVICE = "simulated Nintendo RVL-CNT-01"
 DEFAULT_NOISE_G = 0.01      # sensor noise + hand tremor, standard deviation per axis, in g
-REST_BEFORE_S = 0.45        # remote at rest before the press
-REST_AFTER_S = 0.35         # and after the release
+REST_BEFORE_S = 0.4         # remote at rest before the press
+REST_AFTER_S = 0.3          # and after the release
 # The hand starts moving a little after the press and stops a little before the release.
-PRESS_LEAD_S = 0.08
+PRESS_LEAD_S = 0.2
+# Sideways swipes swing the forearm about the elbow: the hand follows an arc of
+# this radius and the remote turns with it (its y axis stays along the forearm).
+ARC_RADIUS_M = 0.6
 
-# name -> (base duration in s, size in m, description)
+# name -> (base duration in s, size in m, description). Durations and sizes give
+# accelerations like those of people recorded with a real Wii Remote (the UCR
+# GestureWiimote data: swipes of 3-4 g peak to peak on their axis, circles
+# about 2.5 g, shakes saturating at 5-6 g); tests/capture compare the two.
 _GESTURES = {
-    "swipe_left": (0.60, 0.45, "the hand moves 45 cm to the left"),
-    "swipe_right": (0.60, 0.45, "the hand moves 45 cm to the right"),
-    "swipe_up": (0.60, 0.40, "the hand moves 40 cm up"),
-    "swipe_down": (0.60, 0.40, "the hand moves 40 cm down"),
-    "circle": (1.20, 0.20, "a clockwise circle of 20 cm radius in front of the user"),
-    "shake": (0.90, 0.07, "three left-right shakes of 7 cm amplitude"),
-    "push": (0.50, 0.35, "the hand pushes 35 cm forward"),
-    "pull": (0.50, 0.35, "the hand pulls 35 cm back"),
-    "down_then_left": (0.90, 0.30, "an L: 30 cm down, then 30 cm to the left"),
-    "down_then_right": (0.90, 0.30, "an L: 30 cm down, then 30 cm to the right"),
+    "swipe_left": (0.42, 0.45, "the hand swings 45 cm to the left"),
+    "swipe_right": (0.42, 0.45, "the hand swings 45 cm to the right"),
+    "swipe_up": (0.38, 0.40, "the hand moves 40 cm up"),
+    "swipe_down": (0.38, 0.40, "the hand moves 40 cm down"),
+    "circle": (1.40, 0.20, "a clockwise circle of 20 cm radius in front of the user"),
+    "shake": (0.90, 0.06, "three left-right shakes of 6 cm amplitude"),
+    "push": (0.42, 0.35, "the hand pushes 35 cm forward"),
+    "pull": (0.42, 0.35, "the hand pulls 35 cm back"),
+    "down_then_left": (0.75, 0.30, "an L: 30 cm down, then 30 cm to the left"),
+    "down_then_right": (0.75, 0.30, "an L: 30 cm down, then 30 cm to the right"),
 }
 GESTURES = tuple(_GESTURES)
 
@@ -95,6 +101,13 @@ def rotation_x(angle):
     o, z = np.ones_like(c), np.zeros_like(c)
     return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1),
                      np.stack([z, s, c], -1)], -2)
+
+
+def rotation_z(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1),
+                     np.stack([z, z, o], -1)], -2)
 
 
 def rotation_y(angle):
@@ -154,7 +167,16 @@ def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: fl
     positions = np.zeros((n, 3))
     pitch = wrist * bump
     roll = np.zeros(n)
-    if name in _DIRECTIONS:
+    yaw = np.zeros(n)
+    if name in ("swipe_left", "swipe_right"):
+        sign = 1.0 if name == "swipe_right" else -1.0
+        half = math.asin(min(extent / (2 * ARC_RADIUS_M), 0.99))
+        angle = (2 * s - 1) * half
+        positions[:, 0] = sign * ARC_RADIUS_M * (np.sin(angle) + math.sin(half))
+        positions[:, 1] = ARC_RADIUS_M * (np.cos(angle) - math.cos(half))
+        positions[:, 2] = extent * curve * bump
+        yaw = -sign * angle
+    elif name in _DIRECTIONS:
         direction = np.asarray(_DIRECTIONS[name], dtype=np.float64)
         # A perpendicular in which the straight move bows a little (hands move in arcs).
         side = np.cross(direction, (0.0, 1.0, 0.0) if abs(direction[1]) < 0.5 else (0, 0, 1.0))
@@ -177,7 +199,7 @@ def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: fl
         positions[:, 0] = extent * window * np.sin(2 * np.pi * cycles * np.clip(u, 0, 1))
         roll = variation * math.radians(6.0) * window * np.sin(2 * np.pi * cycles * u)
         pitch = np.zeros(n)
-    rotations = rotation_y(roll + math.radians(tilt_deg)) @ rotation_x(pitch)
+    rotations = rotation_z(yaw) @ rotation_y(roll + math.radians(tilt_deg)) @ rotation_x(pitch)
     press = n_before - int(round(lead * rate))
     release = n_before + n_move + int(round(lead * rate))
     metadata = {"gesture": name, "seed": int(seed), "speed": float(speed), "size": float(size),
