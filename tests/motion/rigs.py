@@ -135,7 +135,10 @@ def rig_bvh(style: str, n_frames: int = 40, frame_time: float = 1 / 30, scale: f
                 return (dx, dy, dz)
         return (0.0, 0.0, 3.0) if "Hand" in name or style == "opaque" else (0.0, 0.0, 0.0)
 
+    file_order = []  # joints in the order the file lists them (depth first)
+
     def write(index, depth):
+        file_order.append(index)
         pad = "  " * depth
         name, parent, offset = rows[index]
         keyword = "ROOT" if parent < 0 else "JOINT"
@@ -165,10 +168,13 @@ def rig_bvh(style: str, n_frames: int = 40, frame_time: float = 1 / 30, scale: f
     phase = 2 * np.pi * t
     limbs = {where[f"{side}{key}"] for side in ("Left", "Right")
              for key in ("upper_arm", "forearm", "thigh", "shin") if f"{side}{key}" in where}
-    for index in range(1, n_joints):
-        column = 6 + 3 * (index - 1)
+    knees = {where[f"{side}shin"] for side in ("Left", "Right") if f"{side}shin" in where}
+    for position, index in enumerate(file_order[1:], start=1):
+        column = 6 + 3 * (position - 1)
         amplitude = 25.0 if index in limbs else 3.0  # the limbs swing, the rest sways
         values[:, column + 1] = amplitude * np.sin(phase + 0.3 * index)  # X rotation
+        if index in knees:  # knees bend one way only
+            values[:, column + 1] = np.abs(values[:, column + 1])
         values[:, column] = 0.3 * amplitude * np.sin(0.7 * phase + index)  # Z rotation
     lines.append("MOTION")
     lines.append(f"Frames: {n_frames}")

@@ -82,7 +82,7 @@ def test_real_clips_map_by_name(path):
 
 
 @pytest.mark.shared_data
-@pytest.mark.parametrize("path", [p for p in CLIPS if "run" not in p.name], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.name)
 def test_topology_fallback_agrees_with_the_names_on_real_clips(path):
     motion = _load(path)
     pose = forward_kinematics(motion)[0]
@@ -98,6 +98,28 @@ def test_topology_fallback_agrees_with_the_names_on_real_clips(path):
     for name in SEGMENT_NAMES:
         if name != "head":
             assert by_topology.segments[name] == by_names.segments[name], name
+
+
+@pytest.mark.shared_data
+def test_topology_fallback_over_many_poses():
+    """From 10 poses of every real clip (dancing, kicking, running...), the
+    topology alone finds the same limbs as the names in nearly every pose."""
+    if not CLIPS:
+        pytest.skip("real data not found")
+    agree = total = 0
+    for path in CLIPS:
+        motion = _load(path)
+        positions = forward_kinematics(motion)
+        for frame in np.linspace(0, motion.n_frames - 1, 10).astype(int):
+            by_names = body_map(motion.skeleton, positions[frame])
+            try:
+                alone = body_map(motion.skeleton, positions[frame], use_names=False)
+            except ValueError:
+                alone = None
+            total += 1
+            agree += alone is not None and all(
+                alone.segments[k] == by_names.segments[k] for k in SEGMENT_NAMES if k != "head")
+    assert agree >= 0.95 * total, f"{agree} of {total} poses"
 
 
 def _expected_anchors(style):

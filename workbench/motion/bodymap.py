@@ -188,6 +188,14 @@ class _Tree:
                 out.append(point)
         return out
 
+    def bone_length(self, index: int) -> float:
+        """Total length of the bones of ``index``'s subtree, with the bone into it."""
+        points = self.subtree(index)
+        parents = self.parents[points]
+        has_parent = parents >= 0
+        return float(np.linalg.norm(self.ref[np.asarray(points)[has_parent]] - self.ref[parents[has_parent]],
+                                    axis=1).sum())
+
     def farthest(self, index: int) -> int:
         """The point of ``index``'s subtree farthest from it (a hand's finger tip)."""
         points = [p for p in self.subtree(index) if p != index] or [index]
@@ -224,19 +232,22 @@ def _anchors_from_topology(tree: _Tree) -> dict:
         hips = tree.children[hips][0]
     if len(tree.children[hips]) < 2:
         raise ValueError("cannot find the hips: the hierarchy never branches")
-    ref, y_hips = tree.ref, tree.ref[hips, 1]
+    ref = tree.ref
     leaves = tree.leaves(hips)
-    low = [leaf for leaf in leaves if ref[leaf, 1] < y_hips]
-    if len(low) < 2:
-        raise ValueError("cannot find two feet below the hips in the rest pose "
-                         "(pass rest_positions from a frame where the character stands)")
-    # The feet: the pair of low leaves that part nearest the root.
-    depth = {i: len(tree.ancestors(i)) for i in range(tree.n)}
-    pairs = [(depth[tree.lca((a, b))], ref[a, 1] + ref[b, 1], a, b)
-             for k, a in enumerate(low) for b in low[k + 1:]]
-    _, _, foot_a, foot_b = min(pairs)
-    pelvis = tree.lca((foot_a, foot_b))
-    legs = [tree.path(pelvis, foot)[1] for foot in (foot_a, foot_b)]
+    # Pose-free: the spine's branch (torso, head and both arms) holds the most
+    # bone length; the legs are the next two branches (below a pelvis joint
+    # when the hips have only the spine and that joint as children).
+    size = {c: tree.bone_length(c) for c in tree.children[hips]}
+    spine_child = max(size, key=size.get)
+    others = sorted((c for c in size if c != spine_child), key=size.get, reverse=True)
+    if len(others) == 1:
+        pelvis = others[0]
+        while len(tree.children[pelvis]) == 1:
+            pelvis = tree.children[pelvis][0]
+        others = sorted(tree.children[pelvis], key=tree.bone_length, reverse=True)
+    if len(others) < 2:
+        raise ValueError(f"cannot find two legs below {names[hips]!r}")
+    legs = others[:2]
     leg_points = set(tree.subtree(legs[0])) | set(tree.subtree(legs[1]))
 
     def leg_joints(leg_root: int) -> dict:
@@ -256,11 +267,12 @@ def _anchors_from_topology(tree: _Tree) -> dict:
                 "tip": chain[-1]}
 
     legs = [leg_joints(leg) for leg in legs]
+    # Forward: the toes point forward and bent knees stick out forward.
     forward = np.zeros(3)
     for leg in legs:
-        step = ref[leg["tip"]] - ref[leg["ankle"]]
-        step[1] = 0.0
-        forward += step
+        toes = ref[leg["tip"]] - ref[leg["ankle"]]
+        knee = ref[leg["knee"]] - (ref[leg["hip"]] + ref[leg["ankle"]]) / 2
+        forward += (toes + 2.0 * knee) * np.array([1.0, 0.0, 1.0])
     if np.linalg.norm(forward) < tree.eps:
         forward = np.array([0.0, 0.0, 1.0])
     forward /= np.linalg.norm(forward)
