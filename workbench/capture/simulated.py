@@ -13,8 +13,10 @@ report. Samples come at 100 Hz; B is held over the gesture, with the remote at
 rest for a while before the press and after the release.
 
 Written by hand: the trajectories are a few closed-form curves (minimum-jerk
-point-to-point moves, a circle, a windowed oscillation) and no library
-simulates a handheld accelerometer.
+point-to-point moves, sideways swings on an arc about the elbow with the remote
+turning along, two-stroke L shapes, a circle, a windowed oscillation) and no
+library simulates a handheld accelerometer. Their durations and sizes were set
+against real recordings (see ``_GESTURES``).
 
 Frames
 ------
