@@ -10,7 +10,7 @@ script inlined from this installation:
   modules by name and asks ``window.requirejs`` for the widget libraries;
 - each library's AMD bundle from the venv's ``share/jupyter/nbextensions``
   (``jupyter-threejs/index.js`` with ``three.js``, ``jupyter-datawidgets``,
-  ``bqplot``, ``bqscales``), given its module name;
+  ``bqplot``, ``bqscales``, ``ipycanvas``), given its module name;
 - the manager's icon font (Font Awesome, woff2) as data URIs in place of the
   files its CSS points to, so icons show and nothing is fetched;
 - a 40-line AMD loader (``_AMD_LOADER``) standing in for require.js, which is
@@ -36,6 +36,7 @@ _LIBRARIES = {
     "jupyter-datawidgets": ("jupyter-datawidgets", "index.js"),
     "bqscales": ("bqscales", "index.js"),
     "bqplot": ("bqplot", "index.js"),
+    "ipycanvas": ("ipycanvas", "index.js"),
 }
 
 _AMD_LOADER = """

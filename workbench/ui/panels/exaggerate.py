@@ -12,6 +12,7 @@ from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.view3d import SkeletonView
 
+MAX_SECONDS = 30.0
 METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth"),
                  ("Cartoon Animation Filter", "caf"))
 
@@ -68,6 +69,7 @@ class ExaggeratePanel(Panel):
         folder = self.options["sample_data"] / "clips"
         clips = sorted(folder.glob("*.bvh")) if folder.is_dir() else []
         self.clip_choice = widgets.Dropdown(options=[(p.stem, str(p)) for p in clips], description="clip")
+        self.clip_choice.observe(lambda change: self.run(self.load, change["new"]), "value")
         self.path = widgets.Text(placeholder="or any BVH file: path/to/clip.bvh", description="BVH path",
                                  layout={"width": "420px"})
         self.load_button = widgets.Button(description="Load clip", icon="upload")
@@ -75,9 +77,11 @@ class ExaggeratePanel(Panel):
         self.group = widgets.Dropdown(options=GROUP_NAMES, description="group")
         self.magnitude = widgets.FloatSlider(min=1.0, max=5.0, step=0.05, description="magnitude B",
                                              continuous_update=False)
-        self.start = widgets.FloatSlider(min=0.0, max=1.0, step=0.01, description="start (s)",
+        # Until a clip says how long it is, the sliders allow MAX_SECONDS (a slider
+        # clamps its value, and the link would write the clamped value back).
+        self.start = widgets.FloatSlider(min=0.0, max=MAX_SECONDS, step=0.01, description="start (s)",
                                          continuous_update=False)
-        self.duration = widgets.FloatSlider(min=0.05, max=1.0, step=0.01, description="duration (s)",
+        self.duration = widgets.FloatSlider(min=0.05, max=MAX_SECONDS, step=0.01, description="duration (s)",
                                             continuous_update=False)
         self.method = widgets.ToggleButtons(options=METHOD_LABELS, style={"button_width": "190px"})
         for widget, name in ((self.group, "order_group"), (self.magnitude, "order_magnitude"),
@@ -109,8 +113,6 @@ class ExaggeratePanel(Panel):
         duration = motion.duration
         self.loaded = (f"Loaded {path}: {motion.n_frames} frames at {motion.fps:.0f} fps, "
                        f"{motion.skeleton.n_points} points, body map by {body_map.how}.")
-        for slider in (self.start, self.duration):
-            slider.max = max(duration, 0.1)
         with state.hold_trait_notifications():
             state.body_map = body_map
             state.clip_positions = positions
@@ -118,6 +120,8 @@ class ExaggeratePanel(Panel):
                 state.order_start = 0.0
                 state.order_duration = min(state.order_duration, duration)
             state.clip = motion
+        for slider in (self.start, self.duration):
+            slider.max = max(duration, 0.1)
         return motion
 
     def apply(self):
