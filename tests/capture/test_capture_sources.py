@@ -88,6 +88,15 @@ def test_wiimote_source_through_the_hidapi_surface():
         WiimoteSource(backend=FakeHidBackend([])).record(timeout=1)
 
 
+def test_wiimote_source_timeout_stops_the_thread_before_closing():
+    idle = FakeRemote(realtime=True)           # at rest, nobody presses B
+    source = WiimoteSource(backend=FakeHidBackend([idle]), clock=idle.now)
+    with pytest.raises(TimeoutError, match="no complete order within 0.1 s"):
+        source.record(timeout=0.1)
+    assert not source._recorder._thread.is_alive()
+    assert source.samples.qsize() > 0
+
+
 def test_drawing_a_stroke_gives_its_size():
     # 500 pixels to the right in 0.5 s, pointer events every ~16 ms, a little jitter.
     rng = np.random.default_rng(0)

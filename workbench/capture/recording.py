@@ -58,7 +58,8 @@ class Recording:
     label : str or None
         The gesture's name, for example ``"swipe_right"``.
     source : str
-        ``"wiimote"``, ``"replay"``, ``"simulated"``, ``"drawing"`` or ``"dataset"``.
+        ``"wiimote"``, ``"joycon"``, ``"replay"``, ``"simulated"``, ``"drawing"`` or
+        ``"dataset"``.
     device : str
         A human-readable device name (``"Nintendo RVL-CNT-01"``, ``"simulated"``).
     calibration : dict or None

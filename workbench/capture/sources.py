@@ -59,6 +59,13 @@ class _Source:
     def wait(self, timeout: float | None = None) -> Recording:
         try:
             return self._recorder.wait(timeout)
+        except TimeoutError:
+            # Stop the thread before the device is closed under it.
+            try:
+                self._recorder.stop()
+            except (ValueError, OSError):
+                pass
+            raise
         finally:
             self._end()
 
