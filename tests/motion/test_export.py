@@ -54,3 +54,23 @@ def test_unchanged_positions_reproduce_the_clip():
     np.testing.assert_allclose(forward_kinematics(exported), positions, atol=1e-9)
     with pytest.raises(ValueError, match="positions must have shape"):
         motion_with_positions(motion, positions[:, :3])
+
+
+def test_exported_text_has_the_shape_blender_reads(tmp_path):
+    """Blender's importer (io_anim_bvh) reads 'Frames: n' and 'Frame Time: t' as exactly two and
+    three words, position channels as replacing the OFFSET, and needs all three rotation channels
+    whenever a joint has one."""
+    motion = load_bvh(SAMPLE_DATA / "clips" / "kick.bvh")
+    positions = forward_kinematics(motion)
+    bmap = body_map(motion.skeleton)
+    result = exaggerate(positions, motion.frame_time, bmap, ExaggerationOrder("right_leg", 3.0, 1.0, 1.0))
+    text = save_exaggerated_bvh(motion, result.positions, tmp_path / "kick.bvh").read_text()
+    lines = [line.split() for line in text.splitlines()]
+    at = lines.index(["MOTION"])
+    assert lines[at + 1][0] == "Frames:" and len(lines[at + 1]) == 2
+    assert lines[at + 2][:2] == ["Frame", "Time:"] and len(lines[at + 2]) == 3
+    for words in lines[:at]:
+        if words[0] == "CHANNELS":
+            rotations = [w for w in words[2:] if w.endswith("rotation")]
+            assert int(words[1]) == len(words) - 2 and len(rotations) in (0, 3)
+    assert all(len(words) == len(lines[at + 3]) for words in lines[at + 3:])

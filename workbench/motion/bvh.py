@@ -352,7 +352,10 @@ def motion_with_positions(motion: Motion, positions: np.ndarray, points=None, ro
     position channels holding the local translation that puts it at its new
     place: t_j = R_parent^T (p_j - p_parent), with R_parent the parent's global
     rotation. This is how stretched limbs travel in a BVH file: the Bandai Namco
-    clips carry position channels on every joint the same way.
+    clips carry position channels on every joint the same way, and Blender's
+    importer reads such a channel as replacing the OFFSET (it keys the pose
+    bone's location as the channel minus the OFFSET). The OFFSETs themselves
+    are kept, so the rest pose is the clip's own.
 
     End Sites among ``points`` (default: every End Site whose position changes)
     cannot hold channels, so each becomes a joint with the three position
