@@ -84,6 +84,7 @@ def test_record_wiimote_disconnect_saves_what_was_recorded(tmp_path, capsys, mon
     out = tmp_path / "partial.csv"
     assert main(["record", "--source", "wiimote", "--label", "swipe_left", "-o", str(out)]) == 1
     error = capsys.readouterr().err
+    assert "ready: hold B" in error and "B down: recording..." in error
     assert "disconnected" in error and "saved to" in error and str(out) in error
     partial = load_recording(out)
     assert partial.label == "swipe_left" and partial.pressed()[-1]

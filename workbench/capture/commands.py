@@ -83,7 +83,7 @@ def _record(args) -> int:
     source = _make_source(args)
     live = args.source[0] in ("wiimote", "joycon")
     try:
-        source.start()
+        source.start(_progress() if live else None)
         if live:
             print(f"{source.controller.name} ready: hold B while you move, release it to end.",
                   file=sys.stderr)
@@ -102,6 +102,21 @@ def _record(args) -> int:
           f"B held over {stop - first}), label {recording.label!r}, source {recording.source}, "
           f"calibration {origin}")
     return 0
+
+
+def _progress():
+    """An on_sample callback telling the user when B went down and up."""
+    from workbench.capture.recording import BUTTON_B
+
+    held = [False]
+
+    def on_sample(sample):
+        now = bool(sample.buttons & BUTTON_B)
+        if now != held[0]:
+            held[0] = now
+            print("B down: recording..." if now else "B up: done.", file=sys.stderr, flush=True)
+
+    return on_sample
 
 
 def _measure(args) -> int:
