@@ -140,16 +140,30 @@ def test_cli_gesture(tmp_path, capsys):
         assert main(args) == 1
         assert "needs workbench.recognition.recognizer" in capsys.readouterr().err
         return
-    from workbench.capture.io import load_vocabulary
+    from workbench.capture.io import Vocabulary, load_vocabulary
 
-    vocabulary = load_vocabulary(SAMPLE_DATA / "gestures", split="train")
-    recognizer = GestureRecognizer(n_copies=5, random_state=0).fit(dict(vocabulary))
+    full = load_vocabulary(SAMPLE_DATA / "gestures", split="train")
+    # Three gestures are enough here (and quick to train): the recorded one and two others.
+    keep = [recording[0].parent.name] + [k for k in sorted(full) if k != recording[0].parent.name][:2]
+    vocabulary = Vocabulary(full.folder if hasattr(full, "folder") else SAMPLE_DATA / "gestures",
+                            [(k, full[k]) for k in keep], groups=full.groups)
+    recognizer = GestureRecognizer(n_copies=3, random_state=0)
+    recognizer.fit(vocabulary)
     recognizer.save(tmp_path / "model.json")
     code = main(args)
     captured = capsys.readouterr()
     assert code == 0, captured.err
     summary = json.loads(captured.out)
     label = summary["from_gesture"]["gesture"]
-    assert summary["group"] == vocabulary.groups.get(label, label)
+    assert label == recording[0].parent.name  # its own training sample
+    assert summary["group"] == vocabulary.groups[label]
     assert summary["magnitude"] == pytest.approx(summary["from_gesture"]["magnitude"])
+    assert summary["duration_s"] == pytest.approx(summary["from_gesture"]["duration_s"])
     assert sys.modules["workbench.recognition.recognizer"]
+    # Without a group map for the gesture, the error says what to give.
+    recognizer.groups = {}
+    recognizer.save(tmp_path / "model.json")
+    empty = tmp_path / "vocab"
+    empty.mkdir()
+    assert main(args + ["--vocabulary", str(empty)]) == 1
+    assert "is not mapped to a limb group" in capsys.readouterr().err
