@@ -181,7 +181,11 @@ def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
     panel = bench.panel("exaggerate")
     state = bench.state
     assert state.result is not None and state.result.method == "paper"
+    ghost_ids = {t.name: t.model_id for t in panel.view.stage.action.clip.tracks if t.name.startswith("o")}
     panel.magnitude.value = 3.0
+    # the original (the ghost) did not change: its tracks are not sent again
+    assert ghost_ids == {t.name: t.model_id for t in panel.view.stage.action.clip.tracks
+                         if t.name.startswith("o")}
     assert state.result.order.magnitude == pytest.approx(3.0)
     from workbench.ui.panels.exaggerate import trail_points
 
@@ -193,6 +197,9 @@ def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
     n_points = state.clip.skeleton.n_points
     n_bones = int((np.asarray(state.clip.skeleton.parents) >= 0).sum())
     assert len(view.tracks) == 2 * (n_points + 3 * n_bones)  # result and ghost
+    x_end = np.asarray(state.result.positions)[0] * state.clip.unit_scale
+    shown = {t["name"]: t["values"][:3] for t in view.tracks if t["name"].endswith("position")}
+    np.testing.assert_allclose([shown[f"xj{i}.position"] for i in range(n_points)], x_end, rtol=1e-5, atol=1e-6)
     assert len(view.stage.action.clip.tracks) == len(view.tracks)
     view.scrub.value = 1.0
     assert view.stage.action.time == pytest.approx(1.0)

@@ -133,6 +133,7 @@ class SkeletonView:
             "x": three.MeshStandardMaterial(color=COLOURS["x"], roughness=0.6),
             "o": three.MeshStandardMaterial(color=COLOURS["o"], transparent=True, opacity=0.35)}
         self._parents = None
+        self._ghost = None  # (key, ghost positions, track dicts, track widgets, trails)
         self._trails = []
         self.duration = 0.0
         self.tracks: list[dict] = []
@@ -165,32 +166,52 @@ class SkeletonView:
         return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool = True):
-        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres."""
+             max_fps: float | None = 30.0, frame_camera: bool | None = None):
+        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
+
+        Only what changed goes to the browser: the nodes are kept while the
+        skeleton is the same, and the ghost's tracks and trails while the ghost
+        and the trail points are. The camera is framed on a new skeleton or
+        ghost (``frame_camera`` forces it either way).
+        """
         parents = np.asarray(parents, dtype=np.int64)
+        positions = np.asarray(positions, dtype=np.float64)
         stage = self.stage
-        if self._parents is None or not np.array_equal(parents, self._parents):
+        changed = self._parents is None or not np.array_equal(parents, self._parents)
+        if changed:
             stage.root.children = tuple(self._nodes("x", parents) + self._nodes("o", parents))
             self._parents = parents
+            self._ghost = None
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
-        tracks = list(description["tracks"])
+        widgets_x = [make_track(t) for t in description["tracks"]]
+        trails = [self._trail(positions[:, p], COLOURS["trail_x"]) for p in trail_points]
+        ghost_dicts, ghost_widgets, ghost_trails = [], [], []
         if ghost is not None:
-            tracks += skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
+            ghost = np.asarray(ghost, dtype=np.float64)
+            key = (tuple(trail_points), float(frame_time), max_fps)
+            cached = self._ghost
+            if cached is None or cached[0] != key or cached[1].shape != ghost.shape \
+                    or not np.array_equal(cached[1], ghost):
+                ghost_dicts = skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
+                cached = (key, ghost, ghost_dicts, [make_track(t) for t in ghost_dicts],
+                          [self._trail(ghost[:, p], COLOURS["trail_o"]) for p in trail_points])
+                self._ghost = cached
+                changed = True
+            _, _, ghost_dicts, ghost_widgets, ghost_trails = cached
         for node in stage.root.children:
             if node.name.startswith("o"):
                 node.visible = ghost is not None
-        trails = [self._trail(np.asarray(positions)[:, p], COLOURS["trail_x"]) for p in trail_points]
-        if ghost is not None:
-            trails += [self._trail(np.asarray(ghost)[:, p], COLOURS["trail_o"]) for p in trail_points]
-        stage.world.children = (stage.root, stage.grid, *trails)
-        self._trails = trails
-        self.tracks = tracks
+        stage.world.children = (stage.root, stage.grid, *trails, *ghost_trails)
+        self._trails = trails + ghost_trails
+        self.tracks = list(description["tracks"]) + list(ghost_dicts)
         self.duration = description["duration"]
-        self._pose(tracks)
-        self.action_box.children = (stage.play_clip(make_clip(tracks, self.duration)),)
+        self._pose(self.tracks)
+        clip = three.AnimationClip(name="clip", tracks=widgets_x + ghost_widgets,
+                                   duration=float(max(self.duration, 1e-3)))
+        self.action_box.children = (stage.play_clip(clip),)
         self.scrub.max = max(self.duration, 0.01)
-        if frame_camera:
-            stage.frame(np.asarray(positions)[:: max(1, len(positions) // 20)])
+        if frame_camera or (frame_camera is None and changed):
+            stage.frame(positions[:: max(1, len(positions) // 20)])
         return stage.action
 
     def _pose(self, tracks):

@@ -53,7 +53,7 @@ class CameraPanel(Panel):
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "m", ["before", "after"],
             colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
-        self.view = SkeletonView(460, 360, "Automatic camera")
+        self.view = SkeletonView(460, 360, "Automatic camera (grey: before the ground constraint)")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -90,8 +90,10 @@ class CameraPanel(Panel):
         t = np.arange(result.positions.shape[0]) * float(result.frame_time)
         plots.set_lines(self.height_lines, t, np.stack([lowest_height(state.result.positions, scale),
                                                          lowest_height(result.positions, scale)]))
+        before = None if fixed is None else np.asarray(state.result.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
-                       state.clip.skeleton.parents, trail_points=trail_points(state.body_map, state.order_group))
+                       state.clip.skeleton.parents, ghost=before,
+                       trail_points=trail_points(state.body_map, state.order_group))
         if fixed is not None:
             self.say(f"Ground constraint ({fixed.case}): {fixed.frames_corrected} frames corrected; lowest "
                      f"point {fixed.lowest_before * scale:+.3f} m before, {fixed.lowest_after * scale:+.3f} m after")

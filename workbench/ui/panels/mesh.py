@@ -100,9 +100,10 @@ class MeshPanel(Panel):
         self._transforms = transform_widgets(animation)
         self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation), self._duration)
         show_still(self.deformed_view, animation, new_character)
-        _, rest = self._animation(undeformed(state.result))
-        self.rest_view.animate_tracks(transform_widgets(rest) + weight_widgets(rest), rest.duration)
-        show_still(self.rest_view, rest, new_character)
+        if new_character:  # the undeformed character depends on the clip alone
+            _, rest = self._animation(undeformed(state.result))
+            self.rest_view.animate_tracks(transform_widgets(rest) + weight_widgets(rest), rest.duration)
+            show_still(self.rest_view, rest, True)
         self.say(f"Character of {len(self.character.segments)} segments; F = {state.expansion:.2f}, "
                  f"MS along {deformed.group}: "
                  f"{np.round(deformed.mesh_scale[deformed.hierarchy >= 0], 2).tolist()}")
