@@ -108,7 +108,7 @@ orders = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(order=orders, seed=st.integers(0, 10_000))
 def test_properties(order, seed):
     positions = moving_positions(seed)
@@ -149,7 +149,7 @@ def test_properties(order, seed):
                                result.factor * result.velocities_original, atol=1e-9)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(group=st.sampled_from(GROUPS), seed=st.integers(0, 10_000), smooth=st.booleans(),
        start=st.floats(0.0, 1.0), duration=st.floats(0.2, 1.0))
 def test_magnitude_one_changes_nothing(group, seed, smooth, start, duration):
