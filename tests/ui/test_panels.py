@@ -46,7 +46,11 @@ def test_record_with_the_simulated_remote_saves_at_once(bench, tmp_path):
     record = bench.panel("record")
     record.source.value = "simulated"
     record.gesture.value = "circle"
+    assert record.label.value == "circle"  # the label follows the gesture...
     record.label.value = "my_circle"
+    record.gesture.value = "push"
+    record.gesture.value = "circle"
+    assert record.label.value == "my_circle"  # ...until the user names it
     record.record_button.value = True          # pressed
     record.capture_thread.join(timeout=20)
     assert record.last_error is None

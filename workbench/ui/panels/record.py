@@ -77,6 +77,8 @@ class RecordPanel(Panel):
             value=False, description="Record (hold B)", icon="circle", button_style="danger",
             tooltip="Pressed: listening; the gesture is what happens while B is held. Click again to stop early.")
         self.record_button.observe(self._on_toggle, "value")
+        # The label follows the simulated gesture until the user types another one.
+        self.gesture.observe(lambda change: self._follow_gesture(change["old"], change["new"]), "value")
         self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)", "g",
                                                      ["ax", "ay", "az"], height=260)
         self.pad = self._make_pad()
@@ -114,6 +116,10 @@ class RecordPanel(Panel):
         canvas.on_touch_end(lambda touches: self._pad_up(*touches[0]))
         self.canvas = canvas
         return canvas
+
+    def _follow_gesture(self, old, new):
+        if self.label.value in ("", old):
+            self.label.value = new
 
     def _show_source_options(self):
         kind = self.source.value
@@ -292,6 +298,7 @@ class RecordPanel(Panel):
         self.group_selectors = {label: row.children[2] for label, row in
                                 zip(sorted(self.state.vocabulary), rows)}
         self.vocabulary_box.children = rows or [widgets.HTML("<i>No gesture yet.</i>")]
+        self.label.options = sorted(set(self.label.options) | set(self.state.vocabulary))
 
     def _set_group(self, label, group):
         self.state.limb_groups = {**self.state.limb_groups, label: group}
