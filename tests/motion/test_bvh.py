@@ -236,3 +236,18 @@ def test_end_sites_kept_on_save():
     np.testing.assert_allclose(forward_kinematics(again)[:, again.skeleton.is_end_site],
                                forward_kinematics(motion)[:, motion.skeleton.is_end_site], atol=1e-6)
     assert math.isclose(again.unit_scale, motion.unit_scale)
+
+
+def test_units_of_a_z_up_file():
+    """The same rig with Z up (the root turned 90 degrees about X) is still centimetres."""
+    text = rig_bvh("motionbuilder", n_frames=6)
+    lines = text.splitlines()
+    at = lines.index("MOTION") + 3
+    for i in range(at, len(lines)):
+        words = lines[i].split()
+        words[4] = f"{float(words[4]) + 90.0:.6f}"  # the root's X rotation
+        lines[i] = " ".join(words)
+    motion = parse_bvh("\n".join(lines))
+    positions = forward_kinematics(motion)
+    assert np.ptp(positions[..., 2], axis=1).max() > 2 * np.ptp(positions[..., 1], axis=1).max()
+    assert motion.metadata["unit"] == "cm"

@@ -14,8 +14,8 @@ the file and the line: a truncated motion section, a frame with the wrong number
 of values, an unknown channel, a value that is not a finite number.
 
 Units: BVH files do not say what their unit is. ``load_bvh`` measures the
-height of the standing character (vertical extent of the posed skeleton over a
-few frames) and picks the nearest common unit (metre, centimetre, millimetre,
+height of the character (largest extent of the posed skeleton over a few
+frames) and picks the nearest common unit (metre, centimetre, millimetre,
 inch, or the CMU unit of 1/0.45 inch), stored as ``Motion.unit_scale`` in
 metres per file unit, so every threshold elsewhere can be given in metres.
 """
@@ -259,9 +259,12 @@ def parse_bvh(text: str, source: str = "<string>", unit_scale: float | None = No
 def detect_unit_scale(skeleton: Skeleton, values: np.ndarray) -> tuple[float, str, float]:
     """Guess metres per file unit from the height of the character.
 
-    The height is the median vertical (Y) extent of the posed skeleton over up to
-    25 evenly spaced frames; the scale that makes it ``ASSUMED_HEIGHT_M`` is
-    snapped to the nearest unit of ``KNOWN_UNITS`` when within a factor of 2.
+    The height is the median, over up to 25 evenly spaced frames, of the posed
+    skeleton's largest extent along X, Y or Z (the standing height, or the arm
+    span of a T-pose, which is about the same; taking the largest axis makes it
+    work for Z-up files and lying poses too). The scale that makes it
+    ``ASSUMED_HEIGHT_M`` is snapped to the nearest unit of ``KNOWN_UNITS`` when
+    within a factor of 2.
 
     Returns
     -------
@@ -271,7 +274,7 @@ def detect_unit_scale(skeleton: Skeleton, values: np.ndarray) -> tuple[float, st
 
     frames = np.unique(np.linspace(0, len(values) - 1, min(len(values), 25)).astype(int))
     positions = forward_kinematics_values(skeleton, values[frames])
-    extent = positions[..., 1].max(axis=1) - positions[..., 1].min(axis=1)
+    extent = (positions.max(axis=1) - positions.min(axis=1)).max(axis=1)
     height = float(np.median(extent))
     if not height > 0:
         rest = positions[0] - positions[0].mean(axis=0)
