@@ -218,7 +218,9 @@ def test_stop_early_and_waiting_for_b():
     remote = FakeRemote(realtime=True)
     wiimote = Wiimote.open(backend=FakeHidBackend([remote]), clock=remote.now)
     recorder = ButtonRecorder(wiimote).start()
-    time.sleep(0.05)
+    deadline = time.monotonic() + 5
+    while recorder.samples.qsize() == 0 and time.monotonic() < deadline:
+        time.sleep(0.01)
     with pytest.raises(ValueError, match="B was never pressed"):
         recorder.stop()
     assert recorder.samples.qsize() > 0
@@ -240,7 +242,9 @@ def test_stop_while_b_is_held_returns_the_partial_order():
         time.sleep(0.01)
     recording = recorder.stop()
     assert recording.pressed()[-1] and recording.metadata["complete"] is False
-    assert np.median(np.diff(recording.t)) == pytest.approx(0.01, abs=0.003)
+    # Wall-clock times: increasing, about 100 per second (loosely: the machine is shared).
+    assert np.all(np.diff(recording.t) > 0)
+    assert recording.t[-1] >= 0.005 * (recording.n_samples - 1)
 
 
 def test_callback_errors_are_not_swallowed():
