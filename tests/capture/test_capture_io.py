@@ -70,6 +70,14 @@ def test_file_without_header_or_buttons_takes_rate_from_time_steps(tmp_path):
     assert recording.label is None and recording.buttons.sum() == 0
 
 
+def test_windows_line_ends_and_byte_order_mark(tmp_path):
+    original = make_recording()
+    path = tmp_path / "excel.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + format_recording(original).replace("\n", "\r\n").encode())
+    loaded = load_recording(path)
+    assert loaded.label == "circle" and loaded.n_samples == original.n_samples
+
+
 def test_columns_in_any_order_extra_columns_ignored(tmp_path):
     rows = [f"{i},{0.01 * i:.2f},0.5,0.25,-1,4" for i in range(12)]
     path = write(tmp_path, "order.csv", ["temperature,t,az,ay,ax,buttons", *rows])

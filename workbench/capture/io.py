@@ -248,7 +248,7 @@ def load_recording(path) -> Recording:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")   # a spreadsheet's byte-order mark is fine
     except UnicodeDecodeError as error:
         raise RecordingFormatError(path, None, f"not a UTF-8 text file ({error.reason})") from None
     return parse_recording(text, path)
