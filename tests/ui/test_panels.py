@@ -147,7 +147,10 @@ def test_train_and_recognise(bench):
     assert bench.state.recognizer_config == "default"
     train.n_iterations.value = 5
     train.train_button.click()
+    # the click returns at once: training runs in a thread, the kernel keeps serving widgets
+    assert train.thread.is_alive() and train.train_button.disabled
     train.thread.join(timeout=60)
+    assert not train.train_button.disabled
     assert train.last_error is None
     assert bench.state.recognizer is not None
     assert train.progress.value == train.progress.max
@@ -264,3 +267,5 @@ def test_camera_and_exports(exaggerated, tmp_path):
     state = json.loads(re.search(r'widget-state\+json">\n(.*?)\n</script>', page, re.S).group(1))
     models = {entry["model_name"] for entry in state["state"].values()}
     assert {"AnimationActionModel", "VectorKeyframeTrackModel", "RendererModel"} <= models
+    morph_tracks = [e for e in state["state"].values() if e["model_name"] == "NumberKeyframeTrackModel"]
+    assert len(morph_tracks) == 2 * 16  # the deformed character travels with the page

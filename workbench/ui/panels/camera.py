@@ -71,6 +71,8 @@ class CameraPanel(Panel):
             button.on_click(lambda _, kind=kind: self.run(self.export, kind))
             self.export_buttons[kind] = button
         self.export_list = widgets.HTML("")
+        # What the HTML page shows; the app adds the deformed character's view.
+        self.page_views = [self.view.widget]
         state.observe(lambda _: self.run(self.update), ["result", "ground"])
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
         return [widgets.HBox([self.ground, self.distance]), self.camera_note,
@@ -143,7 +145,8 @@ class CameraPanel(Panel):
         elif kind == "html":
             from workbench.ui.export import standalone_html
 
-            standalone_html(self.view.widget, path, title=f"{stem} (cartoon-motion workbench)")
+            standalone_html(widgets.VBox(list(self.page_views)), path,
+                            title=f"{stem} (cartoon-motion workbench)")
         else:
             raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
         state.exports = [*state.exports, str(path)]
