@@ -200,3 +200,15 @@ def test_top_level_export():
     import workbench
 
     assert workbench.GaussianMixtureHMM is GaussianMixtureHMM
+
+
+def test_score_models_equals_each_models_forward():
+    from workbench.recognition.hmm import score_models
+
+    X = _sequences(n=5, T=12, d=2)
+    models = [GaussianMixtureHMM(3, 2, "diag", n_iter=3).fit(X + shift) for shift in (0.0, 1.0)]
+    models += [GaussianMixtureHMM(2, 3, "full", n_iter=3, topology="left-right").fit(X)]
+    scores = score_models(models, X, max_cells=50)  # tiny chunks exercise the chunking
+    assert scores.shape == (3, 5)
+    for row, model in zip(scores, models):
+        np.testing.assert_allclose(row, model.score_batch(X), rtol=1e-12)

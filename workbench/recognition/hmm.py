@@ -42,7 +42,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["GaussianMixtureHMM", "TOPOLOGIES", "COVARIANCE_TYPES"]
+__all__ = ["GaussianMixtureHMM", "score_models", "TOPOLOGIES", "COVARIANCE_TYPES"]
 
 TOPOLOGIES = ("ergodic", "left-right")
 COVARIANCE_TYPES = ("full", "diag")
@@ -594,3 +594,61 @@ def _kmeans(frames, n_clusters, rng, n_steps: int = 8):
         centres = np.where(counts[:, None] > 0, sums / np.maximum(counts, 1)[:, None], centres)
     return centres, labels
 
+
+
+def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
+    """log P(O | lambda_k) of every sequence under every model, in one batched
+    Forward pass per group of models with the same shapes.
+
+    This is what recognition does (one gesture against every gesture's HMM);
+    stacking the models turns K small recursions into one over (K, N, S).
+
+    Parameters
+    ----------
+    models : sequence of fitted GaussianMixtureHMM
+    X : array, shape (N, T, d)
+    max_cells : int
+        Bound on the emission work array held at once (K * N * T * S * M * d).
+
+    Returns
+    -------
+    array, shape (K, N)
+        Equal to ``[m.score_batch(X) for m in models]``.
+    """
+    X = _as_batches(X if isinstance(X, np.ndarray) and X.ndim == 3 else [X])[0]
+    N, T, d = X.shape
+    out = np.empty((len(models), N))
+    groups: dict[tuple, list[int]] = {}
+    for index, model in enumerate(models):
+        model._check_parameters()
+        if model.n_features != d:
+            raise ValueError(f"sequences have {d} features, model {index} has {model.n_features}")
+        groups.setdefault((model.n_states, model.n_mix, model.covariance_type), []).append(index)
+    frames = X.reshape(N * T, d)
+    for (S, M, covariance_type), indices in groups.items():
+        per_model = max(1, int(max_cells // max(N * T * S * M * d * (d if covariance_type == "full" else 1), 1)))
+        for start in range(0, len(indices), per_model):
+            chunk = [models[i] for i in indices[start:start + per_model]]
+            terms = [m._emission_terms() for m in chunk]
+            whitening = np.stack([w for w, _ in terms])                    # (K, S, M, d[, d])
+            constants = np.stack([c for _, c in terms])                    # (K, S, M)
+            means = np.stack([m.means_ for m in chunk])                    # (K, S, M, d)
+            if covariance_type == "full":
+                projected = np.einsum("fj,ksmij->kfsmi", frames, whitening)
+                projected -= np.einsum("ksmij,ksmj->ksmi", whitening, means)[:, None]
+            else:
+                projected = (frames[None, :, None, None, :] - means[:, None]) * whitening[:, None]
+            components = constants[:, None] - 0.5 * np.einsum("kfsmi,kfsmi->kfsm", projected,
+                                                              projected)
+            log_b = _logsumexp(components, axis=3).reshape(len(chunk), N, T, S)
+            transmat = np.stack([m.transmat_ for m in chunk])              # (K, S, S)
+            with np.errstate(divide="ignore"):
+                log_alpha = np.log(np.stack([m.startprob_ for m in chunk]))[:, None] + log_b[:, :, 0]
+            for t in range(1, T):
+                shift = log_alpha.max(axis=2, keepdims=True)
+                shift = np.where(np.isfinite(shift), shift, 0.0)
+                with np.errstate(divide="ignore", under="ignore"):
+                    log_alpha = (np.log(np.matmul(np.exp(log_alpha - shift), transmat)) + shift
+                                 + log_b[:, :, t])
+            out[indices[start:start + per_model]] = _logsumexp(log_alpha, axis=2)
+    return out

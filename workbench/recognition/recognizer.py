@@ -62,7 +62,7 @@ import numpy as np
 
 from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
-from workbench.recognition.hmm import GaussianMixtureHMM
+from workbench.recognition.hmm import GaussianMixtureHMM, score_models
 
 __all__ = ["GestureRecognizer", "Prediction", "CONFIGS", "FORMAT_NAME", "FORMAT_VERSION",
            "UNKNOWN", "gesture_array"]
@@ -299,8 +299,14 @@ class GestureRecognizer:
     # --------------------------------------------------------------- scoring
     def _template_scores(self, features: np.ndarray) -> dict[str, np.ndarray]:
         """label -> (n_templates, N) log-likelihoods of features (N, T, k)."""
-        return {label: np.stack([model.score_batch(features) for model in models])
-                for label, models in self.templates_.items()}
+        flat = [model for label in self.labels_ for model in self.templates_[label]]
+        scores = score_models(flat, features)
+        out, start = {}, 0
+        for label in self.labels_:
+            count = len(self.templates_[label])
+            out[label] = scores[start:start + count]
+            start += count
+        return out
 
     def features(self, gestures) -> np.ndarray:
         """The pipeline's features of gestures (Recordings or arrays): (N, T, k)."""

@@ -1,0 +1,189 @@
+"""``workbench train``, ``recognize``, ``evaluate`` and ``bench``.
+
+    workbench train [--vocabulary DIR] [--split train] -o MODEL.json [--config paper|default] [--json]
+    workbench recognize MODEL GESTURE.csv [--json]
+    workbench evaluate ucr-wiimote --path P --axis X|Y|Z [--protocol A|B] [--json]
+    workbench evaluate uwave --path DIR [--json]
+    workbench evaluate snr-sweep [--source simulated|ucr-wiimote --path P --axis X] [--json]
+    workbench evaluate sample [--path DIR] [--json]
+    workbench bench [--json]
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+SAMPLE_GESTURES = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
+CONFIG_NAMES = ("default", "paper")
+
+
+def register(subparsers) -> None:
+    train = subparsers.add_parser(
+        "train", help="train the gesture recogniser on a vocabulary folder and save it",
+        description="One HMM per gesture from the recordings of a vocabulary folder "
+                    "(the bundled sample_data/gestures by default), saved as JSON or NPZ.")
+    train.add_argument("--vocabulary", default=str(SAMPLE_GESTURES), metavar="DIR",
+                       help="folder of recordings (default: sample_data/gestures)")
+    train.add_argument("--split", choices=("train", "test", "all"), default="train",
+                       help="which files of vocabulary.json to train on (default: train)")
+    train.add_argument("-o", "--output", required=True, help="model file (.json or .npz)")
+    _common(train)
+    train.set_defaults(handler=_train)
+
+    recognize = subparsers.add_parser(
+        "recognize", help="recognise a recorded gesture with a saved recogniser",
+        description="Every gesture's log-likelihood, the winner, or 'unknown' when the best "
+                    "score is below that gesture's calibrated threshold.")
+    recognize.add_argument("model", help="a model saved by `workbench train`")
+    recognize.add_argument("gesture", help="a recording file (.csv)")
+    recognize.add_argument("--json", action="store_true", help="print one JSON object")
+    recognize.set_defaults(handler=_recognize)
+
+    evaluate = subparsers.add_parser(
+        "evaluate", help="measure recognition accuracy beside 1-NN DTW",
+        description="Accuracy, per-class recall and confusion of the recogniser, with the "
+                    "1-NN DTW baseline on the same gestures.")
+    datasets = evaluate.add_subparsers(dest="dataset", metavar="DATASET", title="datasets")
+    ucr = datasets.add_parser("ucr-wiimote", help="the UCR GestureWiimote sets, one axis")
+    ucr.add_argument("--path", required=True, help="the wiimote-ucr folder (X/, Y/, Z/)")
+    ucr.add_argument("--axis", required=True, choices=("X", "Y", "Z", "x", "y", "z"))
+    ucr.add_argument("--protocol", default="A", choices=("A", "B", "a", "b"),
+                     help="A: all 300 TRAIN rows; B: the first TRAIN row of each class + noise")
+    _common(ucr)
+    ucr.set_defaults(handler=_evaluate)
+    uwave = datasets.add_parser("uwave", help="the uWave gesture library (raw layout)")
+    uwave.add_argument("--path", required=True, help="folder with 'U1 (1)', 'U1 (2)', ...")
+    _common(uwave)
+    uwave.set_defaults(handler=_evaluate)
+    sweep = datasets.add_parser("snr-sweep", help="accuracy against SNR and against magnitude")
+    sweep.add_argument("--source", choices=("simulated", "ucr-wiimote"), default="simulated")
+    sweep.add_argument("--path", help="the wiimote-ucr folder, for --source ucr-wiimote")
+    sweep.add_argument("--axis", default="X", choices=("X", "Y", "Z", "x", "y", "z"))
+    sweep.add_argument("--snr", type=float, nargs="+", default=[1, 2, 3, 4, 5, 6, 8, 10])
+    _common(sweep, default_config="paper")
+    sweep.set_defaults(handler=_evaluate)
+    sample = datasets.add_parser("sample", help="the bundled sample_data/gestures vocabulary")
+    sample.add_argument("--path", default=str(SAMPLE_GESTURES), help="a vocabulary folder")
+    _common(sample)
+    sample.set_defaults(handler=_evaluate)
+    evaluate.set_defaults(handler=lambda args: _missing_dataset(evaluate))
+
+    bench = subparsers.add_parser(
+        "bench", help="time the HMM against hmmlearn and the recogniser end to end",
+        description="Our Baum-Welch against hmmlearn's GMMHMM on the same data in this process "
+                    "(10 gestures x 50 sequences x 40 frames x 3 features, 3 states x 3 "
+                    "mixtures, same iterations and initial parameters), then a full vocabulary's "
+                    "training time and the time to recognise one gesture.")
+    bench.add_argument("--iterations", type=int, default=3,
+                       help="Baum-Welch iterations for both (default 3: hmmlearn is slow)")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.set_defaults(handler=_bench)
+
+
+def _common(parser, default_config="default"):
+    parser.add_argument("--config", choices=CONFIG_NAMES, default=default_config,
+                        help=f"named recogniser configuration (default: {default_config})")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _missing_dataset(parser) -> int:
+    parser.print_help()
+    return 2
+
+
+def _print(report: dict, as_json: bool, lines) -> None:
+    if as_json:
+        print(json.dumps(report, indent=1, default=_json_default))
+    else:
+        for line in lines:
+            print(line)
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} as JSON")
+
+
+def _train(args) -> int:
+    from workbench.capture.io import load_vocabulary
+    from workbench.recognition.recognizer import GestureRecognizer
+
+    split = None if args.split == "all" else args.split
+    vocabulary = load_vocabulary(args.vocabulary, split=split)
+    if not vocabulary:
+        raise ValueError(f"{args.vocabulary}: no recordings to train on")
+    recognizer = GestureRecognizer(config=args.config).fit(vocabulary)
+    path = recognizer.save(args.output)
+    report = {"model": str(path), "config": args.config, "labels": recognizer.labels_,
+              "samples": {label: len(items) for label, items in vocabulary.items()},
+              "thresholds": recognizer.thresholds_, "groups": recognizer.groups,
+              "iterations": {k: len(v) for k, v in recognizer.training_history.items()}}
+    _print(report, args.json, [f"trained {len(recognizer.labels_)} gestures "
+                               f"({', '.join(recognizer.labels_)}) -> {path}"])
+    return 0
+
+
+def _recognize(args) -> int:
+    from workbench.capture.io import load_recording
+    from workbench.recognition.recognizer import GestureRecognizer
+
+    recognizer = GestureRecognizer.load(args.model)
+    prediction = recognizer.predict(load_recording(args.gesture))
+    report = {"label": prediction.label, "accepted": prediction.accepted,
+              "best_label": prediction.best_label, "log_likelihoods": prediction.log_likelihoods,
+              "per_frame": prediction.per_frame, "threshold": prediction.threshold,
+              "group": recognizer.groups.get(prediction.best_label)}
+    lines = [f"{prediction.label}" + ("" if prediction.accepted else
+                                      f" (closest: {prediction.best_label})")]
+    lines += [f"  {label:<20s} {value:12.2f}" for label, value in
+              sorted(prediction.log_likelihoods.items(), key=lambda kv: -kv[1])]
+    _print(report, args.json, lines)
+    return 0
+
+
+def _evaluate(args) -> int:
+    from workbench.recognition import evaluate
+
+    if args.dataset == "ucr-wiimote":
+        report = evaluate.evaluate_ucr(args.path, args.axis.upper(), args.protocol.upper(),
+                                       config=args.config)
+        title = (f"UCR GestureWiimote {report['axis']}, protocol {report['protocol']} "
+                 f"(published 1-NN DTW {report['published_dtw_accuracy']:.3f})")
+    elif args.dataset == "uwave":
+        report = evaluate.evaluate_uwave(args.path, config=args.config)
+        title = f"uWave, {len(report['per_user'])} users (mean of per-user accuracies)"
+    elif args.dataset == "snr-sweep":
+        report = evaluate.snr_sweep(source=args.source, path=args.path, axis=args.axis.upper(),
+                                    snrs=args.snr, config=args.config)
+        title = f"SNR sweep on {args.source} (one sample per gesture)"
+    else:
+        report = evaluate.evaluate_sample(args.path, config=args.config)
+        title = f"sample vocabulary {args.path}"
+    lines = [title, f"  accuracy      {report['accuracy']:.3f}  (config {args.config})",
+             f"  dtw_accuracy  {report['dtw_accuracy']:.3f}"]
+    for row in report.get("sweep", []):
+        lines.append(f"  {row['noise']:<8s} SNR {row['snr']:5.1f}: {row['accuracy']:.3f}")
+    for row in report.get("magnitude", []):
+        lines.append(f"  magnitude x{row['scale']:.2f}: {row['accuracy']:.3f}")
+    for user, row in report.get("per_user", {}).items():
+        lines.append(f"  user {user}: {row['accuracy']:.3f} (DTW {row['dtw_accuracy']:.3f})")
+    _print(report, args.json, lines)
+    return 0
+
+
+def _bench(args) -> int:
+    from workbench.recognition.benchmark import run_benchmark
+
+    report = run_benchmark(n_iter=args.iterations)
+    lines = [f"Baum-Welch, {report['shape']}: ours {report['ours_s']:.3f} s, "
+             f"hmmlearn {report['hmmlearn_s']:.3f} s, ratio {report['ratio']:.1f}x",
+             f"full vocabulary training ({report['vocabulary']}): {report['train_vocabulary_s']:.3f} s",
+             f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms"]
+    _print(report, args.json, lines)
+    return 0
