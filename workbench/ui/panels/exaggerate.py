@@ -134,7 +134,9 @@ class ExaggeratePanel(Panel):
         fallbacks = list(getattr(result, "fallbacks", []) or [])
         self.say(f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
                  f"{state.order_start:.2f} s for {state.order_duration:.2f} s ({state.method})"
-                 + (f"; fallbacks: {fallbacks}" if fallbacks else ""))
+                 + (f"; {len(fallbacks)} coordinates kept as they were ("
+                    + ", ".join(sorted({str(f.get("reason", "?")) for f in fallbacks})) + ")"
+                    if fallbacks else ""))
         return result
 
     def draw(self, result):

@@ -39,12 +39,17 @@ def weight_widgets(animation) -> list:
             for t in morph_weight_tracks(segment["name"], animation.times, segment["weights"])]
 
 
-def show_still(view, animation, frame_camera: bool):
-    """First keyframe as the still pose (right before playing, and without a kernel)."""
+def show_still(view, animation, frame_camera: bool, window=None):
+    """First keyframe as the still pose (right before playing, and without a kernel);
+    the camera framed on the keyframes inside ``window`` (first, stop) frames."""
     view.place({s["name"]: (s["positions"][0], s["quaternions"][0]) for s in animation.segments})
     view.set_weights({s["name"]: s["weights"][0] for s in animation.segments})
     if frame_camera:
-        view.stage.frame(np.concatenate([s["positions"] for s in animation.segments]))
+        frames = np.asarray(animation.frames)
+        keep = (np.ones(len(frames), bool) if window is None
+                else (frames >= window[0]) & (frames < window[1]))
+        keep = keep if keep.any() else np.ones(len(frames), bool)
+        view.stage.frame(np.concatenate([s["positions"][keep] for s in animation.segments]))
 
 
 class MeshPanel(Panel):
@@ -99,11 +104,11 @@ class MeshPanel(Panel):
         self._duration = animation.duration
         self._transforms = transform_widgets(animation)
         self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation), self._duration)
-        show_still(self.deformed_view, animation, new_character)
+        show_still(self.deformed_view, animation, new_character, state.result.window)
         if new_character:  # the undeformed character depends on the clip alone
             _, rest = self._animation(undeformed(state.result))
             self.rest_view.animate_tracks(transform_widgets(rest) + weight_widgets(rest), rest.duration)
-            show_still(self.rest_view, rest, True)
+            show_still(self.rest_view, rest, True, state.result.window)
         self.say(f"Character of {len(self.character.segments)} segments; F = {state.expansion:.2f}, "
                  f"MS along {deformed.group}: "
                  f"{np.round(deformed.mesh_scale[deformed.hierarchy >= 0], 2).tolist()}")
