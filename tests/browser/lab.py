@@ -12,6 +12,7 @@ Playwright in Python (galata is JupyterLab's TypeScript-only test kit).
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,10 +168,17 @@ def threejs_views(page):
     return page.locator(THREEJS_VIEW)
 
 
-def pixels(locator) -> np.ndarray:
-    """The element's pixels from a screenshot, shape (height, width, 4) uint8."""
+def pixels(locator, save: Path | None = None) -> np.ndarray:
+    """The element's pixels from a screenshot, shape (height, width, 4) uint8.
+
+    With ``save``, the screenshot is also written there (a test artefact).
+    """
     locator.scroll_into_view_if_needed()
-    return decode_png(locator.screenshot(animations="allow"))
+    data = locator.screenshot(animations="allow")
+    if save is not None:
+        save.parent.mkdir(parents=True, exist_ok=True)
+        save.write_bytes(data)
+    return decode_png(data)
 
 
 def is_blank(image: np.ndarray) -> bool:
@@ -210,6 +218,7 @@ class NotebookRun:
     console_errors: list[str] = field(default_factory=list)  # not on the harmless list
     blank_views: list[int] = field(default_factory=list)  # indices of blank 3D views
     n_views: int = 0
+    hidden_views: list[int] = field(default_factory=list)  # not on screen (another step)
     screenshots: list[Path] = field(default_factory=list)
 
 
@@ -230,6 +239,11 @@ def run_notebook(page, server, notebook: str, artifacts: Path, settle_ms: int = 
     run.n_views = views.count()
     for index in range(run.n_views):
         view = views.nth(index)
+        if not view.is_visible():
+            # In a panel that is not shown (the app's steps are a Stack): the
+            # test that opens that step checks it.
+            run.hidden_views.append(index)
+            continue
         image = pixels(view)
         path = artifacts / f"{stem}-view{index}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -290,8 +304,9 @@ def time_view_update(page, view_index: int, act, timeout_ms: float = 5000.0) -> 
 
 
 def slider(page, description: str):
-    """The ipywidgets slider whose label contains ``description`` (its noUiSlider handle)."""
-    box = page.locator(".widget-slider", has=page.locator(".widget-label", has_text=description))
+    """The handle of the visible ipywidgets slider labelled exactly ``description``."""
+    label = page.locator(".widget-label", has_text=re.compile(rf"^\s*{re.escape(description)}\s*$"))
+    box = page.locator(".widget-slider:visible", has=label)
     return box.locator(".noUi-handle").first
 
 

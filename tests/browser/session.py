@@ -1,0 +1,67 @@
+"""Moving around the workbench app of notebook 00 in the browser.
+
+Steps are opened by clicking their buttons, as a user does. Only what a user
+cannot do precisely enough is done through the kernel: freezing an animation
+at a given time, so that two screenshots can be compared.
+"""
+
+from __future__ import annotations
+
+from . import lab
+
+NOTEBOOK = "00_workbench.ipynb"
+
+# Step button texts (workbench.ui.app: each panel's title without its number).
+MESH_STEP = "Deform the character's mesh"
+EXAGGERATE_STEP = "Exaggerate a motion"
+RECORD_STEP = "Record a gesture"
+
+
+def step_buttons(page):
+    """The app's step buttons (the first row of buttons under its title)."""
+    return page.locator(".jp-OutputArea-output .widget-hbox").filter(
+        has=page.get_by_role("button", name=RECORD_STEP, exact=True)).first.get_by_role("button")
+
+
+def open_step(page, title: str, settle_ms: int = 800) -> None:
+    """Click the step button ``title`` and let its views draw."""
+    button = step_buttons(page).filter(has_text=title).first
+    assert button.is_enabled(), f"step {title!r} is locked"
+    button.click()
+    # The kernel switches the step (and may compute what it shows): wait for
+    # the step's own heading, then for the kernel to finish.
+    page.locator(".jp-OutputArea-output h3:visible", has_text=title).first.wait_for(timeout=30_000)
+    lab.wait_kernel_idle(page, 60)
+    page.wait_for_timeout(settle_ms)
+
+
+def visible_view_indices(page) -> list[int]:
+    views = lab.threejs_views(page)
+    return [index for index in range(views.count()) if views.nth(index).is_visible()]
+
+
+def open_mesh_step(page):
+    """Open the Mesh step; return (index of the deformed view, handle of the F slider)."""
+    open_step(page, MESH_STEP)
+    visible = visible_view_indices(page)
+    assert visible, "the Mesh step shows no 3D view"
+    return visible[0], lab.slider(page, "F")
+
+
+# Freeze the deformed character at one time of its clip, so its pixels depend
+# only on the mesh, not on when the screenshot is taken. A time scale of 0 keeps
+# the action running without advancing: pythreejs's play() always unpauses,
+# and a paused action would not apply the new time to the pose.
+_FREEZE = """
+_action = app.panel("mesh").deformed_view.stage.action
+with _action.hold_sync():
+    _action.timeScale = 0.0
+    _action.time = {time!r}
+_action.play()
+print(round(app.state.expansion, 2))
+"""
+
+
+def pause_mesh(page, time: float = 0.5) -> float:
+    """Pause the deformed character at ``time`` seconds; return the expansion F the kernel holds."""
+    return float(lab.kernel_eval(page, _FREEZE.format(time=time)).strip())

@@ -1,0 +1,127 @@
+"""The workbench app (notebook 00) in a real JupyterLab and headless Chromium.
+
+One page runs the notebook once (module scope); the tests then use the app as
+a person would: step buttons, the expansion slider, Play and Pause, a stroke
+drawn with the mouse on the drawing pad.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from . import lab, session
+from .server import recorded_page
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def workbench_page(lab_server, browser, artifacts):
+    """Notebook 00 run once in a tall page; yields (page, NotebookRun)."""
+    with recorded_page(browser, 1280, 1500) as page:
+        run = lab.run_notebook(page, lab_server, session.NOTEBOOK, artifacts)
+        yield page, run
+
+
+def test_notebook_runs_clean(workbench_page):
+    page, run = workbench_page
+    assert run.errors == []
+    assert run.console_errors == []
+    assert run.blank_views == []
+
+
+def test_every_step_shows_its_3d_views(workbench_page, artifacts):
+    """Open every unlocked step; each visible 3D view must show something."""
+    page, _ = workbench_page
+    buttons = session.step_buttons(page)
+    titles = buttons.all_inner_texts()
+    assert len(titles) == 8, titles
+    seen = {}
+    for number, title in enumerate(titles, start=1):
+        if not buttons.nth(number - 1).is_enabled():
+            continue
+        session.open_step(page, title, settle_ms=1500)
+        views = lab.threejs_views(page)
+        visible = session.visible_view_indices(page)
+        seen[title] = len(visible)
+        blank = [index for index in visible if lab.is_blank(lab.pixels(views.nth(index)))]
+        lab.save_screenshot(page, artifacts, f"workbench-step{number}")
+        assert blank == [], f"step {title!r}: 3D views {blank} are blank"
+    assert page.console_log.errors() == []
+    # The quick-start cell loaded a clip: Exaggerate and Mesh have views to show.
+    assert seen.get(session.EXAGGERATE_STEP, 0) >= 1, seen
+    assert seen.get(session.MESH_STEP, 0) >= 2, seen
+
+
+def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
+    page, _ = workbench_page
+    view_index, handle = session.open_mesh_step(page)
+    view = lab.threejs_views(page).nth(view_index)
+    before_f = session.pause_mesh(page)
+    page.wait_for_timeout(400)
+    before = lab.pixels(view, artifacts / "mesh-before.png")
+    # Control: frozen again at the same time without touching F, nothing moves.
+    session.pause_mesh(page)
+    page.wait_for_timeout(400)
+    control = lab.pixels(view, artifacts / "mesh-control.png")
+    assert lab.changed_fraction(before, control) < 0.002
+    handle.focus()
+    for _ in range(10):
+        handle.press("ArrowRight")
+    expected = f"{before_f + 0.5:.2f}"
+    assert lab.wait_kernel_output(page, "print(f'{app.state.expansion:.2f}')", expected) == expected
+    page.wait_for_timeout(800)  # the new weight tracks arrive
+    session.pause_mesh(page)
+    page.wait_for_timeout(400)
+    after = lab.pixels(view, artifacts / "mesh-after.png")
+    lab.save_screenshot(page, artifacts, "workbench-mesh-expanded")
+    assert lab.changed_fraction(before, after) > 0.002, "the mesh view did not change with F"
+
+
+def test_playing_the_animation_changes_pixels(workbench_page):
+    page, _ = workbench_page
+    session.open_step(page, session.EXAGGERATE_STEP)
+    view_index = session.visible_view_indices(page)[0]
+    view = lab.threejs_views(page).nth(view_index)
+    pause = page.get_by_role("button", name="Pause").locator("visible=true").first
+    play = page.get_by_role("button", name="Play").locator("visible=true").first
+    pause.click()
+    page.wait_for_timeout(500)
+    still = lab.pixels(view)
+    page.wait_for_timeout(500)
+    assert lab.changed_fraction(still, lab.pixels(view)) < 0.002, "paused, yet the picture moves"
+    play.click()
+    page.wait_for_timeout(200)
+    first = lab.pixels(view)
+    page.wait_for_timeout(600)
+    assert lab.changed_fraction(first, lab.pixels(view)) > 0.002, "playing, yet the picture is still"
+
+
+def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):
+    page, _ = workbench_page
+    session.open_step(page, session.RECORD_STEP)
+    count = "print(len(app.state.recordings))"
+    before = int(lab.kernel_eval(page, count))
+    source = page.locator(".widget-dropdown:visible", has=page.locator(".widget-label", has_text="source"))
+    source.locator("select").select_option(label="Drawing pad (mouse or pen)")
+    # The ipycanvas pad is a bare <canvas> in the panel's row (bqplot's and
+    # pythreejs's canvases sit inside their own figure/renderer elements).
+    pad = page.locator(".jp-OutputArea-output .widget-hbox > canvas").first
+    pad.wait_for(state="visible")
+    box = pad.bounding_box()
+    assert box and box["width"] > 100, box
+    x0, y0 = box["x"] + 40, box["y"] + box["height"] / 2
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for step in range(1, 26):  # a swipe to the right, about half a second long
+        page.mouse.move(x0 + step * 12, y0 - step * 2)
+        page.wait_for_timeout(20)
+    page.mouse.up()
+    after = lab.wait_kernel_output(page, count, str(before + 1))
+    lab.save_screenshot(page, artifacts, "workbench-drawing-pad")
+    assert after == str(before + 1), "the stroke did not become a recording"
+    saved = lab.kernel_eval(page, "_p = app.panel('record').last_path\n"
+                                  "print(_p.exists(), _p.suffix, app.state.recordings[-1].n_samples > 10)")
+    assert saved.split() == ["True", ".csv", "True"]
+    assert page.console_log.errors() == []
+
