@@ -208,9 +208,13 @@ def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
     shown = {t["name"]: t["values"][:3] for t in view.tracks if t["name"].endswith("position")}
     np.testing.assert_allclose([shown[f"xj{i}.position"] for i in range(n_points)], x_end, rtol=1e-5, atol=1e-6)
     assert len(view.stage.action.clip.tracks) == len(view.tracks)
-    view.scrub.value = 1.0
+    view.scrub.value = 1.0  # held at 1 s: running at speed 0
     assert view.stage.action.time == pytest.approx(1.0)
-    assert view.stage.action.paused
+    assert view.stage.action.timeScale == 0.0 and not view.stage.action.paused
+    view.play_button.click()
+    assert view.stage.action.timeScale == 1.0
+    view.pause_button.click()
+    assert view.stage.action.timeScale == 0.0
     panel.method.value = "caf"
     assert state.result.method == "caf"
     assert bench.go([p.key for p in bench.panels].index("mesh"))

@@ -228,21 +228,29 @@ class SkeletonView:
                 for prop, value in values.items():
                     setattr(nodes[name], prop, value)
 
+    # Pausing is a time scale of 0: pythreejs's play() always unpauses, and a
+    # paused three.js action does not apply a new time to the pose, so a frozen
+    # action (running at speed 0) is what lets the scrub show any frame.
     def play(self):
-        if self.stage.action is not None:
-            self.stage.action.paused = False
-            self.stage.action.play()
-
-    def pause(self):
-        if self.stage.action is not None:
-            self.stage.action.paused = True
-
-    def seek(self, seconds: float):
-        """Show the frame at ``seconds`` (pauses the animation there)."""
         action = self.stage.action
         if action is not None:
             with action.hold_sync():
-                action.paused = True
+                action.paused = False
+                action.timeScale = 1.0
+            action.play()
+
+    def pause(self):
+        action = self.stage.action
+        if action is not None:
+            action.timeScale = 0.0
+
+    def seek(self, seconds: float):
+        """Show the frame at ``seconds`` and hold it there."""
+        action = self.stage.action
+        if action is not None:
+            with action.hold_sync():
+                action.paused = False
+                action.timeScale = 0.0
                 action.time = float(min(max(seconds, 0.0), self.duration))
             action.play()
 
