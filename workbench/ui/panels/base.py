@@ -14,6 +14,7 @@ import importlib
 import traceback
 
 import ipywidgets as widgets
+from ipywidgets.widgets.widget_description import DescriptionWidget
 
 from workbench.ui.state import SessionState
 
@@ -35,6 +36,16 @@ def stage(module_name: str):
 
 def missing_stages(*module_names: str) -> list[str]:
     return [name for name in module_names if stage(name) is None]
+
+
+def widen_descriptions(widget) -> None:
+    """Let every description be as wide as its text (the default cuts "duration (s)")."""
+    children = getattr(widget, "children", ())
+    for child in children:
+        widen_descriptions(child)
+    if isinstance(widget, DescriptionWidget) and len(widget.description or "") > 6 \
+            and hasattr(widget.style, "description_width"):
+        widget.style.description_width = "initial"
 
 
 class Panel:
@@ -63,6 +74,7 @@ class Panel:
             self.available = False
         else:
             self.body = widgets.VBox(self.build())
+            widen_descriptions(self.body)
             self.available = True
         self.widget = widgets.VBox([heading, self.lock_note, self.status, self.body],
                                    layout={"padding": "6px"})
