@@ -171,6 +171,12 @@ def test_train_and_recognise(bench):
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
     assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
+    # the recogniser was saved beside the recordings; a new session (a kernel restart) reads it
+    assert (Path(bench.state.recordings_dir) / "recognizer.npz").exists()
+    again = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
+    assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
+    replayed = again.panel("recognise").recognise(bench.state.performed)
+    assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
 
 
 @pytest.fixture

@@ -1,5 +1,9 @@
 """Train: one Gaussian-mixture HMM per gesture, trained in a thread.
 
+The trained recogniser is saved beside the recordings (``recognizer.npz`` in
+``state.recordings_dir``, no pickle) and read back when a new session opens that
+folder, so a kernel restart does not lose it either.
+
 Training runs in a background thread so the kernel keeps answering widget
 messages; the recogniser's ``on_iteration(label, iteration, loglik)`` moves the
 progress bar and grows each gesture's log-likelihood curve in place.
@@ -8,12 +12,15 @@ progress bar and grows each gesture's log-likelihood curve in place.
 from __future__ import annotations
 
 import threading
+from pathlib import Path
 
 import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
+
+SAVED_NAME = "recognizer.npz"
 
 # session trait -> GestureRecognizer setting
 SETTINGS = {"n_states": "n_states", "n_mixtures": "n_mix", "n_iterations": "n_iter",
@@ -81,9 +88,22 @@ class TrainPanel(Panel):
         self.matrix_figure, self.matrix = plots.matrix_plot("Confusion on test repetitions")
         self.thread = None
         self.state.observe(lambda _: self.refresh_lock(), "vocabulary")
+        self._reload()
         return [widgets.HBox([self.config, self.n_states, self.n_mixtures, self.n_iterations]),
                 widgets.HBox([self.train_button, self.progress]),
                 widgets.HBox([self.curve_figure, self.matrix_figure])]
+
+    def saved_path(self) -> Path | None:
+        return Path(self.state.recordings_dir) / SAVED_NAME if self.state.recordings_dir else None
+
+    def _reload(self):
+        path = self.saved_path()
+        if path is None or not path.exists() or self.state.recognizer is not None:
+            return
+        recognizer = stage("workbench.recognition.recognizer").GestureRecognizer.load(path)
+        self.state.recognizer = recognizer
+        self.say(f"Reloaded the recogniser saved in {path} ({len(recognizer.models)} gestures); "
+                 "train again after new recordings.")
 
     def locked_reason(self):
         if len(self.state.vocabulary) < 2:
@@ -142,8 +162,12 @@ class TrainPanel(Panel):
             state.confusion = result
             state.recognizer = recognizer
         where = "test repetitions" if state.test_vocabulary else "training recordings (no test split)"
+        saved = self.saved_path()
+        if saved is not None:
+            saved.parent.mkdir(parents=True, exist_ok=True)
+            saved = recognizer.save(saved)
         self.say(f"Trained. Accuracy on the {where}: {100 * result['accuracy']:.1f}% "
-                 f"({result['rejected']} rejected as unknown)")
+                 f"({result['rejected']} rejected as unknown)" + (f"; saved as {saved}" if saved else ""))
         return recognizer
 
     def _draw_curves(self, history):
