@@ -279,3 +279,28 @@ def test_camera_and_exports(exaggerated, tmp_path):
     assert {"AnimationActionModel", "VectorKeyframeTrackModel", "RendererModel"} <= models
     morph_tracks = [e for e in state["state"].values() if e["model_name"] == "NumberKeyframeTrackModel"]
     assert len(morph_tracks) == 2 * 16  # the deformed character travels with the page
+
+
+def test_a_missing_stage_says_not_available_yet(tmp_path, monkeypatch):
+    from workbench.ui.panels import base
+
+    real = base.stage
+    monkeypatch.setattr(base, "stage", lambda name: None if name.startswith("workbench.mesh") else real(name))
+    bench = Workbench(recordings_dir=tmp_path, realtime=False)
+    mesh = bench.panel("mesh")
+    assert not mesh.available
+    assert "Not available yet" in mesh.body.value and "workbench.mesh" in mesh.body.value
+    assert bench.panel("exaggerate").available  # the others still work
+    assert real("workbench.no_such_stage") is None  # a module that does not exist yet
+    assert real("workbench.no_such_stage.inner") is None  # nor its package
+
+
+def test_a_broken_stage_is_not_hidden(monkeypatch):
+    from workbench.ui.panels import base
+
+    def broken(name):  # the module exists but needs something that is not installed
+        raise ModuleNotFoundError("No module named 'somelib'", name="somelib")
+
+    monkeypatch.setattr(base.importlib, "import_module", broken)
+    with pytest.raises(ModuleNotFoundError, match="somelib"):
+        base.stage("workbench.mesh.deform")
