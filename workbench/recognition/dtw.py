@@ -152,4 +152,5 @@ class DTWClassifier:
 
     def predict(self, sequences) -> np.ndarray:
         """The label of the nearest reference for each gesture, shape (Q,)."""
-        return self.labels_[np.argmin(self.distances(sequences), axis=1)]
+        distances = self.distances(sequences)
+        return self.labels_[np.argmin(distances, axis=1)]
