@@ -48,17 +48,21 @@ def adopt_config(state, name: str):
 
 
 def confusion(recognizer, vocabulary) -> dict:
-    """Performed x recognised counts over ``vocabulary`` (label -> recordings)."""
+    """Performed x recognised counts over ``vocabulary`` (label -> recordings), through
+    ``workbench.recognition.evaluate.classification_report``."""
+    from workbench.recognition.evaluate import classification_report
+
     labels = sorted(set(recognizer.models) | set(vocabulary))
-    matrix = np.zeros((len(labels), len(labels)), dtype=np.int64)
-    rejected = 0
+    true, predicted, rejected = [], [], []
     for label, recordings in vocabulary.items():
         for recording in recordings:
             prediction = recognizer.predict(recording)
-            matrix[labels.index(label), labels.index(prediction.best_label)] += 1
-            rejected += not prediction.accepted
-    return {"labels": labels, "matrix": matrix, "rejected": rejected,
-            "accuracy": float(np.trace(matrix) / max(matrix.sum(), 1))}
+            true.append(label)
+            predicted.append(prediction.best_label)
+            rejected.append(not prediction.accepted)
+    report = classification_report(true, predicted, labels, rejected=rejected)
+    return {"labels": labels, "matrix": np.asarray(report["confusion"], dtype=np.int64),
+            "rejected": int(sum(rejected)), "accuracy": report["accuracy"]}
 
 
 class TrainPanel(Panel):
@@ -67,7 +71,7 @@ class TrainPanel(Panel):
     explanation = ("Each gesture gets an HMM: a few hidden states (phases of the movement) that emit "
                    "the PCA features through a mixture of Gaussians.<br>Baum-Welch raises the "
                    "likelihood of the training copies at every iteration; the curves show it converging.")
-    requires = ("workbench.recognition.recognizer",)
+    requires = ("workbench.recognition.recognizer", "workbench.recognition.evaluate")
 
     def build(self):
         configs = stage("workbench.recognition.recognizer").CONFIGS
