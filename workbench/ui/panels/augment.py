@@ -13,8 +13,7 @@ AXES = ("ax", "ay", "az")
 
 def gesture_samples(recording) -> np.ndarray:
     """The order (press window) of a recording as an (n, 3) array in g."""
-    first, stop = recording.press_window()
-    return np.asarray(recording.accel[first:stop])
+    return np.asarray(recording.trimmed().accel)
 
 
 class AugmentPanel(Panel):
