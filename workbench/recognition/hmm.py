@@ -42,7 +42,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["GaussianMixtureHMM", "score_models", "TOPOLOGIES", "COVARIANCE_TYPES"]
+__all__ = ["GaussianMixtureHMM", "ModelBank", "score_models", "TOPOLOGIES", "COVARIANCE_TYPES"]
 
 TOPOLOGIES = ("ergodic", "left-right")
 COVARIANCE_TYPES = ("full", "diag")
@@ -596,59 +596,95 @@ def _kmeans(frames, n_clusters, rng, n_steps: int = 8):
 
 
 
-def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
-    """log P(O | lambda_k) of every sequence under every model, in one batched
-    Forward pass per group of models with the same shapes.
+class ModelBank:
+    """Many fitted models stacked for one batched Forward pass per group of
+    models with the same shapes (n_states, n_mix, covariance_type).
 
-    This is what recognition does (one gesture against every gesture's HMM);
-    stacking the models turns K small recursions into one over (K, N, S).
+    This is what recognition does (one gesture against every gesture's HMM):
+    stacking turns K small recursions into one over (K, N, S), and the
+    emission constants (Cholesky factors, log determinants) are computed once
+    here instead of at every call. The models must not change afterwards.
 
     Parameters
     ----------
     models : sequence of fitted GaussianMixtureHMM
-    X : array, shape (N, T, d)
-    max_cells : int
-        Bound on the emission work array held at once (K * N * T * S * M * d).
-
-    Returns
-    -------
-    array, shape (K, N)
-        Equal to ``[m.score_batch(X) for m in models]``.
     """
-    X = _as_batches(X if isinstance(X, np.ndarray) and X.ndim == 3 else [X])[0]
-    N, T, d = X.shape
-    out = np.empty((len(models), N))
-    groups: dict[tuple, list[int]] = {}
-    for index, model in enumerate(models):
-        model._check_parameters()
-        if model.n_features != d:
-            raise ValueError(f"sequences have {d} features, model {index} has {model.n_features}")
-        groups.setdefault((model.n_states, model.n_mix, model.covariance_type), []).append(index)
-    frames = X.reshape(N * T, d)
-    for (S, M, covariance_type), indices in groups.items():
-        per_model = max(1, int(max_cells // max(N * T * S * M * d * (d if covariance_type == "full" else 1), 1)))
-        for start in range(0, len(indices), per_model):
-            chunk = [models[i] for i in indices[start:start + per_model]]
+
+    def __init__(self, models):
+        self.n_models = len(models)
+        if self.n_models == 0:
+            raise ValueError("a model bank needs at least one model")
+        widths = set()
+        grouped: dict[tuple, list[int]] = {}
+        for index, model in enumerate(models):
+            model._check_parameters()
+            widths.add(model.n_features)
+            grouped.setdefault((model.n_states, model.n_mix, model.covariance_type), []).append(index)
+        if len(widths) != 1:
+            raise ValueError(f"models have different numbers of features: {sorted(widths)}")
+        self.n_features = widths.pop()
+        self.groups = []
+        for (S, M, covariance_type), indices in grouped.items():
+            chunk = [models[i] for i in indices]
             terms = [m._emission_terms() for m in chunk]
-            whitening = np.stack([w for w, _ in terms])                    # (K, S, M, d[, d])
-            constants = np.stack([c for _, c in terms])                    # (K, S, M)
-            means = np.stack([m.means_ for m in chunk])                    # (K, S, M, d)
-            if covariance_type == "full":
-                projected = np.einsum("fj,ksmij->kfsmi", frames, whitening)
-                projected -= np.einsum("ksmij,ksmj->ksmi", whitening, means)[:, None]
-            else:
-                projected = (frames[None, :, None, None, :] - means[:, None]) * whitening[:, None]
-            components = constants[:, None] - 0.5 * np.einsum("kfsmi,kfsmi->kfsm", projected,
-                                                              projected)
-            log_b = _logsumexp(components, axis=3).reshape(len(chunk), N, T, S)
-            transmat = np.stack([m.transmat_ for m in chunk])              # (K, S, S)
             with np.errstate(divide="ignore"):
-                log_alpha = np.log(np.stack([m.startprob_ for m in chunk]))[:, None] + log_b[:, :, 0]
-            for t in range(1, T):
-                shift = log_alpha.max(axis=2, keepdims=True)
-                shift = np.where(np.isfinite(shift), shift, 0.0)
-                with np.errstate(divide="ignore", under="ignore"):
-                    log_alpha = (np.log(np.matmul(np.exp(log_alpha - shift), transmat)) + shift
-                                 + log_b[:, :, t])
-            out[indices[start:start + per_model]] = _logsumexp(log_alpha, axis=2)
-    return out
+                log_start = np.log(np.stack([m.startprob_ for m in chunk]))
+            self.groups.append(dict(
+                indices=np.array(indices), S=S, M=M, full=covariance_type == "full",
+                whitening=np.stack([w for w, _ in terms]),          # (K, S, M, d[, d])
+                constants=np.stack([c for _, c in terms]),          # (K, S, M)
+                means=np.stack([m.means_ for m in chunk]),          # (K, S, M, d)
+                transmat=np.stack([m.transmat_ for m in chunk]),    # (K, S, S)
+                log_start=log_start))                               # (K, S)
+
+    def score(self, X, *, max_cells: int = 2_000_000) -> np.ndarray:
+        """log P(O | lambda_k) of every sequence under every model.
+
+        Parameters
+        ----------
+        X : array, shape (N, T, d), or one sequence (T, d)
+        max_cells : int
+            Bound on the emission work array held at once (K * N * T * S * M * d).
+
+        Returns
+        -------
+        array, shape (K, N)
+            Equal to ``[m.score_batch(X) for m in models]``.
+        """
+        X = _as_batches(X if isinstance(X, np.ndarray) and X.ndim == 3 else [X])[0]
+        N, T, d = X.shape
+        if d != self.n_features:
+            raise ValueError(f"sequences have {d} features, the models {self.n_features}")
+        frames = X.reshape(N * T, d)
+        out = np.empty((self.n_models, N))
+        for g in self.groups:
+            S, M, full = g["S"], g["M"], g["full"]
+            per_model = max(1, int(max_cells // max(N * T * S * M * d * (d if full else 1), 1)))
+            for start in range(0, len(g["indices"]), per_model):
+                part = slice(start, start + per_model)
+                whitening, means = g["whitening"][part], g["means"][part]
+                if full:
+                    projected = np.einsum("fj,ksmij->kfsmi", frames, whitening)
+                    projected -= np.einsum("ksmij,ksmj->ksmi", whitening, means)[:, None]
+                else:
+                    projected = (frames[None, :, None, None, :] - means[:, None]) * whitening[:, None]
+                components = g["constants"][part][:, None] - 0.5 * np.einsum(
+                    "kfsmi,kfsmi->kfsm", projected, projected)
+                K = components.shape[0]
+                log_b = _logsumexp(components, axis=3).reshape(K, N, T, S)
+                transmat = g["transmat"][part]
+                log_alpha = g["log_start"][part][:, None] + log_b[:, :, 0]
+                for t in range(1, T):
+                    shift = log_alpha.max(axis=2, keepdims=True)
+                    shift = np.where(np.isfinite(shift), shift, 0.0)
+                    with np.errstate(divide="ignore", under="ignore"):
+                        log_alpha = (np.log(np.matmul(np.exp(log_alpha - shift), transmat))
+                                     + shift + log_b[:, :, t])
+                out[g["indices"][part]] = _logsumexp(log_alpha, axis=2)
+        return out
+
+
+def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
+    """``ModelBank(models).score(X)``: shape (K, N), every model's Forward
+    log-likelihood of every sequence of X (N, T, d)."""
+    return ModelBank(models).score(X, max_cells=max_cells)

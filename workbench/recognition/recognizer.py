@@ -62,7 +62,7 @@ import numpy as np
 
 from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
-from workbench.recognition.hmm import GaussianMixtureHMM, score_models
+from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
 
 __all__ = ["GestureRecognizer", "Prediction", "CONFIGS", "FORMAT_NAME", "FORMAT_VERSION",
            "UNKNOWN", "gesture_array"]
@@ -250,6 +250,7 @@ class GestureRecognizer:
                                         normalize=s["normalize"],
                                         derivatives=bool(s["derivatives"])).fit(originals)
         self.labels_ = labels
+        self._bank = None
         self.templates_ = {}
         self.template_sources_ = {}
         self.template_histories_ = {}
@@ -299,8 +300,11 @@ class GestureRecognizer:
     # --------------------------------------------------------------- scoring
     def _template_scores(self, features: np.ndarray) -> dict[str, np.ndarray]:
         """label -> (n_templates, N) log-likelihoods of features (N, T, k)."""
-        flat = [model for label in self.labels_ for model in self.templates_[label]]
-        scores = score_models(flat, features)
+        bank = self.__dict__.get("_bank")
+        if bank is None:
+            bank = ModelBank([model for label in self.labels_ for model in self.templates_[label]])
+            self._bank = bank
+        scores = bank.score(features)
         out, start = {}, 0
         for label in self.labels_:
             count = len(self.templates_[label])

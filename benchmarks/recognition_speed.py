@@ -1,0 +1,33 @@
+"""Speed of recognition (issue 4 §7): our Baum-Welch against hmmlearn's GMMHMM
+on the same data in one process (10 gestures x 50 sequences x 40 frames x 3
+features, 3 states x 3 full mixtures, same iterations, same initial
+parameters), the training time of a 10-gesture vocabulary (target < 0.5 s) and
+the time to recognise one gesture (target < 2 ms).
+
+Run:  .venv/bin/python benchmarks/recognition_speed.py [--iterations 3]
+Same numbers as `workbench bench --json`. Exits 1 when the ratio is below 20.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from workbench.recognition.benchmark import run_benchmark  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=3)
+    args = parser.parse_args()
+    report = run_benchmark(n_iter=args.iterations)
+    print(json.dumps(report, indent=1))
+    return 0 if report["ratio"] >= 20 else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
