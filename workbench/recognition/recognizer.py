@@ -19,8 +19,9 @@ Named configurations
     What worked better on real Wii Remote data (the UCR set, see the notes of
     issue 4): one left-right *template* HMM per training sample (20 states of
     about 2 frames each, one diagonal Gaussian per state, variance floor 0.1 in
-    standardised units), trained on the sample and 10 copies that are slightly
-    time-warped, rescaled and noisy (SNR 4); a gesture's score is the best of its
+    standardised units), trained on the sample and 10 copies of its feature
+    sequence that are slightly time-warped, rescaled and noisy (SNR 4), with
+    the frame-to-frame velocity as a second feature per axis; a gesture's score is the best of its
     templates. With one sample per gesture (the workbench's use) this is one
     HMM per gesture, as in the paper. The paper's single 3-state model averages
     people who perform a gesture differently into three broad states; a
@@ -75,13 +76,14 @@ CONFIGS: dict[str, dict] = {
     "paper": dict(n_states=3, n_mix=3, covariance_type="full", topology="ergodic", n_iter=20,
                   tol=1e-2, min_covar=1e-3, n_frames=40, n_components=None, standardize=False,
                   normalize="none", derivatives=False, n_copies=20, snr=4.0, noise="gaussian",
-                  time_warp=0.0, rotation=0.0, amplitude=0.0, templates="class",
-                  rejection=0.5, rejection_slack=2.0),
+                  time_warp=0.0, rotation=0.0, amplitude=0.0, augment_space="raw",
+                  templates="class", rejection=0.5, rejection_slack=2.0),
     "default": dict(n_states=20, n_mix=1, covariance_type="diag", topology="left-right",
                     n_iter=5, tol=1e-2, min_covar=0.1, n_frames=40, n_components=None,
-                    standardize=True, normalize="none", derivatives=False, n_copies=10,
+                    standardize=True, normalize="none", derivatives=True, n_copies=10,
                     snr=4.0, noise="gaussian", time_warp=0.3, rotation=0.0, amplitude=0.2,
-                    templates="sample", rejection=0.5, rejection_slack=2.0),
+                    augment_space="features", templates="sample", rejection=0.5,
+                    rejection_slack=2.0),
 }
 TEMPLATE_MODES = ("class", "sample")
 
@@ -133,6 +135,10 @@ class GestureRecognizer:
         larger than the features available is clipped to them.
     n_copies, snr, noise, time_warp, rotation, amplitude
         Augmentation of every training sample (see :func:`augment`).
+    augment_space : {"raw", "features"}
+        Make the copies from the raw samples (the paper: noise on the
+        accelerations) or from the sample's feature sequence (T, k), so that
+        the SNR holds for every feature the HMM sees.
     templates : {"class", "sample"}
         One HMM per gesture from all its samples, or one per training sample.
     rejection, rejection_slack : float
@@ -165,6 +171,10 @@ class GestureRecognizer:
                      n_frames=n_frames, n_components=n_components, n_copies=n_copies, snr=snr,
                      noise=noise, **overrides)
         settings.update({key: value for key, value in given.items() if value is not None})
+        if settings["augment_space"] not in ("raw", "features"):
+            raise ValueError(f"augment_space must be 'raw' or 'features', got {settings['augment_space']!r}")
+        if settings["augment_space"] == "features" and settings["rotation"]:
+            raise ValueError("rotation turns the remote's axes: it needs augment_space='raw'")
         if settings["templates"] not in TEMPLATE_MODES:
             raise ValueError(f"templates must be one of {TEMPLATE_MODES}, got {settings['templates']!r}")
         self.config = config
@@ -189,16 +199,19 @@ class GestureRecognizer:
                                   topology=s["topology"], min_covar=float(s["min_covar"]),
                                   random_state=seed)
 
-    def _copies(self, gesture: np.ndarray, seed: int) -> list[np.ndarray]:
+    def _copies(self, gesture: np.ndarray, seed: int) -> np.ndarray:
+        """Feature sequences (C, T, k) of the augmented copies of one gesture (n, d)."""
         s = self.settings
         if int(s["n_copies"]) <= 0:
-            return []
-        kind = s["noise"] if gesture.var(axis=0).max() > 0 else "none"
-        copies = augment(gesture, int(s["n_copies"]), float(s["snr"]), kind=kind, seed=seed,
+            return np.empty((0, int(s["n_frames"]), self.pipeline.n_components_))
+        in_features = s["augment_space"] == "features"
+        source = self.pipeline.transform([gesture])[0] if in_features else gesture
+        kind = s["noise"] if source.var(axis=0).max() > 0 else "none"
+        copies = augment(source, int(s["n_copies"]), float(s["snr"]), kind=kind, seed=seed,
                          time_warp_strength=float(s["time_warp"]),
                          rotation_deg=float(s["rotation"]) if gesture.shape[1] > 1 else 0.0,
                          amplitude=float(s["amplitude"]))
-        return list(copies)
+        return copies if in_features else self.pipeline.transform(list(copies))
 
     def fit(self, vocabulary: dict, on_iteration: Callable[[str, int, float], None] | None = None):
         """Train from ``{label: [Recording or (n, d) array, ...]}``.
@@ -261,11 +274,9 @@ class GestureRecognizer:
             models, histories = [], []
             for template_index, members in enumerate(groups):
                 seed = self.random_state + 1000 * class_index + template_index
-                batch = []
-                for member in members:
-                    batch.append(arrays[member])
-                    batch.extend(self._copies(arrays[member], seed * 7919 + member))
-                features = self.pipeline.transform(batch)
+                features = np.concatenate(
+                    [self.pipeline.transform([arrays[m] for m in members])]
+                    + [self._copies(arrays[m], seed * 7919 + m) for m in members])
                 callback = None
                 if on_iteration is not None and template_index == 0:
                     callback = (lambda label: lambda i, ll: on_iteration(label, i, ll))(label)
@@ -343,11 +354,11 @@ class GestureRecognizer:
                 positives.append(max(scores[t, column] for t in use))
             # Fresh augmented copies (seeds never used in training) stand in for
             # new performances: they are further from the model than the originals.
-            for index, array in enumerate(samples[label]):
-                fresh = self._copies(array, 10_000_019 + 1000 * class_index + index)
-                if fresh:
-                    positives.extend(self._template_scores(self.pipeline.transform(fresh))[label]
-                                     .max(axis=0) / T)
+            fresh = np.concatenate([self._copies(array, 10_000_019 + 1000 * class_index + index)
+                                    for index, array in enumerate(samples[label])])
+            if fresh.shape[0]:
+                own = ModelBank(self.templates_[label]).score(fresh)
+                positives.extend(own.max(axis=0) / T)
             worst_positive = float(min(positives))
             threshold = worst_positive - float(s["rejection_slack"])
             if negatives:
