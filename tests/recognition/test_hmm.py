@@ -212,3 +212,17 @@ def test_score_models_equals_each_models_forward():
     assert scores.shape == (3, 5)
     for row, model in zip(scores, models):
         np.testing.assert_allclose(row, model.score_batch(X), rtol=1e-12)
+
+
+def test_score_models_falls_back_to_log_space_on_far_outliers():
+    from workbench.recognition.hmm import score_models
+
+    X = _sequences(n=4, T=12, d=2)
+    model = GaussianMixtureHMM(3, 1, "diag", topology="left-right", n_iter=5,
+                               min_covar=1e-3).fit(X)
+    # Far outside every state: the scaled recursion would underflow.
+    outlier = X[:1].copy()
+    outlier[0, 6:] += 1e4
+    expected = model.score_batch(outlier)
+    assert np.isfinite(expected[0])
+    np.testing.assert_allclose(score_models([model], outlier)[0], expected, rtol=1e-10)

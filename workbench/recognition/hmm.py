@@ -458,10 +458,8 @@ class GaussianMixtureHMM:
                 gamma = np.exp(log_gamma)                               # (N, T, S)
                 start += gamma[:, 0].sum(axis=0)
                 if T > 1:
-                    log_xi = (log_alpha[:, :-1, :, None] + log_A
-                              + (log_b + log_beta)[:, 1:, None, :]
-                              - log_p[:, None, None, None])
-                    trans += np.exp(log_xi).sum(axis=(0, 1))
+                    trans += _expected_transitions(log_alpha, log_b + log_beta, log_p,
+                                                   self.transmat_, log_A)
                 # Mixture responsibilities inside each state.
                 mix = np.exp(components - _logsumexp(components, axis=2)[..., None])
             gamma_mix = gamma.reshape(N * T, S, 1) * mix                # (F, S, M)
@@ -555,6 +553,31 @@ class GaussianMixtureHMM:
     def __repr__(self):
         return (f"GaussianMixtureHMM(n_states={self.n_states}, n_mix={self.n_mix}, "
                 f"covariance_type={self.covariance_type!r}, topology={self.topology!r})")
+
+
+def _expected_transitions(log_alpha, log_b_beta, log_p, transmat, log_A):
+    """sum over sequences and t of xi_t(i, j), shape (S, S).
+
+    xi_t(i, j) = alpha_t(i) A_ij b_{t+1}(j) beta_{t+1}(j) / P. With per-(n, t)
+    shifts m1 = max_i log alpha_t(i) and m2 = max_j log(b beta)_{t+1}(j) it is
+    u_i A_ij v_j w with u, v <= 1 and w = exp(m1 + m2 - log P), so the sum is
+    one matrix product instead of an exponential over (N, T-1, S, S). When w
+    would overflow (the best forward and backward states far apart), the
+    exact log-space sum is used instead.
+    """
+    left = log_alpha[:, :-1]                                        # (N, T-1, S)
+    right = log_b_beta[:, 1:]
+    m1 = left.max(axis=2, keepdims=True)
+    m2 = right.max(axis=2, keepdims=True)
+    log_w = (m1 + m2)[..., 0] - log_p[:, None]                      # (N, T-1)
+    finite = np.isfinite(m1[..., 0]) & np.isfinite(m2[..., 0])
+    if np.all(finite) and log_w.max() < 600.0:
+        S = left.shape[2]
+        u = np.exp(left - m1) * np.exp(log_w)[..., None]
+        v = np.exp(right - m2)
+        return transmat * (u.reshape(-1, S).T @ v.reshape(-1, S))
+    log_xi = left[..., :, None] + log_A + right[..., None, :] - log_p[:, None, None, None]
+    return np.exp(log_xi).sum(axis=(0, 1))
 
 
 def _kmeans(frames, n_clusters, rng, n_steps: int = 8):
@@ -673,15 +696,53 @@ class ModelBank:
                 K = components.shape[0]
                 log_b = _logsumexp(components, axis=3).reshape(K, N, T, S)
                 transmat = g["transmat"][part]
-                log_alpha = g["log_start"][part][:, None] + log_b[:, :, 0]
-                for t in range(1, T):
-                    shift = log_alpha.max(axis=2, keepdims=True)
-                    shift = np.where(np.isfinite(shift), shift, 0.0)
-                    with np.errstate(divide="ignore", under="ignore"):
-                        log_alpha = (np.log(np.matmul(np.exp(log_alpha - shift), transmat))
-                                     + shift + log_b[:, :, t])
-                out[g["indices"][part]] = _logsumexp(log_alpha, axis=2)
+                log_start = g["log_start"][part]
+                scores = _scaled_forward(log_start, transmat, log_b)
+                if scores is None:
+                    scores = _log_forward(log_start, transmat, log_b)
+                out[g["indices"][part]] = scores
         return out
+
+
+def _log_forward(log_start, transmat, log_b):
+    """Forward in log space for stacked models: log_start (K, S), transmat
+    (K, S, S), log_b (K, N, T, S) -> log P (K, N)."""
+    log_alpha = log_start[:, None] + log_b[:, :, 0]
+    for t in range(1, log_b.shape[2]):
+        shift = log_alpha.max(axis=2, keepdims=True)
+        shift = np.where(np.isfinite(shift), shift, 0.0)
+        with np.errstate(divide="ignore", under="ignore"):
+            log_alpha = (np.log(np.matmul(np.exp(log_alpha - shift), transmat))
+                         + shift + log_b[:, :, t])
+    return _logsumexp(log_alpha, axis=2)
+
+
+def _scaled_forward(log_start, transmat, log_b):
+    """The same Forward with scaling (Rabiner): alpha normalised to sum 1 at
+    every step, log P = sum of the log scales. Emissions enter as
+    exp(log_b - max over states), so each step is one product and one
+    normalisation (about half the work of the log-space step). Returns None
+    when a scale falls under 1e-280 (all forward mass in states that explain
+    the frame extremely badly); the caller then uses :func:`_log_forward`."""
+    shift = log_b.max(axis=3)                                       # (K, N, T)
+    if not np.all(np.isfinite(shift)):
+        return None
+    with np.errstate(under="ignore"):
+        B = np.exp(log_b - shift[..., None])                        # (K, N, T, S), max 1
+        alpha = np.exp(log_start)[:, None] * B[:, :, 0]
+    T = log_b.shape[2]
+    scales = np.empty(shift.shape)
+    scale = alpha.sum(axis=2, keepdims=True)
+    for t in range(T):
+        if t:
+            with np.errstate(under="ignore"):
+                alpha = np.matmul(alpha, transmat) * B[:, :, t]
+            scale = alpha.sum(axis=2, keepdims=True)
+        if scale.min() < 1e-280:
+            return None
+        alpha /= scale
+        scales[:, :, t] = scale[..., 0]
+    return np.log(scales).sum(axis=2) + shift.sum(axis=2)
 
 
 def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:

@@ -17,15 +17,16 @@ Named configurations
     (Mantyjarvi et al.) and PCA keeping every component.
 ``"default"``
     What worked better on real Wii Remote data (the UCR set, see the notes of
-    issue 4): one left-right *template* HMM per training sample (20 states of
-    about 2 frames each, one diagonal Gaussian per state, variance floor 0.1 in
-    standardised units), trained on the sample and 10 copies of its feature
-    sequence that are slightly time-warped, rescaled and noisy (SNR 4), with
-    the frame-to-frame velocity as a second feature per axis; a gesture's score is the best of its
-    templates. With one sample per gesture (the workbench's use) this is one
-    HMM per gesture, as in the paper. The paper's single 3-state model averages
-    people who perform a gesture differently into three broad states; a
-    template per performance keeps them apart, and the common variance floor
+    issue 4): one left-right *template* HMM per training sample (spline
+    resampling to 64 frames, 32 states of about 2 frames each, one diagonal
+    Gaussian per state, variance floor 0.1 in standardised units), the value
+    and the frame-to-frame velocity of every axis as features, trained on the
+    sample and 10 copies of its feature sequence that are slightly
+    time-warped, rescaled and noisy (SNR 4); a gesture's score is the best of
+    its templates. With one sample per gesture (the workbench's use) this is
+    one HMM per gesture, as in the paper. The paper's single 3-state model
+    averages people who perform a gesture differently into three broad states;
+    a template per performance keeps them apart, and the common variance floor
     makes the templates' scores comparable.
 
 Any keyword given to :class:`GestureRecognizer` overrides the configuration.
@@ -78,8 +79,8 @@ CONFIGS: dict[str, dict] = {
                   normalize="none", derivatives=False, n_copies=20, snr=4.0, noise="gaussian",
                   time_warp=0.0, rotation=0.0, amplitude=0.0, augment_space="raw",
                   templates="class", rejection=0.5, rejection_slack=2.0),
-    "default": dict(n_states=20, n_mix=1, covariance_type="diag", topology="left-right",
-                    n_iter=5, tol=1e-2, min_covar=0.1, n_frames=40, n_components=None,
+    "default": dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
+                    n_iter=5, tol=1e-2, min_covar=0.1, n_frames=64, n_components=None,
                     standardize=True, normalize="none", derivatives=True, n_copies=10,
                     snr=4.0, noise="gaussian", time_warp=0.3, rotation=0.0, amplitude=0.2,
                     augment_space="features", templates="sample", rejection=0.5,
