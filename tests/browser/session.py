@@ -35,6 +35,20 @@ def open_step(page, title: str, settle_ms: int = 800) -> None:
     page.wait_for_timeout(settle_ms)
 
 
+def app_output(page):
+    """The output area holding the app (its title, step buttons and the open step)."""
+    return page.locator(".jp-OutputArea-output").filter(
+        has=page.get_by_role("button", name=RECORD_STEP, exact=True)).first
+
+
+def save_app_screenshot(page, path) -> None:
+    """A screenshot of the app alone (not the whole JupyterLab page)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    output = app_output(page)
+    output.scroll_into_view_if_needed()
+    output.screenshot(path=str(path), animations="allow")
+
+
 def visible_view_indices(page) -> list[int]:
     views = lab.threejs_views(page)
     return [index for index in range(views.count()) if views.nth(index).is_visible()]
@@ -54,14 +68,18 @@ def open_mesh_step(page):
 # and a paused action would not apply the new time to the pose.
 _FREEZE = """
 _action = app.panel("mesh").deformed_view.stage.action
+_time = {time!r}
+if _time is None:  # where the exaggeration (and so the swelling) is strongest
+    _time = float(app.state.result.fade.argmax() * app.state.result.frame_time)
 with _action.hold_sync():
     _action.timeScale = 0.0
-    _action.time = {time!r}
+    _action.time = _time
 _action.play()
 print(round(app.state.expansion, 2))
 """
 
 
-def pause_mesh(page, time: float = 0.5) -> float:
-    """Pause the deformed character at ``time`` seconds; return the expansion F the kernel holds."""
+def pause_mesh(page, time: float | None = None) -> float:
+    """Pause the deformed character at ``time`` seconds (default: the frame the
+    exaggeration peaks); return the expansion F the kernel holds."""
     return float(lab.kernel_eval(page, _FREEZE.format(time=time)).strip())

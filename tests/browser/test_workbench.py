@@ -45,7 +45,7 @@ def test_every_step_shows_its_3d_views(workbench_page, artifacts):
         visible = session.visible_view_indices(page)
         seen[title] = len(visible)
         blank = [index for index in visible if lab.is_blank(lab.pixels(views.nth(index)))]
-        lab.save_screenshot(page, artifacts, f"workbench-step{number}")
+        session.save_app_screenshot(page, artifacts / f"workbench-step{number}.png")
         assert blank == [], f"step {title!r}: 3D views {blank} are blank"
     assert page.console_log.errors() == []
     # The quick-start cell loaded a clip: Exaggerate and Mesh have views to show.
@@ -66,9 +66,9 @@ def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
     control = lab.pixels(view, artifacts / "mesh-control.png")
     assert lab.changed_fraction(before, control) < 0.002
     handle.focus()
-    for _ in range(10):
-        handle.press("ArrowRight")
-    expected = f"{before_f + 0.5:.2f}"
+    handle.press("End")  # F from its default to the top of the paper's range
+    expected = f"{float(handle.get_attribute('aria-valuemax')):.2f}"
+    assert float(expected) > before_f + 1.0
     assert lab.wait_kernel_output(page, "print(f'{app.state.expansion:.2f}')", expected) == expected
     page.wait_for_timeout(800)  # the new weight tracks arrive
     session.pause_mesh(page)
