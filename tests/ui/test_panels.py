@@ -145,6 +145,11 @@ def test_train_and_recognise(bench):
     assert (train.n_states.value, train.n_mixtures.value) == (3, 3)
     train.config.value = "default"
     assert bench.state.recognizer_config == "default"
+    from workbench.recognition.recognizer import CONFIGS
+
+    for trait, setting in (("n_states", "n_states"), ("n_mixtures", "n_mix"), ("n_frames", "n_frames"),
+                           ("n_copies", "n_copies"), ("snr", "snr")):
+        assert getattr(bench.state, trait) == CONFIGS["default"][setting], trait  # no slider clamped it
     train.n_iterations.value = 5
     train.train_button.click()
     # the click returns at once: training runs in a thread, the kernel keeps serving widgets
@@ -304,3 +309,10 @@ def test_a_broken_stage_is_not_hidden(monkeypatch):
     monkeypatch.setattr(base.importlib, "import_module", broken)
     with pytest.raises(ModuleNotFoundError, match="somelib"):
         base.stage("workbench.mesh.deform")
+
+
+def test_sliders_follow_the_session_beyond_their_range(bench):
+    bench.state.n_frames = 200  # as a recogniser config might ask
+    assert bench.panel("features").n_frames.value == 200 and bench.state.n_frames == 200
+    bench.state.n_copies = 0
+    assert bench.panel("augment").copies.value == 0

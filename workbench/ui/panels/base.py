@@ -100,6 +100,15 @@ class Panel:
 
     def bound(self, name: str, widget):
         """``widget`` showing and setting the session trait ``name`` (two-way link)."""
+        if hasattr(widget, "max") and not isinstance(widget, widgets.FloatLogSlider):
+            # A slider clamps what it is given and the link would write the clamped
+            # value back: widen the slider first (this observer runs before the link's).
+            def widen(change):
+                widget.max = max(widget.max, change["new"])
+                widget.min = min(widget.min, change["new"])
+
+            widen({"new": getattr(self.state, name)})
+            self.state.observe(widen, name)
         widget.value = getattr(self.state, name)
         widgets.link((widget, "value"), (self.state, name))
         return widget

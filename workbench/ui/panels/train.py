@@ -80,7 +80,7 @@ class TrainPanel(Panel):
                                        description="settings")
         self.config.observe(lambda change: adopt_config(self.state, change["new"]), "value")
         adopt_config(self.state, self.config.value)
-        self.n_states = self.bound("n_states", widgets.IntSlider(min=1, max=30, description="states"))
+        self.n_states = self.bound("n_states", widgets.IntSlider(min=1, max=64, description="states"))
         self.n_mixtures = self.bound("n_mixtures", widgets.IntSlider(min=1, max=5, description="mixtures"))
         self.n_iterations = self.bound("n_iterations", widgets.IntSlider(min=1, max=50,
                                                                          description="iterations"))
