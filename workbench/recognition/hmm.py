@@ -731,18 +731,18 @@ def _scaled_forward(log_start, transmat, log_b):
         B = np.exp(log_b - shift[..., None])                        # (K, N, T, S), max 1
         alpha = np.exp(log_start)[:, None] * B[:, :, 0]
     T = log_b.shape[2]
-    scales = np.empty(shift.shape)
-    scale = alpha.sum(axis=2, keepdims=True)
-    for t in range(T):
-        if t:
-            with np.errstate(under="ignore"):
-                alpha = np.matmul(alpha, transmat) * B[:, :, t]
-            scale = alpha.sum(axis=2, keepdims=True)
-        if scale.min() < 1e-280:
-            return None
-        alpha /= scale
-        scales[:, :, t] = scale[..., 0]
-    return np.log(scales).sum(axis=2) + shift.sum(axis=2)
+    scales = np.empty(shift.shape + (1,))
+    with np.errstate(under="ignore", divide="ignore", invalid="ignore"):
+        scales[:, :, 0] = alpha.sum(axis=2, keepdims=True)
+        alpha /= scales[:, :, 0]
+        for t in range(1, T):
+            alpha = np.matmul(alpha, transmat) * B[:, :, t]
+            np.sum(alpha, axis=2, keepdims=True, out=scales[:, :, t])
+            alpha /= scales[:, :, t]
+    # A scale that underflowed spoils every later step: check them all once.
+    if not np.all(scales >= 1e-280) or not np.all(np.isfinite(scales)):
+        return None
+    return np.log(scales[..., 0]).sum(axis=2) + shift.sum(axis=2)
 
 
 def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
