@@ -4,9 +4,10 @@ headless Debian Chromium:
 1. notebook 00 from a cold kernel: open it (a new kernel starts), run all cells,
    until the last cell has finished (target < 30 s);
 2. slider change -> updated 3D view: from the key press on the Mesh step's
-   expansion-factor slider F (the browser's own event timestamp) to the first
-   animation frame whose pixels differ, with the animation paused, so only the
-   change can alter the picture (target < 150 ms). Median and worst of several
+   expansion-factor slider F (the browser's own event timestamp; the key moves F
+   between the ends of its range) to the first animation frame whose pixels
+   differ, with the animation frozen where the exaggeration peaks, so only the
+   update can alter the picture (target < 150 ms). Median and worst of several
    presses;
 3. for scale, the same measurement on the harness's one-sphere scene
    (tests/browser/test_harness.py): a kernel round trip and one WebGL frame,
@@ -66,9 +67,10 @@ def main(argv=None) -> int:
         latencies = []
         for step in range(args.presses):
             session.pause_mesh(page)
-            key = "ArrowRight" if step % 2 == 0 else "ArrowLeft"
+            key = "End" if step % 2 == 0 else "Home"  # F to 3.3, then to 1.2: a visible change
             latency = lab.time_view_update(page, view, lambda: handle.press(key), timeout_ms=5000)
             latencies.append(float("inf") if latency is None else latency)
+            lab.wait_kernel_idle(page)
         lab.save_screenshot(page, artifacts, "workbench-mesh")
         median = report("slider F -> updated mesh view", latencies, SLIDER_TARGET_MS)
 
