@@ -594,6 +594,9 @@ def _kmeans(frames, n_clusters, rng, n_steps: int = 8):
     labels : array of int, shape (F,)
     """
     mean = frames.mean(axis=0)
+    if n_clusters == 1:
+        # What the Lloyd steps below converge to at once.
+        return mean[None].copy(), np.zeros(frames.shape[0], dtype=np.int64)
     centred = frames - mean
     if centred.shape[0] > 1 and np.any(centred):
         _, _, vt = np.linalg.svd(centred, full_matrices=False)
