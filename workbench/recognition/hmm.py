@@ -655,13 +655,22 @@ class ModelBank:
             terms = [m._emission_terms() for m in chunk]
             with np.errstate(divide="ignore"):
                 log_start = np.log(np.stack([m.startprob_ for m in chunk]))
-            self.groups.append(dict(
+            group = dict(
                 indices=np.array(indices), S=S, M=M, full=covariance_type == "full",
                 whitening=np.stack([w for w, _ in terms]),          # (K, S, M, d[, d])
                 constants=np.stack([c for _, c in terms]),          # (K, S, M)
                 means=np.stack([m.means_ for m in chunk]),          # (K, S, M, d)
                 transmat=np.stack([m.transmat_ for m in chunk]),    # (K, S, S)
-                log_start=log_start))                               # (K, S)
+                log_start=log_start)                                # (K, S)
+            if not group["full"]:
+                # Diagonal Mahalanobis distances as three matrix products:
+                # sum_i p_i (x_i - mu_i)^2 = x^2 . p - 2 x . (p mu) + mu^2 . p.
+                precision = group["whitening"] ** 2
+                group["precision"] = precision.reshape(-1, precision.shape[-1]).T
+                group["weighted_means"] = (precision * group["means"]).reshape(
+                    -1, precision.shape[-1]).T
+                group["mean_terms"] = (precision * group["means"] ** 2).sum(axis=-1)
+            self.groups.append(group)
 
     def score(self, X, *, max_cells: int = 2_000_000) -> np.ndarray:
         """log P(O | lambda_k) of every sequence under every model.
@@ -689,15 +698,21 @@ class ModelBank:
             for start in range(0, len(g["indices"]), per_model):
                 part = slice(start, start + per_model)
                 whitening, means = g["whitening"][part], g["means"][part]
+                K = means.shape[0]
                 if full:
                     projected = np.einsum("fj,ksmij->kfsmi", frames, whitening)
                     projected -= np.einsum("ksmij,ksmj->ksmi", whitening, means)[:, None]
+                    mahalanobis = np.einsum("kfsmi,kfsmi->kfsm", projected, projected)
                 else:
-                    projected = (frames[None, :, None, None, :] - means[:, None]) * whitening[:, None]
-                components = g["constants"][part][:, None] - 0.5 * np.einsum(
-                    "kfsmi,kfsmi->kfsm", projected, projected)
-                K = components.shape[0]
-                log_b = _logsumexp(components, axis=3).reshape(K, N, T, S)
+                    columns = slice(part.start * S * M, (part.start + K) * S * M)
+                    flat = ((frames ** 2) @ g["precision"][:, columns]
+                            - 2.0 * (frames @ g["weighted_means"][:, columns]))
+                    mahalanobis = np.maximum(
+                        flat.reshape(N * T, K, S, M).transpose(1, 0, 2, 3)
+                        + g["mean_terms"][part][:, None], 0.0)
+                components = g["constants"][part][:, None] - 0.5 * mahalanobis
+                log_b = (components[..., 0] if M == 1
+                         else _logsumexp(components, axis=3)).reshape(K, N, T, S)
                 transmat = g["transmat"][part]
                 log_start = g["log_start"][part]
                 scores = _scaled_forward(log_start, transmat, log_b)
@@ -734,18 +749,21 @@ def _scaled_forward(log_start, transmat, log_b):
         B = np.exp(log_b - shift[..., None])                        # (K, N, T, S), max 1
         alpha = np.exp(log_start)[:, None] * B[:, :, 0]
     T = log_b.shape[2]
-    scales = np.empty(shift.shape + (1,))
+    B = np.ascontiguousarray(np.moveaxis(B, 2, 0))                  # (T, K, N, S)
+    scales = np.empty((T,) + alpha.shape[:2] + (1,))                # (T, K, N, 1)
+    product = np.empty_like(alpha)
     with np.errstate(under="ignore", divide="ignore", invalid="ignore"):
-        scales[:, :, 0] = alpha.sum(axis=2, keepdims=True)
-        alpha /= scales[:, :, 0]
+        np.sum(alpha, axis=2, keepdims=True, out=scales[0])
+        alpha /= scales[0]
         for t in range(1, T):
-            alpha = np.matmul(alpha, transmat) * B[:, :, t]
-            np.sum(alpha, axis=2, keepdims=True, out=scales[:, :, t])
-            alpha /= scales[:, :, t]
+            np.matmul(alpha, transmat, out=product)
+            np.multiply(product, B[t], out=alpha)
+            np.sum(alpha, axis=2, keepdims=True, out=scales[t])
+            np.divide(alpha, scales[t], out=alpha)
     # A scale that underflowed spoils every later step: check them all once.
     if not np.all(scales >= 1e-280) or not np.all(np.isfinite(scales)):
         return None
-    return np.log(scales[..., 0]).sum(axis=2) + shift.sum(axis=2)
+    return np.log(scales[..., 0]).sum(axis=0) + shift.sum(axis=2)
 
 
 def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
