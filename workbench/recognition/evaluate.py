@@ -100,7 +100,7 @@ def _fit_and_test(train: dict, tests: list, true: list, *, config="default", ove
     dtw_predicted = dtw.predict(tests)
     dtw_s = time.perf_counter() - start
     report = classification_report(true, [p.best_label for p in predictions],
-                                   recognizer.labels_, dtw_predicted,
+                                   sorted(recognizer.labels_, key=_natural), dtw_predicted,
                                    rejected=[not p.accepted for p in predictions])
     report["config"] = _config_summary(recognizer)
     report["n_train"] = sum(len(v) for v in train.values())
