@@ -6,8 +6,10 @@
    x 3 features, 3 states x 3 full-covariance mixtures. Both compute the same
    updates (``covariance_centre="previous"`` is hmmlearn's), so the final
    log-likelihoods are reported too and must agree.
-2. Training the default recogniser on a 10-gesture one-sample vocabulary.
-3. Recognising one gesture (resample + PCA + every gesture's Forward pass).
+2. Training the default recogniser on a 10-gesture one-sample vocabulary
+   (median of three fits after a first one that pays the one-off imports).
+3. Recognising one gesture (resample + PCA + every gesture's Forward pass),
+   median of 30 after a warm-up.
 
 hmmlearn is a test-only dependency: without it the command says how to get it.
 """
@@ -89,7 +91,11 @@ def run_benchmark(n_iter: int = 10, n_gestures: int = 10, n_sequences: int = 50,
     from workbench.recognition.recognizer import GestureRecognizer
 
     vocabulary = {g: [simulate_gesture(g, seed=1)] for g in GESTURES}
-    recognizer, train_s = _timed(lambda: GestureRecognizer().fit(vocabulary))
+    # The first fit also pays one-off imports (scikit-learn's PCA, scipy's
+    # splines): time three fits after it and keep the median.
+    recognizer = GestureRecognizer().fit(vocabulary)
+    train_s = float(np.median([_timed(lambda: GestureRecognizer().fit(vocabulary))[1]
+                               for _ in range(3)]))
     probe = simulate_gesture(GESTURES[0], seed=5)
     recognizer.predict(probe)  # warm-up
     times = [_timed(lambda: recognizer.predict(probe))[1] for _ in range(30)]
