@@ -76,6 +76,10 @@ def test_normalisations_and_derivatives():
     b = FeaturePipeline(20, normalize="zscore").fit(gestures)
     np.testing.assert_allclose(b.transform([3.0 * g for g in gestures]), b.transform(gestures),
                                atol=1e-9)
+    d = FeaturePipeline(20, normalize="rms").fit(gestures)
+    about_mean = [g.mean(axis=0) + 2.5 * (g - g.mean(axis=0)) for g in gestures]
+    np.testing.assert_allclose(d.transform(about_mean), d.transform(gestures), atol=1e-9)
+    assert not np.allclose(d.transform(shifted), d.transform(gestures))  # offsets are kept
     c = FeaturePipeline(20, derivatives=True, standardize=True).fit(gestures)
     assert c.transform(gestures).shape == (12, 20, 6)
     with pytest.raises(ValueError, match="normalize"):

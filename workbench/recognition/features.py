@@ -24,7 +24,7 @@ from scipy.interpolate import CubicSpline
 
 __all__ = ["resample", "resample_many", "FeaturePipeline", "NORMALIZATIONS"]
 
-NORMALIZATIONS = ("none", "zscore", "mean")
+NORMALIZATIONS = ("none", "zscore", "mean", "rms")
 # Standard deviations below this count as a constant axis (g units), so
 # normalising never divides by ~0.
 _STD_FLOOR = 1e-6
@@ -83,9 +83,15 @@ def resample_many(sequences, n_frames: int) -> np.ndarray:
 def _normalise(sequence: np.ndarray, how: str) -> np.ndarray:
     if how == "none":
         return sequence
-    centred = sequence - sequence.mean(axis=0)
+    mean = sequence.mean(axis=0)
+    centred = sequence - mean
     if how == "mean":
         return centred
+    if how == "rms":
+        # Offsets kept, movement scaled to unit RMS over all axes together:
+        # invariant to the size of the movement, axes keep their proportions.
+        rms = np.sqrt(np.mean(centred ** 2) * centred.shape[1])
+        return mean + centred / max(rms, _STD_FLOOR)
     return centred / np.maximum(sequence.std(axis=0), _STD_FLOOR)
 
 
@@ -103,10 +109,12 @@ class FeaturePipeline:
     standardize : bool
         Scale every feature to unit variance over the training frames before
         PCA, so that no axis dominates the components by its units alone.
-    normalize : {"none", "zscore", "mean"}
+    normalize : {"none", "zscore", "mean", "rms"}
         Per-gesture normalisation of each axis before resampling: "zscore"
         removes the offset (gravity, tilt) and the amplitude, "mean" only the
-        offset. The paper uses none.
+        offset, "rms" only the size of the movement (the centred signal is
+        scaled to unit RMS over all axes together and the offsets are added
+        back). The paper uses none.
     derivatives : bool
         Append the frame-to-frame change of every feature (the velocity of
         the resampled signal), doubling d before PCA.
