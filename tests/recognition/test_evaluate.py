@@ -170,3 +170,10 @@ def test_bench_is_consistent():
     assert report["loglik_rel_diff"] < 1e-6
     assert report["ours_s"] > 0 and report["ratio"] == report["hmmlearn_s"] / report["ours_s"]
     assert report["train_vocabulary_s"] > 0 and report["recognize_one_s"] > 0
+
+
+def test_command_config_names_are_the_recognizers():
+    from workbench.recognition.commands import CONFIG_NAMES
+    from workbench.recognition.recognizer import CONFIGS
+
+    assert sorted(CONFIG_NAMES) == sorted(CONFIGS)

@@ -160,3 +160,16 @@ def test_top_level_export():
     import workbench
 
     assert workbench.GestureRecognizer is GestureRecognizer
+
+
+def test_size_invariant_configuration_ignores_the_size():
+    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in KNOWN}
+    recognizer = GestureRecognizer(config="size-invariant").fit(vocabulary)
+    for name in ("swipe_left", "push"):
+        for size in (0.5, 2.0):
+            gesture = simulated.simulate_gesture(name, seed=1).trimmed().accel
+            scaled = gesture.mean(axis=0) + size * (gesture - gesture.mean(axis=0))
+            p = recognizer.predict(scaled)
+            assert p.label == name
+            assert p.log_likelihoods[name] == pytest.approx(
+                recognizer.predict(gesture).log_likelihoods[name], rel=1e-9)

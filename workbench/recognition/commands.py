@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 SAMPLE_GESTURES = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
-CONFIG_NAMES = ("default", "paper")
+CONFIG_NAMES = ("default", "paper", "size-invariant")  # = recognizer.CONFIGS
 
 
 def register(subparsers) -> None:

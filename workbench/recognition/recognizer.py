@@ -29,6 +29,12 @@ Named configurations
     a template per performance keeps them apart, and the common variance floor
     makes the templates' scores comparable.
 
+``"size-invariant"``
+    The default with every gesture's movement scaled to unit RMS (offsets
+    kept) before resampling: recognition no longer depends on how big the
+    gesture was (its size is what the exaggeration uses), but the UCR accuracy
+    drops below DTW, since there amplitude separates the classes.
+
 Any keyword given to :class:`GestureRecognizer` overrides the configuration.
 
 Rejection
@@ -86,6 +92,11 @@ CONFIGS: dict[str, dict] = {
                     augment_space="features", templates="sample", rejection=0.5,
                     rejection_slack=2.0),
 }
+# The default with the movement's size normalised away (features "rms"): a
+# gesture performed at half or twice the size scores like the original, at
+# the cost of the amplitude cues that tell people's gestures apart on the UCR
+# set (see the notes of issue 4 for both numbers).
+CONFIGS["size-invariant"] = dict(CONFIGS["default"], normalize="rms")
 TEMPLATE_MODES = ("class", "sample")
 
 
@@ -127,7 +138,7 @@ class GestureRecognizer:
 
     Parameters
     ----------
-    config : {"paper", "default"}
+    config : {"paper", "default", "size-invariant"}
         The named configuration whose settings fill every keyword left as None.
     n_states, n_mix, covariance_type, topology, n_iter, tol, min_covar
         The HMMs (see :class:`GaussianMixtureHMM`).
