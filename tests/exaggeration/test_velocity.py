@@ -166,3 +166,20 @@ def test_arm_stretches_and_the_rest_of_the_body_stays():
     assert set(stretch) == {"right_upper_arm", "right_forearm", "right_hand"}
     assert max(stretch.values()) > 1.2
     assert result.frames_changed > 0
+
+
+def test_a_window_at_the_first_frame_does_not_throw_the_hand_away():
+    # On the punch clip a window starting at frame 0 gives one coordinate a
+    # quadratic peaking just after T / 20; its far end reverses small velocities
+    # hundreds of times. That coordinate falls back ("overshoot") instead.
+    from tests.conftest import SAMPLE_DATA
+    from workbench.motion.bvh import load_bvh
+    from workbench.motion.kinematics import forward_kinematics
+
+    motion = load_bvh(SAMPLE_DATA / "clips" / "punch.bvh")
+    positions = forward_kinematics(motion) * motion.unit_scale
+    body = body_map(motion.skeleton)
+    result = exaggerate(positions, motion.frame_time, body, ExaggerationOrder("right_arm", 2.0, 0.0, 1.0))
+    departure = np.linalg.norm(result.positions - result.original, axis=-1).max()
+    assert departure < 0.5  # metres; the arm is about 0.6 m long
+    assert "overshoot" in {f["reason"] for f in result.fallbacks}

@@ -25,7 +25,10 @@ Choices the paper leaves open, made here:
   F = 1 (it is not changed) and is listed in ``ExaggerationResult.fallbacks`` with
   the reason: ``"still"`` (it does not move relative to the root), ``"no peak"``
   (I1 or I2 ~ 0: it goes back and forth), ``"peak outside"`` (t* outside
-  [T / 20, T]; below T / 20 the quadratic's curvature explodes).
+  [T / 20, T]; below T / 20 the quadratic's curvature explodes), ``"overshoot"``
+  (solved, but the exaggerated coordinate would leave the original path by more
+  than max(B, OVERSHOOT_LIMIT) x the distance it travels in the window: the
+  far end of a steep quadratic reverses small velocities hundreds of times).
 - The smooth variant (``order.smooth``) uses the cubic
   F(t) = 1 + lam h(u), h(u) = u (1 - u) (J2 - J1 u), u = t / T,
   J1 = integral u(1-u) v dt, J2 = integral u^2(1-u) v dt: integral h v dt = 0
@@ -53,7 +56,13 @@ import numpy as np
 __all__ = ["ExaggerationOrder", "ExaggerationResult", "exaggerate", "window_frames",
            "segment_stretch", "FALLBACK_REASONS"]
 
-FALLBACK_REASONS = ("still", "no peak", "peak outside")
+FALLBACK_REASONS = ("still", "no peak", "peak outside", "overshoot")
+# A solved coordinate may leave its original path by at most this many times
+# the distance it travels in the window (times B when B is larger): beyond it
+# the quadratic's far end (F(T) << 0 when t* is close to 0) throws the joint
+# metres away, which no animator wants. A constant-velocity move with B = 3
+# departs by about 0.6 x its travel, well inside.
+OVERSHOOT_LIMIT = 2.0
 _AXES = "xyz"
 # Three-point Gauss-Legendre nodes and weights on [-1, 1]: exact to degree 5.
 _GAUSS_X = np.array([-np.sqrt(3 / 5), 0.0, np.sqrt(3 / 5)])
@@ -262,6 +271,17 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
     # s_e at each frame: cumulative exact integrals of F v over the intervals.
     steps = np.einsum("mg,mgk->mk", wg, F_gauss * vg)
     s_e = np.vstack([np.zeros((1, K)), np.cumsum(steps, axis=0)])
+    if B != 1.0:
+        departure = np.abs(s_e - s).max(axis=0)
+        overshoot = ok & (departure > max(B, OVERSHOOT_LIMIT) * moving)
+        if overshoot.any():
+            ok = ok & ~overshoot
+            reasons[overshoot] = "overshoot"
+            F_frames = F_frames.copy()
+            F_frames[:, overshoot] = 1.0
+            for name in ("a", "b", "lam"):  # the coefficients say F = 1 there too
+                if name in coefficients:
+                    coefficients[name] = np.where(overshoot, 0.0, coefficients[name])
     # Unchanged coordinates keep their samples exactly (no quadrature rounding).
     s_e[:, ~ok] = s[:, ~ok]
     s_e[-1] = s[-1]  # the displacement is kept by construction; remove rounding
