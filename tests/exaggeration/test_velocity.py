@@ -183,3 +183,18 @@ def test_a_window_at_the_first_frame_does_not_throw_the_hand_away():
     departure = np.linalg.norm(result.positions - result.original, axis=-1).max()
     assert departure < 0.5  # metres; the arm is about 0.6 m long
     assert "overshoot" in {f["reason"] for f in result.fallbacks}
+
+
+def test_an_out_and_back_punch_keeps_its_limbs_near_their_length():
+    # Right arm, B 2.5 over the punch's strike and return: without the
+    # overshoot fall-back the upper arm came out 33 times its length.
+    from tests.conftest import SAMPLE_DATA
+    from workbench.motion.bvh import load_bvh
+    from workbench.motion.kinematics import forward_kinematics
+
+    motion = load_bvh(SAMPLE_DATA / "clips" / "punch.bvh")
+    positions = forward_kinematics(motion) * motion.unit_scale
+    body = body_map(motion.skeleton)
+    result = exaggerate(positions, motion.frame_time, body, ExaggerationOrder("right_arm", 2.5, 1.0, 0.7))
+    stretch = segment_stretch(result, body)
+    assert stretch["right_upper_arm"] < 2.0 and stretch["right_forearm"] < 2.0

@@ -27,7 +27,7 @@ Choices the paper leaves open, made here:
   (I1 or I2 ~ 0: it goes back and forth), ``"peak outside"`` (t* outside
   [T / 20, T]; below T / 20 the quadratic's curvature explodes), ``"overshoot"``
   (solved, but the exaggerated coordinate would leave the original path by more
-  than max(B, OVERSHOOT_LIMIT) x the distance it travels in the window: the
+  than OVERSHOOT_LIMIT x max(|B - 1|, 0.5) x its extent over the window: the
   far end of a steep quadratic reverses small velocities hundreds of times).
 - The smooth variant (``order.smooth``) uses the cubic
   F(t) = 1 + lam h(u), h(u) = u (1 - u) (J2 - J1 u), u = t / T,
@@ -58,10 +58,10 @@ __all__ = ["ExaggerationOrder", "ExaggerationResult", "exaggerate", "window_fram
 
 FALLBACK_REASONS = ("still", "no peak", "peak outside", "overshoot")
 # A solved coordinate may leave its original path by at most this many times
-# the distance it travels in the window (times B when B is larger): beyond it
-# the quadratic's far end (F(T) << 0 when t* is close to 0) throws the joint
-# metres away, which no animator wants. A constant-velocity move with B = 3
-# departs by about 0.6 x its travel, well inside.
+# its extent over the window, times max(|B - 1|, 0.5): beyond it the quadratic's
+# far end (F(T) << 0 when t* is close to 0, or a punch that goes out and back)
+# throws the joint metres away and stretches a limb tenfold. A constant-velocity
+# move departs by about 0.3 |B - 1| x its extent, well inside.
 OVERSHOOT_LIMIT = 2.0
 _AXES = "xyz"
 # Three-point Gauss-Legendre nodes and weights on [-1, 1]: exact to degree 5.
@@ -273,7 +273,8 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
     s_e = np.vstack([np.zeros((1, K)), np.cumsum(steps, axis=0)])
     if B != 1.0:
         departure = np.abs(s_e - s).max(axis=0)
-        overshoot = ok & (departure > max(B, OVERSHOOT_LIMIT) * moving)
+        reach = np.ptp(s, axis=0)  # (K,) the coordinate's extent over the window
+        overshoot = ok & (departure > OVERSHOOT_LIMIT * max(abs(B - 1), 0.5) * reach)
         if overshoot.any():
             ok = ok & ~overshoot
             reasons[overshoot] = "overshoot"
