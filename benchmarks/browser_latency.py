@@ -80,10 +80,13 @@ def main(argv=None) -> int:
 
 
 def report(what: str, latencies: list[float], target: float | None) -> float:
+    """Print median and worst; a press whose view never changed (in 5 s) counts as infinite."""
     median, worst = statistics.median(latencies), max(latencies)
     goal = f" (target < {target:.0f} ms)" if target else ""
+    missed = sum(value == float("inf") for value in latencies)
     print(f"{what}: median {median:.0f} ms, worst {worst:.0f} ms over {len(latencies)} presses{goal}; "
-          f"all: {', '.join(f'{value:.0f}' for value in latencies)}")
+          f"all: {', '.join(f'{value:.0f}' for value in latencies)}"
+          + (f"; {missed} presses showed no change within 5 s" if missed else ""))
     return median
 
 
