@@ -249,9 +249,9 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
     assert len(before) == len(after) == 16 * 4
     moved = {t.name for t in before if ".morph" not in t.name}
     assert {t.model_id for t in before if t.name in moved} == {t.model_id for t in after if t.name in moved}
-    old = {t.name: np.asarray(t.values) for t in before if ".morphTargetInfluences[1]" in t.name}
-    new = {t.name: np.asarray(t.values) for t in after if ".morphTargetInfluences[1]" in t.name}
-    assert any(not np.allclose(old[name], new[name]) for name in old)  # the girth follows F
+    # the girth follows F through the girth targets (MS_i folded in), not new tracks
+    assert {t.model_id for t in before} == {t.model_id for t in after}
+    assert mesh.deformed_view.target_scales["right_hand"][1] != mesh.rest_view.target_scales["right_hand"][1]
     mesh.expansion.value = 3.4  # the slider keeps to the paper's range...
     assert mesh.expansion.value == bench.state.expansion == pytest.approx(3.3)
     with pytest.raises(TraitError, match="expansion"):  # ...and so does the session

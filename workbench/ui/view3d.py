@@ -262,20 +262,33 @@ class MeshView:
     ``name``, ``vertices`` (V, 3), ``faces`` (T, 3), ``normals`` (V, 3) and optional
     ``morph_targets`` (list of absolute (V, 3) positions, three.js r97's form).
     ``animate(tracks, duration)`` sends transforms and weights as keyframe tracks;
-    ``set_weights(name -> (M,))`` sets the still pose's influences (a few numbers).
+    ``set_weights(name -> (M,))`` sets the still pose's influences (a few numbers);
+    ``scale_target(index, name -> factor)`` rescales one morph target about the
+    base (``base + factor * (target - base)``) without touching the animation.
+
+    Why rescale a target rather than resend its weights: a three.js
+    AnimationAction samples its tracks through interpolants made when the action
+    is made, so new track values only show through a new clip and a new action
+    (34 new widget models for 16 segments, ~300 ms in the browser), and a new
+    action also loses the play / pause state. A target's positions are one
+    BufferAttribute array, updated in place on the GPU: a weight that is a
+    constant factor times an animated curve (the girth, MS_i * fade * L / L0) is
+    sent as the curve in the track and the factor in the target.
     """
 
     def __init__(self, width: int = 400, height: int = 360, title: str = "", colour: str = COLOURS["mesh"]):
         self.stage = Stage(width, height, title)
         self.colour = colour
         self.meshes: dict = {}
+        self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
+        self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
         self.action_box = widgets.HBox([])
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
         material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
                                               side="DoubleSide")
-        meshes = {}
+        meshes, self._targets, self.target_scales = {}, {}, {}
         for segment in segments:
             attributes = {
                 "position": three.BufferAttribute(np.asarray(segment["vertices"], dtype=np.float32)),
@@ -288,6 +301,9 @@ class MeshView:
             mesh = three.Mesh(geometry, material, name=segment["name"],
                               morphTargetInfluences=[0.0] * len(targets))
             meshes[segment["name"]] = mesh
+            base = attributes["position"].array
+            self._targets[segment["name"]] = (base, [np.asarray(t.array) - base for t in targets])
+            self.target_scales[segment["name"]] = [1.0] * len(targets)
         self.meshes = meshes
         self.stage.root.children = tuple(meshes.values())
 
@@ -301,6 +317,27 @@ class MeshView:
     def set_weights(self, weights):
         for name, values in weights.items():
             self.meshes[name].morphTargetInfluences = [float(v) for v in values]
+
+    def scale_target(self, index: int, factors) -> list:
+        """Morph target ``index`` of each named mesh becomes ``base + factor * (target
+        as built - base)``: one array message per mesh whose factor changed, none for
+        the others; the tracks, the clip and the action are left as they are.
+
+        factors : mapping name -> float. Returns the names that were sent.
+        """
+        sent = []
+        for name, factor in factors.items():
+            factor = float(factor)
+            if not np.isfinite(factor):
+                raise ValueError(f"morph target {index} of {name!r}: factor must be finite, got {factor}")
+            if self.target_scales[name][index] == factor:
+                continue
+            base, deltas = self._targets[name]
+            target = self.meshes[name].geometry.morphAttributes["position"][index]
+            target.array = (base + np.float32(factor) * deltas[index]).astype(np.float32)
+            self.target_scales[name][index] = factor
+            sent.append(name)
+        return sent
 
     def animate(self, tracks, duration: float):
         """Play ``workbench.ui.tracks`` dicts (made into new track widgets)."""

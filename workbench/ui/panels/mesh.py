@@ -3,9 +3,13 @@ bones, thickened by MS_i = magnitude + i * F), next to the undeformed one.
 
 The geometry and the two morph targets of every segment go to the browser once
 (``MeshView.build``); the motion is keyframe tracks: each segment's position and
-quaternion, and the two morph weights. Moving the F slider only changes the
-girth weights, so only new weight tracks are sent: the transform tracks are
-reused.
+quaternion, and the two morph weights. The girth weight MS_i * fade_t * L_t / L0_t
+is shown as the F-free curve fade_t * L_t / L0_t in the track and the constant
+MS_i = B + i * F folded into the girth target (``MeshView.scale_target``), so the
+picture is still base + w1 * length + w2 * girth of ``workbench.mesh.deform``.
+Moving the F slider then sends one target array per segment whose MS_i changed
+(i >= 1 of the group) and nothing else: no new track, clip or action, so the
+browser has no animation to rebuild and a paused view stays on its frame.
 """
 
 from __future__ import annotations
@@ -33,17 +37,54 @@ def transform_widgets(animation) -> list:
                                       segment["quaternions"])]
 
 
-def weight_widgets(animation) -> list:
-    """Morph-weight track widgets (two per segment) of a CharacterAnimation."""
+#: index of the girth target among a segment's morph targets (the order of
+#: ``workbench.mesh.animation.MORPH_TARGET_NAMES``, not imported here: the stage is optional)
+GIRTH = 1
+
+
+def girth_form(deformed, frames):
+    """The girth weight split into an F-free curve and a constant per segment.
+
+    ``curves[k, s] * factors[s]`` equals ``morph_targets(...).weights[frames[k], s, 1]``
+    (MS_s * fade * L / L0): the curve is fade * L / L0 inside the group, 0 outside;
+    the factor is MS_s inside the group, 1 outside (where the weight is 0).
+
+    Returns
+    -------
+    curves : array, shape (K, S)
+    factors : array, shape (S,)
+    """
+    inside = np.asarray(deformed.hierarchy) >= 0
+    curves = np.where(inside[None, :], deformed.fade[:, None] * deformed.ratio, 0.0)[np.asarray(frames)]
+    return curves, np.where(inside, deformed.mesh_scale, 1.0)
+
+
+def view_weights(animation, curves=None) -> dict:
+    """name -> (K, 2) weights as the view plays them: the length weight, and the
+    girth curve of ``girth_form`` (the animation's own weights when ``curves`` is None)."""
+    out = {}
+    for k, segment in enumerate(animation.segments):
+        weights = np.array(segment["weights"], dtype=np.float32)
+        if curves is not None:
+            weights[:, GIRTH] = curves[:, k]
+        out[segment["name"]] = weights
+    return out
+
+
+def weight_widgets(animation, weights=None) -> list:
+    """Morph-weight track widgets (two per segment) of a CharacterAnimation;
+    ``weights`` (from ``view_weights``) replaces the animation's own."""
+    weights = view_weights(animation) if weights is None else weights
     return [make_track(t) for segment in animation.segments
-            for t in morph_weight_tracks(segment["name"], animation.times, segment["weights"])]
+            for t in morph_weight_tracks(segment["name"], animation.times, weights[segment["name"]])]
 
 
-def show_still(view, animation, frame_camera: bool, window=None):
+def show_still(view, animation, frame_camera: bool, window=None, weights=None):
     """First keyframe as the still pose (right before playing, and without a kernel);
     the camera framed on the keyframes inside ``window`` (first, stop) frames."""
+    weights = view_weights(animation) if weights is None else weights
     view.place({s["name"]: (s["positions"][0], s["quaternions"][0]) for s in animation.segments})
-    view.set_weights({s["name"]: s["weights"][0] for s in animation.segments})
+    view.set_weights({name: w[0] for name, w in weights.items()})
     if frame_camera:
         frames = np.asarray(animation.frames)
         keep = (np.ones(len(frames), bool) if window is None
@@ -70,6 +111,7 @@ class MeshPanel(Panel):
         self.character = None
         self._clip = None
         self._transforms = None
+        self._deformed = None
         self.state.observe(lambda _: self.run(self.update), ["result"])
         self.state.observe(lambda _: self.run(self.reweight), ["expansion"])
         return [self.expansion, widgets.HBox([self.deformed_view.widget, self.rest_view.widget])]
@@ -103,21 +145,36 @@ class MeshPanel(Panel):
             self._clip = state.clip
         self._duration = animation.duration
         self._transforms = transform_widgets(animation)
-        self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation), self._duration)
-        show_still(self.deformed_view, animation, new_character, state.result.window)
-        if new_character:  # the undeformed character depends on the clip alone
+        self._deformed = deformed
+        curves, factors = girth_form(deformed, animation.frames)
+        weights = view_weights(animation, curves)
+        self.deformed_view.scale_target(GIRTH, dict(zip(animation.names, factors)))
+        self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation, weights), self._duration)
+        show_still(self.deformed_view, animation, new_character, state.result.window, weights)
+        if new_character:  # the undeformed character depends on the clip alone (girth weight 0)
             _, rest = self._animation(undeformed(state.result))
             self.rest_view.animate_tracks(transform_widgets(rest) + weight_widgets(rest), rest.duration)
             show_still(self.rest_view, rest, True, state.result.window)
-        self.say(f"Character of {len(self.character.segments)} segments; F = {state.expansion:.2f}, "
-                 f"MS along {deformed.group}: "
-                 f"{np.round(deformed.mesh_scale[deformed.hierarchy >= 0], 2).tolist()}")
+        self._say_scale(deformed.mesh_scale)
         return deformed
 
+    def _say_scale(self, mesh_scale):
+        deformed = self._deformed
+        self.say(f"Character of {len(self.character.segments)} segments; F = {self.state.expansion:.2f}, "
+                 f"MS along {deformed.group}: "
+                 f"{np.round(mesh_scale[deformed.hierarchy >= 0], 2).tolist()}")
+
     def reweight(self):
-        """F changed: only the morph weights change; reuse the transform tracks."""
+        """F changed: only MS_i = B + i * F changes. The girth targets of the segments
+        whose MS_i moved are rescaled in place (one array each); the tracks, the clip
+        and the AnimationAction stay, so a playing or paused view keeps its state.
+        Returns the new MS (S,) or None before the first result."""
         if self._transforms is None or self.state.result is None:
             return None
-        deformed, animation = self._animation(self.state.result)
-        self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation), self._duration)
-        return deformed
+        deformed = self._deformed
+        scale = stage("workbench.mesh.deform").mesh_scale(deformed.hierarchy, deformed.magnitude,
+                                                          self.state.expansion)
+        factors = np.where(deformed.hierarchy >= 0, scale, 1.0)
+        self.deformed_view.scale_target(GIRTH, dict(zip(self.character.names, factors)))
+        self._say_scale(scale)
+        return scale
