@@ -88,6 +88,7 @@ class RecordPanel(Panel):
         self.source.observe(lambda _: self._show_source_options(), "value")
         self.source_options = widgets.HBox([])
         self._capture = None
+        self._capture_lock = threading.Lock()
         self.capture_thread = None
         self._live_t, self._live_a = [], []
         state.observe(lambda _: self._refresh_vocabulary(), ["vocabulary", "limb_groups"])
@@ -157,7 +158,8 @@ class RecordPanel(Panel):
 
     def _on_toggle(self, change):
         if not change["new"]:
-            self.run(self.stop)
+            if self._capture is not None:  # not when the waiting thread lifts the button
+                self.run(self.stop)
             return
         try:
             self.run(self.start)
@@ -172,35 +174,54 @@ class RecordPanel(Panel):
         plots.set_lines(self.live_lines, [], np.zeros((3, 0)))
         source = self._make_source()
         source.start(self._sample_callback())
-        self._capture = source
+        with self._capture_lock:
+            self._capture = source
         self.capture_thread = threading.Thread(target=self._wait_for_release, args=(source,),
                                                name="workbench-record", daemon=True)
         self.capture_thread.start()
         self.say("Recording: hold B while you move, release it to end.", "#c92a2a")
 
+    def _claim(self, source) -> bool:
+        """Whether the caller (the waiting thread or ``stop``) is the one that keeps
+        ``source``'s recording: the first to claim it; the other leaves it alone."""
+        with self._capture_lock:
+            if source is None or self._capture is not source:
+                return False
+            self._capture = None
+            return True
+
     def _wait_for_release(self, source):
         try:
-            recording = source.wait()
-        except Exception as error:  # shown in the status line (run() is for the main thread)
-            self.last_error = error
-            self.say(f"{type(error).__name__}: {error}", "#c92a2a")
-            return
-        finally:
-            if self._capture is source:
-                self._capture = None
-        try:
-            self.run(self.keep, recording)
-        except Exception:  # shown in the status line and kept in last_error by run()
-            pass
+            try:
+                recording, error = source.wait(), None
+            except Exception as raised:  # noqa: BLE001 - shown in the status line below
+                recording, error = None, raised
+            if not self._claim(source):
+                return  # stop() was clicked meanwhile: it keeps the recording
+            try:
+                self.run(self._conclude, recording, error)
+            except Exception:  # shown in the status line and kept in last_error by run()
+                pass
         finally:
             self.record_button.value = False  # the button comes back up
 
     def stop(self):
-        """The button clicked again before the release: keep what was recorded."""
-        source, self._capture = self._capture, None
-        if source is None:
+        """The button clicked again before the release: keep what was recorded
+        (unless the waiting thread already kept it: a recording is saved once)."""
+        source = self._capture
+        if not self._claim(source):
             return None
-        return self.keep(source.stop())
+        try:
+            recording, error = source.stop(), None
+        except Exception as raised:  # noqa: BLE001 - handled by _conclude
+            recording, error = None, raised
+        return self._conclude(recording, error)
+
+    def _conclude(self, recording, error):
+        """Keep ``recording``, or raise ``error`` (the capture's)."""
+        if error is not None:
+            raise error
+        return self.keep(recording)
 
     def keep(self, recording):
         """Label the recording, save it at once and add it to the session."""
