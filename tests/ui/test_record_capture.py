@@ -36,3 +36,34 @@ def test_stop_clicked_while_recording_saves_once(tmp_path):
     assert len(bench.state.recordings) == 1
     assert len(bench.state.vocabulary["circle"]) == 1
     assert len(list(folder.glob("*.csv"))) == 1
+
+
+def test_a_disconnect_mid_recording_saves_the_samples_so_far(tmp_path, monkeypatch):
+    from workbench.capture.fakeremote import Faults
+    from workbench.capture.io import load_recording
+    from workbench.capture.simulated import simulate_stream
+    from workbench.capture.sources import SimulatedSource
+
+    held = np.flatnonzero(simulate_stream("circle", seed=0).buttons)
+    cut = int(held[0]) + 40  # 40 samples into the gesture, B still held
+    assert cut < held[-1]
+    folder = tmp_path / "recordings"
+    bench = Workbench(recordings_dir=folder, realtime=False)
+    record = bench.panel("record")
+    record.source.value = "simulated"
+    record.gesture.value = "circle"
+    monkeypatch.setattr(record, "_make_source", lambda: SimulatedSource(
+        "circle", seed=0, realtime=False, faults=Faults(disconnect_at=cut)))
+    record.record_button.value = True
+    record.capture_thread.join(timeout=20)
+    assert record.record_button.value is False
+    assert "disconnected" in record.status.value and "partial" in record.status.value
+    saved = list(folder.glob("*.csv"))
+    assert len(saved) == 1 and len(bench.state.recordings) == 1
+    recording = bench.state.recordings[0]
+    assert recording.label == "circle"
+    assert recording.metadata["partial"] is True and recording.metadata["complete"] is False
+    assert "disconnected" in recording.metadata["error"]
+    assert 40 <= recording.n_samples <= cut + 1 and recording.pressed().any()
+    again = load_recording(saved[0])  # the file says so too
+    assert again.metadata["partial"] is True and again.n_samples == recording.n_samples

@@ -17,6 +17,7 @@ from __future__ import annotations
 import html
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import ipywidgets as widgets
@@ -218,10 +219,21 @@ class RecordPanel(Panel):
         return self._conclude(recording, error)
 
     def _conclude(self, recording, error):
-        """Keep ``recording``, or raise ``error`` (the capture's)."""
-        if error is not None:
+        """Keep ``recording``; after a capture error keep what the error carries
+        (a disconnect's ``error.recording``, the samples so far) as a partial
+        recording, then say what happened; any other error is raised."""
+        if error is None:
+            return self.keep(recording)
+        partial = getattr(error, "recording", None)
+        if partial is None or not partial.n_samples:
             raise error
-        return self.keep(recording)
+        partial = replace(partial, metadata=dict(partial.metadata, partial=True,
+                                                 error=f"{type(error).__name__}: {error}"))
+        kept = self.keep(partial)
+        self.say(f"{type(error).__name__}: {error}. Saved the {kept.n_samples} samples "
+                 f"({kept.duration:.2f} s) recorded before it as {self.last_path.name} "
+                 "(partial in its metadata).", "#e67700")
+        return kept
 
     def keep(self, recording):
         """Label the recording, save it at once and add it to the session."""
