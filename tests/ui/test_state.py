@@ -17,7 +17,7 @@ def _recording(label="circle", n=20):
 
 @pytest.mark.parametrize("name, value", [
     ("noise_kind", "pink"), ("snr", 0.0), ("snr", -1.0), ("n_copies", -1), ("n_frames", 0),
-    ("n_components", 0), ("n_states", 0), ("order_group", "tail"), ("method", "magic"),
+    ("n_components", -1), ("n_states", 0), ("order_group", "tail"), ("method", "magic"),
     ("expansion", EXPANSION_RANGE[0] - 0.01), ("expansion", EXPANSION_RANGE[1] + 0.01),
     ("camera_distance", 0.0), ("limb_groups", {"circle": "wing"}),
 ])

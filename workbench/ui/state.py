@@ -47,7 +47,8 @@ class SessionState(HasTraits):
     # -- Features ----------------------------------------------------------------
     n_frames = Int(40, help="Length every sample is resampled to (cubic spline) before PCA "
                             "(Mantyjarvi et al. use 40).")
-    n_components = Int(3, help="Number of PCA components kept as features.")
+    n_components = Int(0, help="Number of PCA components kept as features; 0 keeps them all (the "
+                                "recogniser's n_components=None).")
     pipeline = Any(None, allow_none=True, help="The fitted FeaturePipeline, or None.")
 
     # -- Train -------------------------------------------------------------------
@@ -104,7 +105,7 @@ class SessionState(HasTraits):
 
     @validate("n_copies", "n_frames", "n_components", "n_states", "n_mixtures", "n_iterations")
     def _check_counts(self, proposal):
-        smallest = 0 if proposal["trait"].name == "n_copies" else 1
+        smallest = 0 if proposal["trait"].name in ("n_copies", "n_components") else 1
         if proposal["value"] < smallest:
             raise TraitError(f"{proposal['trait'].name} must be >= {smallest}, got {proposal['value']}")
         return proposal["value"]

@@ -20,8 +20,8 @@ class FeaturesPanel(Panel):
 
     def build(self):
         self.n_frames = self.bound("n_frames", widgets.IntSlider(min=8, max=80, description="frames"))
-        self.n_components = self.bound("n_components", widgets.IntSlider(min=1, max=3,
-                                                                         description="components"))
+        self.n_components = self.bound("n_components", widgets.IntSlider(
+            min=0, max=3, description="components (0 = all)"))
         self.gesture = widgets.Dropdown(description="gesture")
         self.time_figure, self.time_lines = plots.line_plot("PCA features over time", "frame", "feature",
                                                             ["PC1", "PC2", "PC3"], width=460, height=280)
@@ -56,7 +56,8 @@ class FeaturesPanel(Panel):
             return None
         sequences = [gesture_samples(r) for label in labels for r in vocabulary[label]]
         owners = np.array([i for i, label in enumerate(labels) for _ in vocabulary[label]])
-        pipeline = features.FeaturePipeline(self.state.n_frames, self.state.n_components).fit(sequences)
+        pipeline = features.FeaturePipeline(self.state.n_frames,
+                                            self.state.n_components or None).fit(sequences)  # 0: all
         self.state.pipeline = pipeline
         projected = pipeline.transform(sequences)                 # (N, T, k)
         k = projected.shape[2]

@@ -31,18 +31,22 @@ SETTINGS = {"n_states": "n_states", "n_mixtures": "n_mix", "n_iterations": "n_it
 def recognizer_options(state) -> dict:
     """GestureRecognizer keyword arguments: the session's config, overridden by its sliders."""
     options = {setting: getattr(state, name) for name, setting in SETTINGS.items()}
+    if options["n_components"] == 0:  # 0 on the slider: every component (the config's None)
+        options["n_components"] = None
     return {"config": state.recognizer_config, "random_state": 0, **options}
 
 
 def adopt_config(state, name: str):
-    """Set the session's sliders to a recogniser config's values."""
+    """Set the session's sliders to a recogniser config's values (``n_components``
+    None, every PCA component, is 0 on the slider), so that training with the
+    sliders untouched trains exactly the named config."""
     config = stage("workbench.recognition.recognizer").CONFIGS[name]
     with state.hold_trait_notifications():
         state.recognizer_config = name
         for trait, setting in SETTINGS.items():
             value = config.get(setting)
             if trait == "n_components" and value is None:
-                value = 3  # all of the remote's three axes
+                value = 0  # keep every component, as the config says
             if value is not None:
                 setattr(state, trait, value)
 
