@@ -8,13 +8,18 @@ button is clicked again. On the drawing pad, pen down to pen up is the gesture.
 
 Every recording is written to ``state.recordings_dir`` the moment it ends
 (``workbench.capture.io.save_recording``) and that folder is read back when the
-panel starts, so a kernel restart loses nothing. The live plot shows ax, ay, az
+panel starts, so a kernel restart loses nothing. Without a folder given, that is
+``default_recordings_dir()``: ``$WORKBENCH_RECORDINGS`` when set, else the user's
+data folder (``$XDG_DATA_HOME`` or ``~/.local/share``, then
+``cartoon-motion-workbench/recordings``), never the current directory, so a
+workbench opened from a checkout's notebooks/ writes nothing into the git tree. The live plot shows ax, ay, az
 while samples arrive (updated in place, at most every ``LIVE_EVERY`` samples).
 """
 
 from __future__ import annotations
 
 import html
+import os
 import threading
 import time
 from dataclasses import replace
@@ -30,7 +35,21 @@ from workbench.ui.panels.base import Panel, stage
 SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
            "drawing": "Drawing pad (mouse or pen)"}
 LIVE_EVERY = 5
+RECORDINGS_ENV = "WORKBENCH_RECORDINGS"
+DATA_FOLDER = "cartoon-motion-workbench"
 PAD_SIZE = (420, 300)
+
+
+def default_recordings_dir() -> Path:
+    """Where recordings go when no folder is given: ``$WORKBENCH_RECORDINGS``, else
+    ``$XDG_DATA_HOME/cartoon-motion-workbench/recordings`` (``~/.local/share`` when
+    XDG_DATA_HOME is unset or empty)."""
+    override = os.environ.get(RECORDINGS_ENV, "").strip()
+    if override:
+        return Path(override).expanduser().resolve()
+    data = os.environ.get("XDG_DATA_HOME", "").strip()
+    base = Path(data).expanduser() if data else Path.home() / ".local" / "share"
+    return (base / DATA_FOLDER / "recordings").resolve()
 
 
 def _find_remotes() -> list:
@@ -56,7 +75,8 @@ class RecordPanel(Panel):
     def build(self):
         state = self.state
         if not state.recordings_dir:
-            state.recordings_dir = str(Path(self.options.get("recordings_dir") or "recordings").resolve())
+            given = self.options.get("recordings_dir")
+            state.recordings_dir = str(Path(given).resolve() if given else default_recordings_dir())
         self.simulated = stage("workbench.capture.simulated")
         self.sources = stage("workbench.capture.sources")
         self.remotes = _find_remotes()
