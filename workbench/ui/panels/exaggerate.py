@@ -4,6 +4,8 @@ result over the original (a ghost) with trails."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import ipywidgets as widgets
 import numpy as np
 
@@ -68,8 +70,13 @@ class ExaggeratePanel(Panel):
         state = self.state
         folder = self.options["sample_data"] / "clips"
         clips = sorted(folder.glob("*.bvh")) if folder.is_dir() else []
-        self.clip_choice = widgets.Dropdown(options=[(p.stem, str(p)) for p in clips], description="clip")
-        self.clip_choice.observe(lambda change: self.run(self.load, change["new"]), "value")
+        # Nothing is selected until a clip is loaded; then the dropdown shows the
+        # loaded clip, however it was loaded (a bundled one, a BVH path, the session).
+        self.clip_choice = widgets.Dropdown(options=[(p.stem, str(p)) for p in clips], value=None,
+                                            description="clip")
+        self._showing_clip = False
+        self.clip_choice.observe(self._on_clip_choice, "value")
+        state.observe(lambda change: self._show_clip(change["new"]), "clip")
         self.path = widgets.Text(placeholder="or any BVH file: path/to/clip.bvh", description="BVH path",
                                  layout={"width": "420px"})
         self.load_button = widgets.Button(description="Load clip", icon="upload")
@@ -103,6 +110,29 @@ class ExaggeratePanel(Panel):
 
     def locked_reason(self):
         return None
+
+    def _on_clip_choice(self, change):
+        if change["new"] and not self._showing_clip:
+            self.run(self.load, change["new"])
+
+    def _show_clip(self, motion):
+        """Select the loaded clip in the dropdown (a file outside the bundled
+        clips joins the options under its name), without loading it again."""
+        source = str(getattr(motion, "source", "") or "")
+        self._showing_clip = True
+        try:
+            value = None
+            if motion is not None and source:
+                resolved = Path(source).resolve()
+                value = next((v for _, v in self.clip_choice.options if Path(v).resolve() == resolved),
+                             None)
+                if value is None:  # (assigning options selects the first one: guarded too)
+                    value = str(resolved)
+                    self.clip_choice.options = [*self.clip_choice.options,
+                                                (f"{resolved.stem} (file)", value)]
+            self.clip_choice.value = value
+        finally:
+            self._showing_clip = False
 
     def load(self, path=None):
         path = path or self.path.value.strip() or self.clip_choice.value

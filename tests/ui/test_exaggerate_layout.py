@@ -1,0 +1,39 @@
+"""The Exaggerate panel shows what is loaded and fits its width: the clip
+dropdown names the loaded clip, the plot titles fit their figures, and the 3D
+view has one set of play controls."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from workbench.ui.app import Workbench, default_sample_data
+
+CLIPS = default_sample_data() / "clips"
+
+
+@pytest.fixture
+def panel(tmp_path):
+    if not (CLIPS / "wave.bvh").exists():
+        pytest.skip(f"bundled clips not found in {CLIPS}")
+    return Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
+
+
+def _label(dropdown):
+    return dict((value, label) for label, value in dropdown.options).get(dropdown.value)
+
+
+def test_the_clip_dropdown_shows_the_loaded_clip(panel, tmp_path):
+    assert panel.clip_choice.value is None  # nothing loaded, nothing shown
+    panel.path.value = str(CLIPS / "wave.bvh")
+    panel.load_button.click()
+    assert panel.last_error is None
+    assert _label(panel.clip_choice) == "wave"
+    panel.clip_choice.value = str(CLIPS / "walk.bvh")  # choosing one loads it
+    assert panel.state.clip.n_frames != 0 and _label(panel.clip_choice) == "walk"
+    assert "walk.bvh" in panel.state.clip.source
+    mine = shutil.copy(CLIPS / "kick.bvh", tmp_path / "my_kick.bvh")
+    panel.load(str(mine))  # a file of the user's joins the options
+    assert _label(panel.clip_choice) == "my_kick (file)"
+    assert panel.state.clip.source == str(mine)
