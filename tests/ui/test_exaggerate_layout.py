@@ -37,3 +37,23 @@ def test_the_clip_dropdown_shows_the_loaded_clip(panel, tmp_path):
     panel.load(str(mine))  # a file of the user's joins the options
     assert _label(panel.clip_choice) == "my_kick (file)"
     assert panel.state.clip.source == str(mine)
+
+
+def _pixels(value: str) -> float:
+    return float(str(value).removesuffix("px"))
+
+
+def test_the_plot_titles_fit_and_the_row_fits_a_notebook_cell(panel):
+    from workbench.ui.plots import FONT
+
+    panel.load(str(CLIPS / "wave.bvh"))
+    assert panel.last_error is None
+    title_px = _pixels(FONT["title"]["font-size"])
+    for figure in (panel.factor_figure, panel.speed_figure):
+        margin = figure.fig_margin
+        plot_width = _pixels(figure.layout.width) - margin["left"] - margin["right"]
+        # a generous 0.6 em per character of the sans-serif title font
+        assert len(figure.title) * 0.6 * title_px <= plot_width, figure.title
+    width = _pixels(panel.view.stage.renderer.width) + _pixels(panel.factor_figure.layout.width)
+    assert width <= 860  # the view and the plots side by side in an ~850 px cell
+    assert "relative to the group's root" in panel.plot_note.value  # the detail left the title

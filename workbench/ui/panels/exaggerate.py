@@ -4,6 +4,7 @@ result over the original (a ghost) with trails."""
 
 from __future__ import annotations
 
+import html
 from pathlib import Path
 
 import ipywidgets as widgets
@@ -15,6 +16,13 @@ from workbench.ui.panels.base import Panel, stage
 from workbench.ui.view3d import SkeletonView
 
 MAX_SECONDS = 30.0
+# The 3D view and the two plots beside it fit a ~850 px notebook cell (the row
+# wraps, plots under the view, when it is narrower); the titles are short enough
+# for their figures at the 20 px title font, the details are in the caption.
+VIEW_SIZE = (440, 360)
+PLOT_SIZE = (400, 240)
+FACTOR_TITLE = "F(t) at the end point"
+SPEED_TITLE = "End-point speed"
 METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth"),
                  ("Cartoon Animation Filter", "caf"))
 
@@ -96,17 +104,19 @@ class ExaggeratePanel(Panel):
                              (self.method, "method")):
             self.bound(name, widget)
         self.factor_figure, self.factor_lines = plots.line_plot(
-            "F(t) on the group's end point", "time (s)", "F", ["x", "y", "z"], width=440, height=260)
+            FACTOR_TITLE, "time (s)", "F", ["x", "y", "z"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
         self.speed_figure, self.speed_lines = plots.line_plot(
-            "Speed of the group's end point", "time (s)", "m/s", ["original", "exaggerated"],
-            colors=["#868e96", "#d9480f"], width=440, height=260)
-        self.view = SkeletonView(560, 420, "Exaggerated (orange) over the original (grey)")
+            SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
+            colors=["#868e96", "#d9480f"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
+        self.plot_note = widgets.HTML("", layout={"width": f"{PLOT_SIZE[0]}px"})
+        self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (grey)")
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
                                                        "order_duration", "method", "clip"])
         return [widgets.HBox([self.clip_choice, self.path, self.load_button]),
                 widgets.HBox([self.group, self.magnitude]), widgets.HBox([self.start, self.duration]),
-                self.method, widgets.HBox([self.view.widget,
-                                           widgets.VBox([self.factor_figure, self.speed_figure])])]
+                self.method, widgets.HBox([self.view.widget, widgets.VBox([self.factor_figure, self.speed_figure,
+                                                                           self.plot_note])],
+                                          layout={"flex_flow": "row wrap"})]
 
     def locked_reason(self):
         return None
@@ -180,10 +190,15 @@ class ExaggeratePanel(Panel):
         if result.velocities_original is not None and result.velocities_exaggerated is not None:
             pair = [np.linalg.norm(np.asarray(v)[:, end], axis=-1)
                     for v in (result.velocities_original, result.velocities_exaggerated)]
-            self.speed_figure.title = "Speed of the group's end point, relative to the group's root"
+            relative = ", relative to the group's root"
         else:
             pair = [speeds(p, frame_time)[:, end] for p in (result.original, result.positions)]
-            self.speed_figure.title = "Speed of the group's end point"
+            relative = ""
         plots.set_lines(self.speed_lines, t, np.stack(pair) * scale)
+        names = state.clip.skeleton.names
+        self.plot_note.value = (
+            f"<span style='font-size:14px;color:#444'>End point of {html.escape(state.order_group)}: "
+            f"<code>{html.escape(str(names[end]))}</code>; F(t) per coordinate and its speed"
+            f"{relative}, original (grey) and exaggerated (orange).</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
                        ghost=np.asarray(result.original) * scale, trail_points=ends)
