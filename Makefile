@@ -31,11 +31,14 @@ browser:
 	@bash $(ROOT)/.ci/install-chromium.sh
 
 # Unit tests, notebooks (nbval) and browser tests, in one pytest run.
+# Recordings made by the notebooks and the app during the tests go to a fresh
+# folder, not to the user's own (~/.local/share/cartoon-motion-workbench).
 test: venv browser node-tools
-	cd $(ROOT) && $(PY) -m pytest tests notebooks --nbval --nbval-sanitize-with notebooks/sanitize.cfg $(PYTEST_ARGS)
+	rm -rf $(ROOT)/test-artifacts/recordings
+	cd $(ROOT) && WORKBENCH_RECORDINGS=$(ROOT)/test-artifacts/recordings $(PY) -m pytest tests notebooks --nbval --nbval-sanitize-with notebooks/sanitize.cfg $(PYTEST_ARGS)
 
 unit: venv
-	cd $(ROOT) && $(PY) -m pytest tests -m "not browser" $(PYTEST_ARGS)
+	cd $(ROOT) && WORKBENCH_RECORDINGS=$(ROOT)/test-artifacts/recordings $(PY) -m pytest tests -m "not browser" $(PYTEST_ARGS)
 
 bench: venv
 	cd $(ROOT) && $(VENV)/bin/workbench bench
