@@ -57,3 +57,27 @@ def test_the_plot_titles_fit_and_the_row_fits_a_notebook_cell(panel):
     width = _pixels(panel.view.stage.renderer.width) + _pixels(panel.factor_figure.layout.width)
     assert width <= 860  # the view and the plots side by side in an ~850 px cell
     assert "relative to the group's root" in panel.plot_note.value  # the detail left the title
+
+
+def _shown(widget):
+    """Every widget displayed under ``widget`` (through the boxes' children)."""
+    yield widget
+    for child in getattr(widget, "children", ()) or ():
+        yield from _shown(child)
+
+
+def test_one_set_of_play_controls_under_the_3d_view(panel):
+    import ipywidgets as widgets
+    import pythreejs as three
+
+    panel.load(str(CLIPS / "wave.bvh"))
+    shown = list(_shown(panel.widget))
+    actions = [w for w in shown if isinstance(w, three.AnimationAction)]
+    buttons = [w.description for w in shown if isinstance(w, widgets.Button)]
+    assert actions == []  # not the action's own buttons as well
+    assert sum("Play" in b for b in buttons) == 1 and sum("Pause" in b for b in buttons) == 1
+    assert panel.view.scrub in shown
+    # the page without a kernel gets the action's own buttons instead
+    page = list(_shown(panel.view.page_widget))
+    assert panel.view.stage.action in page
+    assert not any(isinstance(w, widgets.Button) for w in page) and panel.view.scrub not in page

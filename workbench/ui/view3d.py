@@ -121,6 +121,8 @@ class SkeletonView:
 
     ``show(positions, frame_time, parents, ghost=..., trail_points=...)`` sends the
     whole clip as tracks; ``seek(seconds)`` scrubs; ``play()`` / ``pause()``.
+    ``widget`` is the notebook's view (Play, Pause, time scrub), ``page_widget``
+    the same scene for a page without a kernel (the action's own buttons).
     """
 
     def __init__(self, width: int = 480, height: int = 360, title: str = "",
@@ -145,12 +147,14 @@ class SkeletonView:
         self.play_button.on_click(lambda _: self.play())
         self.pause_button.on_click(lambda _: self.pause())
         self.scrub.observe(lambda change: self.seek(change["new"]), "value")
-        # The AnimationAction's own view (play / pause / stop in the browser) works
-        # without a kernel, in a standalone page too.
+        # One set of controls each: in the notebook the kernel's Play / Pause and
+        # the time scrub (they agree on the time scale the scrub freezes);
+        # ``page_widget``, for a standalone page without a kernel, the
+        # AnimationAction's own play / pause / stop / loop view instead.
         self.action_box = widgets.HBox([])
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.action_box, self.play_button, self.pause_button,
-                                                  self.scrub])])
+        self.controls = widgets.HBox([self.play_button, self.pause_button, self.scrub])
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.controls])
+        self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def _nodes(self, prefix: str, parents) -> list:
         material = self._materials[prefix]

@@ -72,7 +72,7 @@ class CameraPanel(Panel):
             self.export_buttons[kind] = button
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
-        self.page_views = [self.view.widget]
+        self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
         state.observe(lambda _: self.run(self.update), ["result", "ground"])
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
         return [widgets.HBox([self.ground, self.distance]), self.camera_note,
