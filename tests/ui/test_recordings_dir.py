@@ -29,6 +29,8 @@ def test_default_is_the_user_data_folder_not_the_current_directory(tmp_path, mon
     assert Path(bench.state.recordings_dir) == expected
     saved = _record_once(bench)
     assert saved.parent == expected
+    camera = bench.panel("camera")
+    assert Path(camera.folder.value) == expected.parent / "exports"  # exports beside them
     assert not any(cwd.rglob("*"))  # nothing written where the notebook runs
     again = Workbench(realtime=False)  # a kernel restart gets it back
     assert len(again.state.recordings) == 1

@@ -1,5 +1,9 @@
 """Camera and export: the ground constraint, the automatic camera beside the
-front, side and top views, and the files (BVH, glTF, a standalone HTML page)."""
+front, side and top views, and the files (BVH, glTF, a standalone HTML page).
+
+Exports go by default to ``exports/`` beside the recordings folder (so, by
+default, in the user's data folder, see ``record.default_recordings_dir``), not
+into the directory the notebook runs in."""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ import numpy as np
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.panels.exaggerate import trail_points
+from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (300, 240)
@@ -63,7 +68,8 @@ class CameraPanel(Panel):
         self.camera_note = widgets.HTML("" if self.camera_module else
                                         "<i>Automatic camera: not available yet (needs "
                                         "<code>workbench.adaptation.camera</code>).</i>")
-        self.folder = widgets.Text(value=str(Path("exports").resolve()), description="folder",
+        recordings = Path(state.recordings_dir) if state.recordings_dir else default_recordings_dir()
+        self.folder = widgets.Text(value=str(recordings.resolve().parent / "exports"), description="folder",
                                    layout={"width": "420px"})
         self.export_buttons = {}
         for kind, label in (("bvh", "BVH"), ("glb", "glTF (.glb)"), ("html", "HTML page")):
