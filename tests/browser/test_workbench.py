@@ -23,8 +23,8 @@ KNOWN_TRAIN_PLOT_ERROR = re.compile(r"^Error: <(g|path)> attribute (transform|d)
 
 @pytest.fixture(scope="module")
 def workbench_page(lab_server, browser, artifacts):
-    """Notebook 00 run once in a tall page; yields (page, NotebookRun)."""
-    with recorded_page(browser, 1280, 1500) as page:
+    """Notebook 00 run once in a page tall enough for the longest step; yields (page, NotebookRun)."""
+    with recorded_page(browser, 1280, 2000) as page:
         run = lab.run_notebook(page, lab_server, session.NOTEBOOK, artifacts)
         yield page, run
 
