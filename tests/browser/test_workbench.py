@@ -16,11 +16,6 @@ from .server import recorded_page
 
 pytestmark = pytest.mark.browser
 
-# bqplot's SVG errors for a Lines mark whose curves end in NaN (seen after training).
-KNOWN_TRAIN_PLOT_ERROR = re.compile(r"^Error: <(g|path)> attribute (transform|d): "
-                                    r"(Trailing garbage, .*undefined\)|Expected moveto path command)")
-
-
 @pytest.fixture(scope="module")
 def workbench_page(lab_server, browser, artifacts):
     """Notebook 00 run once in a page tall enough for the longest step; yields (page, NotebookRun)."""
@@ -181,9 +176,4 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     assert failed.strip() == "{}"
     assert lab.error_outputs(page) == []
     errors = page.console_log.errors()
-    if errors and all(KNOWN_TRAIN_PLOT_ERROR.search(text) for text in errors):
-        # Everything above worked; only this known, reported bqplot problem remains.
-        pytest.xfail(f"{len(errors)} SVG errors from the Train step's log-likelihood plot: its "
-                     "curves are padded with NaN, and bqplot places the line ends at "
-                     "translate(x, undefined)")
     assert errors == []

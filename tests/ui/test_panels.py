@@ -163,6 +163,8 @@ def test_train_and_recognise(bench):
     assert set(curves) == set(bench.state.vocabulary)
     assert all(1 <= len(curve) <= 5 for curve in curves.values())
     assert np.asarray(train.curves.y).shape[0] == len(curves)  # one curve per gesture, drawn
+    # no NaN padding for models that stopped early: the front end cannot draw it
+    assert np.isfinite(np.asarray(train.curves.y, dtype=float)).all()
     confusion = bench.state.confusion
     assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
     assert confusion["accuracy"] > 0.5

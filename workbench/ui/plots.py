@@ -53,7 +53,7 @@ def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height
 
 
 def set_lines(lines, x, ys, labels=None, colors=None):
-    """Replace a Lines mark's data in one message. ``x`` (n,), ``ys`` (L, n)."""
+    """Replace a Lines mark's data in one message. ``x`` (n,) or (L, n), ``ys`` (L, n)."""
     with lines.hold_sync():
         if labels is not None:
             lines.labels = list(labels)

@@ -179,10 +179,19 @@ class TrainPanel(Panel):
         return recognizer
 
     def _draw_curves(self, history):
-        labels = sorted(history)
-        longest = max([len(v) for v in history.values()] + [1])
-        ys = np.full((len(labels), longest), np.nan)
+        labels = sorted(label for label in history if len(history[label]))
+        # at least two points: bqplot squeezes a (1, 1) array to a scalar it rejects
+        longest = max([len(history[label]) for label in labels] + [2])
+        # Models stop at different iterations; bqplot draws no NaN (the front
+        # end logs errors for it), so a shorter curve repeats its last point:
+        # zero-length segments that draw nothing past where EM stopped.
+        xs = np.tile(np.arange(1, longest + 1, dtype=np.float64), (len(labels), 1))
+        ys = np.zeros((len(labels), longest))
         for row, label in enumerate(labels):
-            ys[row, :len(history[label])] = history[label]
-        plots.set_lines(self.curves, np.arange(1, longest + 1), ys, labels=labels,
+            curve = np.asarray(history[label], dtype=np.float64)
+            ys[row, :len(curve)], ys[row, len(curve):] = curve, curve[-1]
+            xs[row, len(curve):] = len(curve)
+        if len(labels) <= 1 or (xs == xs[0]).all():
+            xs = xs[0] if len(labels) else xs[0:0].ravel()  # one shared x
+        plots.set_lines(self.curves, xs, ys, labels=labels,
                         colors=(plots.PALETTE * 3)[:len(labels)])
