@@ -39,12 +39,8 @@ def test_import_workbench_is_light():
     assert out.stdout.strip() == "[]"
 
 
-def test_lazy_public_names_resolve_or_say_what_is_missing():
+def test_lazy_public_names_resolve():
     for name in workbench._PUBLIC:
         module_name = workbench._PUBLIC[name]
-        try:
-            __import__(module_name)
-        except ModuleNotFoundError as error:
-            assert error.name == module_name  # that stage has not landed yet
-            continue
+        __import__(module_name)
         assert getattr(workbench, name).__name__ == name

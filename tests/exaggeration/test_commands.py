@@ -99,7 +99,6 @@ def test_cli_end_to_end(tmp_path, capsys):
 
 
 def test_cli_glb(tmp_path, capsys):
-    pytest.importorskip("workbench.mesh.gltf")
     out, glb = tmp_path / "out.bvh", tmp_path / "out.glb"
     assert main(["exaggerate", str(SAMPLE_DATA / "clips" / "kick.bvh"), "--group", "right_leg",
                  "--magnitude", "3", "--start", "1", "--duration", "1", "-o", str(out), "--glb", str(glb),

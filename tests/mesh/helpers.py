@@ -175,52 +175,11 @@ def synthetic_case(group="left_arm", magnitude=3.0, n_frames=90):
     return skel, bmap, rest, result
 
 
-# Body maps by joint names for the two real rig families in ../shared/data/bvh, used
-# while workbench.motion.bodymap.body_map is not available.
-RIG_SEGMENTS = {
-    "bandai": {
-        "pelvis": ("Hips", "Spine"), "abdomen": ("Spine", "Chest"), "chest": ("Chest", "Neck"),
-        "head": ("Head", "Head_end"),
-        **{f"{s}_{part}": (a.format(x), b.format(x)) for s, x in (("left", "L"), ("right", "R"))
-           for part, a, b in (("upper_arm", "UpperArm_{}", "LowerArm_{}"),
-                              ("forearm", "LowerArm_{}", "Hand_{}"),
-                              ("hand", "Hand_{}", "Hand_{}_end"),
-                              ("thigh", "UpperLeg_{}", "LowerLeg_{}"),
-                              ("shin", "LowerLeg_{}", "Foot_{}"),
-                              ("foot", "Foot_{}", "Toes_{}_end"))},
-    },
-    "cmu": {
-        "pelvis": ("Hips", "Spine"), "abdomen": ("Spine", "Spine1"), "chest": ("Spine1", "Neck"),
-        "head": ("Head", "Head_end"),
-        **{f"{s}_{part}": (a.format(x), b.format(x)) for s, x in (("left", "Left"), ("right", "Right"))
-           for part, a, b in (("upper_arm", "{}Arm", "{}ForeArm"),
-                              ("forearm", "{}ForeArm", "{}Hand"),
-                              ("hand", "{}Hand", "{}HandIndex1_end"),
-                              ("thigh", "{}UpLeg", "{}Leg"),
-                              ("shin", "{}Leg", "{}Foot"),
-                              ("foot", "{}Foot", "{}ToeBase_end"))},
-    },
-}
-
-
-def real_body_map(skeleton):
-    """The motion stage's body_map when it exists, else a map by names."""
-    from workbench.motion import bodymap
-
-    if hasattr(bodymap, "body_map"):
-        return bodymap.body_map(skeleton)
-    rig = "bandai" if "joint_Root" in skeleton.names else "cmu"
-    return make_body_map(skeleton, RIG_SEGMENTS[rig])
-
-
 def real_result(positions, frame_time, body_map, group, magnitude=3.0):
-    """The real exaggeration when it exists, else ``stretch_result`` over the middle half."""
+    """The paper's exaggeration of ``group`` over the middle half of the clip."""
+    from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
+
     n = len(positions)
-    start, duration = n * frame_time / 4, n * frame_time / 2
-    try:
-        from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
-    except ImportError:
-        return stretch_result(positions, frame_time, body_map, group, magnitude,
-                              window=(n // 4, n // 4 + n // 2))
-    order = ExaggerationOrder(group=group, magnitude=magnitude, start=start, duration=duration)
+    order = ExaggerationOrder(group=group, magnitude=magnitude, start=n * frame_time / 4,
+                              duration=n * frame_time / 2)
     return exaggerate(positions, frame_time, body_map, order)

@@ -14,8 +14,9 @@ from workbench.mesh.deform import deform, hierarchy_index
 from workbench.mesh.gltf import (
     ValidatorUnavailable, export_glb, look_at_quaternion, read_glb, validate_glb,
 )
+from workbench.motion.bodymap import body_map
 
-from .helpers import real_body_map, real_result, synthetic_case
+from .helpers import real_result, synthetic_case
 
 CAMERA = {"position": [300.0, 150.0, 300.0], "target": [0.0, 90.0, 0.0], "up": [0.0, 1.0, 0.0],
           "fov_deg": 40.0}
@@ -138,7 +139,7 @@ def test_validator_accepts_every_real_clip(tmp_path):
     for i, clip in enumerate(clips):
         motion = load_bvh(clip)
         positions = forward_kinematics(motion)
-        bmap = real_body_map(motion.skeleton)
+        bmap = body_map(motion.skeleton)
         character = character_for_motion(motion, bmap, positions)
         result = real_result(positions, motion.frame_time, bmap, GROUPS[i % len(GROUPS)])
         out = export_glb(tmp_path / f"{clip.stem}.glb", result, bmap, character, camera=CAMERA)

@@ -97,7 +97,6 @@ def test_uwave_loader_and_evaluation(tmp_path):
 
 
 def test_snr_sweep_on_the_simulated_remote():
-    pytest.importorskip("workbench.capture.simulated")
     report = evaluate.snr_sweep(snrs=(2, 8), kinds=("gaussian", "uniform"), scales=(0.5, 2.0),
                                 config="default")
     assert [(r["noise"], r["snr"]) for r in report["sweep"]] == [

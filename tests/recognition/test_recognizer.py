@@ -12,7 +12,7 @@ from workbench.recognition.hmm import GaussianMixtureHMM
 from workbench.recognition.recognizer import (CONFIGS, FORMAT_VERSION, UNKNOWN, GestureRecognizer,
                                               Prediction)
 
-simulated = pytest.importorskip("workbench.capture.simulated")
+from workbench.capture import simulated
 
 KNOWN = ("swipe_left", "swipe_right", "swipe_up", "swipe_down", "push", "pull")
 LEFT_OUT = ("circle", "shake")

@@ -137,7 +137,6 @@ def test_augment_and_features_follow_their_sliders(bench):
 
 
 def test_train_and_recognise(bench):
-    pytest.importorskip("workbench.recognition.recognizer", reason="the recogniser has not landed")
     _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")

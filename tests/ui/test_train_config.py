@@ -14,7 +14,7 @@ def bench(tmp_path):
 
 
 def test_untouched_sliders_train_exactly_the_named_config(bench):
-    recognizer = pytest.importorskip("workbench.recognition.recognizer")
+    from workbench.recognition import recognizer
     from workbench.ui.panels.train import recognizer_options
 
     train = bench.panel("train")
@@ -31,7 +31,6 @@ def test_untouched_sliders_train_exactly_the_named_config(bench):
 
 
 def test_a_chosen_number_of_components_reaches_the_recogniser(bench):
-    pytest.importorskip("workbench.recognition.recognizer")
     from workbench.ui.panels.train import recognizer_options
 
     bench.panel("features").n_components.value = 2
