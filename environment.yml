@@ -1,22 +1,42 @@
-# Conda environment for the cartoon-motion workbench (conda-forge).
+# Conda environment for the cartoon-motion workbench (conda-forge), with the test tools.
 #   conda env create -f environment.yml && conda activate cartoon-motion-workbench
 #   pip install --no-deps -e .
-# The bounds are the same as in pyproject.toml; tests/test_packaging.py checks it.
+# The bounds are the same as in pyproject.toml (its dependencies and its test extra);
+# tests/test_packaging.py checks it. The node tools (glTF validator, widget HTML manager)
+# come from package.json: make node-tools, or workbench node-tools.
 name: cartoon-motion-workbench
 channels:
   - conda-forge
 dependencies:
   - python>=3.11
   - pip
+  - nodejs
+  # the workbench
   - numpy>=1.26,<3
   - scipy>=1.11,<2
   - scikit-learn>=1.4,<2
   - jupyterlab>=4.1,<5
   - ipywidgets>=8.1,<9
-  - pythreejs>=2.4,<3
-  - bqplot>=0.12.40,<0.14
+  - pythreejs>=2.4.2,<3
+  - bqplot>=0.13.1,<0.14
   - traitlets>=5.9,<6
   - ipycanvas>=0.14,<0.15
+  - ipython>=8.12
+  - platformdirs>=3
+  # the tests
+  - pytest>=8,<10
+  - pytest-timeout>=2.2
+  - hypothesis>=6.100
+  - nbval>=0.11
+  - nbformat>=5.9
+  - pillow>=10
+  - hmmlearn>=0.3.2,<0.4
+  - pyyaml>=6
+  - packaging>=23
+  - setuptools>=77
   - pip:
       # The Cython binding of hidapi (modules `hid` and `hidraw`) is on PyPI only.
       - hidapi>=0.14,<0.16
+      # PyPI's wheels (the browser tests drive Debian's chromium, not a downloaded one).
+      - playwright>=1.45
+      - dtaidistance>=2.3.10,<3

@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
 # The browser tests drive Debian's chromium (Playwright's own browser download
-# does not work offline). Install it when it is missing and we are root;
-# otherwise the browser tests skip and say how to get them.
-set -uo pipefail
-if command -v chromium >/dev/null 2>&1 || [ -x /usr/bin/chromium ]; then
+# does not work offline). Installs it with apt-get when it is missing and we are
+# root; exits non-zero when it is missing and cannot be installed, because the
+# test command needs it.
+set -euo pipefail
+if [ -x /usr/bin/chromium ]; then
     exit 0
 fi
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
-    echo "chromium is not installed and this is not root: the browser tests will be skipped." >&2
-    echo "To run them: sudo apt-get install chromium   (then make test again)" >&2
-    exit 0
+    echo "error: /usr/bin/chromium is missing and this is not root with apt-get: the browser tests need it." >&2
+    echo "Install it (Debian: sudo apt-get install chromium fonts-dejavu-core), then run this again." >&2
+    exit 1
 fi
 echo "Installing Debian's chromium for the browser tests..."
 export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq && apt-get install -y -qq chromium fonts-dejavu-core >/dev/null \
-    || echo "Installing chromium failed: the browser tests will be skipped." >&2
-exit 0
+apt-get update -qq
+if ! apt-get install -y -qq chromium fonts-dejavu-core >/dev/null || [ ! -x /usr/bin/chromium ]; then
+    echo "error: installing chromium with apt-get failed: the browser tests cannot run." >&2
+    exit 1
+fi

@@ -6,8 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from workbench.resources import sample_data
+
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
-SAMPLE_DATA = PROJECT_ROOT / "sample_data"
+SAMPLE_DATA = sample_data()  # the bundled data, as the package finds it
 # Real data nobody here made, beside the project (never copied into it).
 SHARED_DATA = PROJECT_ROOT.parent / "shared" / "data"
 UCR_WIIMOTE = SHARED_DATA / "gestures" / "wiimote-ucr"

@@ -232,8 +232,6 @@ def clip_map():
     from workbench.motion import bodymap
     from workbench.motion.bvh import load_bvh
     from workbench.motion.kinematics import forward_kinematics
-    if not hasattr(bodymap, "body_map"):
-        pytest.skip("workbench.motion.bodymap.body_map is not there yet")
 
     def get(path):
         motion = load_bvh(path)

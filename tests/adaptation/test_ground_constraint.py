@@ -403,11 +403,9 @@ def test_arm_groups_are_independent():
 
 @pytest.fixture(scope="module")
 def exaggeration():
-    try:
-        from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
-        from workbench.motion.bodymap import body_map
-    except ImportError as error:
-        pytest.skip(f"the exaggeration or the body map is not there yet ({error})")
+    from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
+    from workbench.motion.bodymap import body_map
+
     return ExaggerationOrder, exaggerate, body_map
 
 

@@ -6,13 +6,13 @@ import io
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from .pngdecode import decode_png, decode_png_numpy
 
 
 @pytest.mark.parametrize("mode", ["RGB", "RGBA"])
 def test_numpy_decoder_matches_pillow(mode):
-    image_module = pytest.importorskip("PIL.Image")
     rng = np.random.default_rng(7)
     # Smooth gradients plus noise make the encoder pick all five filters.
     y, x = np.mgrid[0:37, 0:53]
@@ -21,7 +21,7 @@ def test_numpy_decoder_matches_pillow(mode):
     pixels[::5] = rng.integers(0, 256, size=pixels[::5].shape)
     pixels = pixels.astype(np.uint8)
     buffer = io.BytesIO()
-    image_module.fromarray(pixels).save(buffer, format="PNG", optimize=True)
+    Image.fromarray(pixels).save(buffer, format="PNG", optimize=True)
     decoded = decode_png_numpy(buffer.getvalue())
     np.testing.assert_array_equal(decoded, pixels)
     rgba = decode_png(buffer.getvalue())

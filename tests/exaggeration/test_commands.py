@@ -127,20 +127,14 @@ def test_cli_errors(tmp_path, capsys):
 
 
 def test_cli_gesture(tmp_path, capsys):
-    """--gesture: recognised and measured once the recogniser has landed; a clear error until then."""
+    """--gesture: the recording is recognised and measured, and its order exaggerates the clip."""
+    from workbench.capture.io import Vocabulary, load_vocabulary
+    from workbench.recognition.recognizer import GestureRecognizer
+
     recording = sorted((SAMPLE_DATA / "gestures").rglob("train.csv"))
-    if not recording:
-        pytest.skip("no sample gestures")
+    assert recording, "the bundled vocabulary has train.csv recordings"
     args = ["exaggerate", str(SAMPLE_DATA / "clips" / "walk.bvh"), "--gesture", str(recording[0]),
             "--model", str(tmp_path / "model.json"), "-o", str(tmp_path / "o.bvh"), "--json"]
-    try:
-        from workbench.recognition.recognizer import GestureRecognizer
-    except ModuleNotFoundError:
-        assert main(args) == 1
-        assert "needs workbench.recognition.recognizer" in capsys.readouterr().err
-        return
-    from workbench.capture.io import Vocabulary, load_vocabulary
-
     full = load_vocabulary(SAMPLE_DATA / "gestures", split="train")
     # Three gestures are enough here (and quick to train): the recorded one and two others.
     keep = [recording[0].parent.name] + [k for k in sorted(full) if k != recording[0].parent.name][:2]

@@ -62,3 +62,22 @@ def test_errors():
         DTWClassifier().fit([np.zeros(5)], ["a", "b"])
     with pytest.raises(ValueError, match="different lengths"):
         DTWClassifier(n_frames=None).fit([np.zeros(5), np.zeros(6)], ["a", "b"])
+
+
+@pytest.mark.parametrize("window", [0, 1, 3, 0.1, 1.0])
+def test_matches_dtaidistance(window):
+    """dtaidistance (C implementation) as a second, independent oracle.
+
+    Its ``window`` counts the diagonal itself: our band half-width w is its w + 1.
+    Both use the squared Euclidean cost per frame and the square root of the total.
+    """
+    from dtaidistance import dtw_ndim
+
+    rng = np.random.default_rng(3)
+    queries = rng.normal(size=(3, 30, 3))
+    references = np.cumsum(rng.normal(size=(4, 30, 3)), axis=1)  # random walks: warping matters
+    w = band_width(30, window)
+    ours = dtw_distances(queries, references, window)
+    theirs = np.array([[dtw_ndim.distance(q, r, window=w + 1, use_c=True) for r in references]
+                       for q in queries])
+    np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12)

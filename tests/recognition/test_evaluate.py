@@ -108,8 +108,6 @@ def test_snr_sweep_on_the_simulated_remote():
 
 def test_sample_vocabulary():
     folder = SAMPLE_DATA / "gestures"
-    if not (folder / "vocabulary.json").exists():
-        pytest.skip("sample_data/gestures is not there yet")
     report = evaluate.evaluate_sample(folder)
     assert report["accuracy"] >= 0.8 and report["n_test"] >= 10
 
@@ -139,8 +137,6 @@ def _run(capsys, *argv):
 
 def test_train_and_recognize_commands(tmp_path, capsys):
     folder = SAMPLE_DATA / "gestures"
-    if not (folder / "vocabulary.json").exists():
-        pytest.skip("sample_data/gestures is not there yet")
     model = tmp_path / "model.json"
     code, out, _ = _run(capsys, "train", "--vocabulary", str(folder), "-o", str(model), "--json")
     assert code == 0 and json.loads(out)["model"] == str(model)

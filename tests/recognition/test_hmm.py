@@ -8,10 +8,9 @@ import warnings
 
 import numpy as np
 import pytest
+from hmmlearn import hmm as hmmlearn_hmm  # the oracle (a test dependency)
 
 from workbench.recognition.hmm import GaussianMixtureHMM
-
-hmmlearn_hmm = pytest.importorskip("hmmlearn.hmm")
 
 
 def _sequences(n=6, T=20, d=2, seed=0):

@@ -15,8 +15,6 @@ CLIPS = default_sample_data() / "clips"
 
 @pytest.fixture
 def panel(tmp_path):
-    if not (CLIPS / "wave.bvh").exists():
-        pytest.skip(f"bundled clips not found in {CLIPS}")
     return Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
 
 

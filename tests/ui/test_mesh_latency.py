@@ -48,8 +48,6 @@ class Sent:
 
 @pytest.fixture
 def mesh_panel(tmp_path):
-    if not CLIP.exists():
-        pytest.skip(f"bundled clip not found at {CLIP}")
     bench = Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
     exaggerate = bench.panel("exaggerate")
     exaggerate.path.value = str(CLIP)

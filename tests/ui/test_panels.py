@@ -17,11 +17,6 @@ SAMPLE = default_sample_data()
 CLIP = SAMPLE / "clips" / "wave.bvh"
 
 
-def _need(path: Path):
-    if not path.exists():
-        pytest.skip(f"bundled data not found at {path}")
-
-
 @pytest.fixture
 def bench(tmp_path):
     return Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
@@ -113,7 +108,6 @@ def test_drawing_pad_stroke_becomes_a_recording(bench, tmp_path):
 
 
 def test_augment_and_features_follow_their_sliders(bench):
-    _need(SAMPLE / "gestures" / "vocabulary.json")
     record = bench.panel("record")
     record.bundled_button.click()
     assert record.last_error is None
@@ -137,7 +131,6 @@ def test_augment_and_features_follow_their_sliders(bench):
 
 
 def test_train_and_recognise(bench):
-    _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
     train.config.value = "paper"  # the paper's settings move the sliders
@@ -187,7 +180,6 @@ def test_train_and_recognise(bench):
 
 @pytest.fixture
 def exaggerated(bench):
-    _need(CLIP)
     panel = bench.panel("exaggerate")
     panel.path.value = str(CLIP)
     panel.load_button.click()

@@ -23,10 +23,11 @@ from pathlib import Path
 
 from workbench.capture.io import MANIFEST_NAME, format_recording
 from workbench.capture.simulated import GESTURES, describe, simulate_gesture
+from workbench.resources import sample_gestures
 
 BASE_SEED = 20180515
 FORMAT_VERSION = 1
-DEFAULT_FOLDER = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
+DEFAULT_FOLDER = sample_gestures()
 
 # gesture -> limb group (names from workbench.motion.bodymap.GROUP_NAMES).
 DEFAULT_GROUPS = {

@@ -23,6 +23,8 @@ import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from workbench.resources import sample_gestures
+
 __all__ = ["register", "exaggerate_motion", "exaggerate_file", "order_from_gesture", "Outcome"]
 
 
@@ -168,7 +170,7 @@ def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, smooth: 
         raise ValueError(f"{gesture_path}: the gesture was not recognised (closest: {prediction.best_label!r})")
     groups = dict(getattr(recognizer, "groups", None) or {})
     if label not in groups:
-        folder = Path(vocabulary) if vocabulary else Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
+        folder = Path(vocabulary) if vocabulary else sample_gestures()
         manifest = load_manifest(folder) if folder.exists() else None
         if manifest:
             groups.update({k: v.get("group") for k, v in manifest.get("gestures", {}).items()

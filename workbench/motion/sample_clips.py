@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.motion.skeleton import Motion, Skeleton
+from workbench.resources import sample_clips
 
 __all__ = ["CLIP_NAMES", "FRAME_TIME", "standard_skeleton", "make_clip", "write_sample_clips"]
 
@@ -194,7 +195,7 @@ def make_clip(name: str) -> Motion:
 
 
 def default_folder() -> Path:
-    return Path(__file__).resolve().parents[2] / "sample_data" / "clips"
+    return sample_clips()
 
 
 def write_sample_clips(folder=None) -> list[Path]:

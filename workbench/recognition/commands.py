@@ -14,7 +14,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-SAMPLE_GESTURES = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
+from workbench.resources import sample_gestures
+
+SAMPLE_GESTURES = sample_gestures()
 CONFIG_NAMES = ("default", "paper", "size-invariant")  # = recognizer.CONFIGS
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
+from workbench.resources import sample_data
 from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
@@ -27,9 +28,8 @@ PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognisePanel, 
           MeshPanel, CameraPanel)
 
 
-def default_sample_data() -> Path:
-    """sample_data/ of this checkout (beside the workbench package)."""
-    return Path(__file__).resolve().parents[2] / "sample_data"
+# The bundled sample data (the same function as workbench.resources.sample_data).
+default_sample_data = sample_data
 
 
 class Workbench:
@@ -46,7 +46,7 @@ class Workbench:
         of ``~/.local/share`` when set): they persist across kernel restarts and stay
         out of the directory the notebook runs in.
     sample_data : path, optional
-        The bundled gestures and clips (default: this checkout's ``sample_data``).
+        The bundled gestures and clips (default: ``workbench.resources.sample_data()``).
     realtime : bool
         Replayed files play at their own rate (False: as fast as possible).
     """

@@ -29,6 +29,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.motion.bodymap import GROUP_NAMES
+from workbench.resources import sample_data
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 
@@ -320,7 +321,7 @@ class RecordPanel(Panel):
 
     def load_bundled(self):
         """Add sample_data/gestures (train split) and its test split for the confusion matrix."""
-        folder = Path(self.options.get("sample_data") or "sample_data") / "gestures"
+        folder = Path(self.options.get("sample_data") or sample_data()) / "gestures"
         io = stage("workbench.capture.io")
         if not (folder / io.MANIFEST_NAME).exists():
             raise FileNotFoundError(f"{folder / io.MANIFEST_NAME}: the bundled vocabulary is not there")
