@@ -17,7 +17,7 @@ COMMAND_MODULES = (
     "workbench.capture.commands",      # record, measure
     "workbench.recognition.commands",  # train, recognize, evaluate, bench
     "workbench.exaggeration.commands",  # exaggerate
-    "workbench.labserver",             # lab, info
+    "workbench.labserver",             # lab, info, node-tools
 )
 
 

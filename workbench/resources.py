@@ -25,7 +25,7 @@ from pathlib import Path
 import platformdirs
 
 __all__ = ["APP_NAME", "sample_data", "sample_clips", "sample_gestures", "notebooks", "checkout_root",
-           "user_data_dir", "node_tools_dirs", "node_package", "node_tools_manifest"]
+           "user_data_dir", "node_tools_dirs", "node_package", "node_tools_manifest", "node_tools_hint"]
 
 APP_NAME = "cartoon-motion-workbench"
 _PACKAGE = Path(__file__).resolve().parent
@@ -35,7 +35,7 @@ def _bundled(name: str) -> Path:
     """The bundled folder ``name`` as a real directory."""
     folder = files("workbench") / name
     if isinstance(folder, Path) and folder.is_dir():
-        return folder
+        return folder.resolve()
     beside = _PACKAGE.parent / name  # a checkout without symbolic links
     if beside.is_dir():
         return beside
@@ -108,3 +108,10 @@ def node_tools_manifest() -> tuple[Path, Path]:
         beside = _PACKAGE.parent
         manifest = (beside / "package.json", beside / "package-lock.json")
     return manifest
+
+
+def node_tools_hint() -> str:
+    """What to run to install the node tools, for messages beside what needs them."""
+    if checkout_root() is not None:
+        return "run `make node-tools` in the checkout (or `workbench node-tools`)"
+    return "run `workbench node-tools` (it needs Node.js and npm), then try again"

@@ -4,8 +4,9 @@ Written by hand with ``struct`` and ``json``: the file is small and fixed in
 shape (16 meshes, their two morph targets, one animation, a camera), the
 runtime dependencies are fixed (numpy, scipy, ...) and the maintained Python
 glTF writers (pygltflib, trimesh) would add a dependency for a few dozen lines.
-The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
-by ``make node-tools``) checks what is written.
+The Khronos glTF validator (npm ``gltf-validator``, an optional node tool:
+``make node-tools`` in a checkout, ``workbench node-tools`` after a pip
+install) checks what is written.
 
 What the file holds (units: metres, Y up, as glTF wants)
 ---------------------------------------------------------
@@ -31,17 +32,16 @@ import numpy as np
 
 from workbench.mesh.character import Character, build_character
 from workbench.mesh.deform import DEFAULT_EXPANSION, deform, morph_targets
+from workbench.resources import node_package, node_tools_hint
 
 __all__ = ["export_glb", "glb_document", "read_glb", "validate_glb", "look_at_quaternion",
-           "ValidatorUnavailable", "VALIDATOR_DIR", "GLB_MAGIC"]
+           "validation_summary", "validator_missing", "ValidatorUnavailable", "GLB_MAGIC"]
 
 GLB_MAGIC = 0x46546C67  # "glTF"
 _JSON, _BIN = 0x4E4F534A, 0x004E4942
 _FLOAT, _USHORT, _UINT = 5126, 5123, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _TYPES = {1: "SCALAR", 3: "VEC3", 4: "VEC4"}
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-VALIDATOR_DIR = PROJECT_ROOT / ".node" / "node_modules" / "gltf-validator"
 RUNNER = Path(__file__).with_name("validate_gltf.js")
 
 
@@ -285,16 +285,14 @@ def validate_glb(path, *, node: str | None = None, validator_dir=None, timeout: 
     Raises
     ------
     ValidatorUnavailable
-        When node or the validator package is missing (``make node-tools``).
+        When node or the validator package is missing (its message says what to run).
     """
     node = node or shutil.which("node")
-    validator_dir = Path(validator_dir) if validator_dir is not None else VALIDATOR_DIR
-    if node is None:
-        raise ValidatorUnavailable("node is not installed: run `make node-tools` "
-                                   "(it installs nodejs and the glTF validator)")
-    if not (validator_dir / "package.json").exists():
-        raise ValidatorUnavailable(f"the glTF validator is not installed at {validator_dir}: "
-                                   "run `make node-tools`")
+    if validator_dir is None:
+        validator_dir = node_package("gltf-validator")
+    missing = _missing(node, None if validator_dir is None else Path(validator_dir))
+    if missing:
+        raise ValidatorUnavailable(missing)
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no such glTF file: {path}")
@@ -303,3 +301,30 @@ def validate_glb(path, *, node: str | None = None, validator_dir=None, timeout: 
     if proc.returncode != 0:
         raise ValueError(f"glTF validator failed on {path}: {proc.stderr.strip()}")
     return json.loads(proc.stdout)
+
+
+def _missing(node, validator_dir) -> str | None:
+    if node is None:
+        return f"the glTF validator needs Node.js, which is not installed: {node_tools_hint()}"
+    if validator_dir is None or not (validator_dir / "package.json").exists():
+        where = "" if validator_dir is None else f" at {validator_dir}"
+        return f"the glTF validator is not installed{where}: {node_tools_hint()}"
+    return None
+
+
+def validator_missing() -> str | None:
+    """Why the glTF validator cannot run here, in plain words with what to run; None when it can."""
+    return _missing(shutil.which("node"), node_package("gltf-validator"))
+
+
+def validation_summary(path) -> str:
+    """One line on the validator's verdict on ``path``, or on why it could not check the file.
+
+    For notebooks and the app: a missing validator is said in words, not raised.
+    """
+    path = Path(path)
+    missing = validator_missing()
+    if missing:
+        return f"{path.name} was written but not checked: {missing}"
+    issues = validate_glb(path)["issues"]
+    return f"{path.name}: {issues['numErrors']} errors, {issues['numWarnings']} warnings from the glTF validator"

@@ -5,9 +5,10 @@ loads require.js, the widget manager and each widget library from CDNs, so it
 stays blank without a network. Here the same state is written with every
 script inlined from this installation:
 
-- ``@jupyter-widgets/html-manager``'s ``embed-amd.js`` (installed by
-  ``.ci/install-node-tools.sh`` into ``.node/node_modules``), which defines its
-  modules by name and asks ``window.requirejs`` for the widget libraries;
+- ``@jupyter-widgets/html-manager``'s ``embed-amd.js`` (an optional node tool:
+  ``make node-tools`` in a checkout, ``workbench node-tools`` after a pip
+  install), which defines its modules by name and asks ``window.requirejs``
+  for the widget libraries;
 - each library's AMD bundle from the venv's ``share/jupyter/nbextensions``
   (``jupyter-threejs/index.js`` with ``three.js``, ``jupyter-datawidgets``,
   ``bqplot``, ``bqscales``, ``ipycanvas``), given its module name;
@@ -26,9 +27,9 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["standalone_html", "widget_state", "asset_paths", "MissingAssets"]
+from workbench.resources import checkout_root, node_package, node_tools_hint
 
-_ROOT = Path(__file__).resolve().parents[2]
+__all__ = ["standalone_html", "widget_state", "asset_paths", "assets_missing", "MissingAssets"]
 # module name -> (folder under nbextensions, file)
 _LIBRARIES = {
     "three": ("jupyter-threejs", "three.js"),
@@ -83,7 +84,8 @@ class MissingAssets(FileNotFoundError):
 
 
 def _nbextensions() -> Path:
-    for base in (Path(sys.prefix), _ROOT / ".venv"):
+    root = checkout_root()
+    for base in (Path(sys.prefix), *([root / ".venv"] if root else [])):
         folder = base / "share" / "jupyter" / "nbextensions"
         if (folder / "jupyter-threejs" / "index.js").exists():
             return folder
@@ -93,15 +95,25 @@ def _nbextensions() -> Path:
 
 def asset_paths() -> dict:
     """Name -> path of every script inlined in a standalone page."""
-    manager = _ROOT / ".node" / "node_modules" / "@jupyter-widgets" / "html-manager" / "dist" / "embed-amd.js"
-    if not manager.exists():
-        raise MissingAssets(f"{manager}: the widget HTML manager is not installed "
-                            "(run bash .ci/install-node-tools.sh)")
+    package = node_package("@jupyter-widgets/html-manager")
+    manager = None if package is None else package / "dist" / "embed-amd.js"
+    if manager is None or not manager.exists():
+        raise MissingAssets("the offline HTML page needs the widget HTML manager, which is not "
+                            f"installed: {node_tools_hint()}")
     folder = _nbextensions()
     paths = {name: folder / sub / file for name, (sub, file) in _LIBRARIES.items()}
     paths = {name: path for name, path in paths.items() if path.exists()}
     paths["@jupyter-widgets/html-manager"] = manager
     return paths
+
+
+def assets_missing() -> str | None:
+    """Why a standalone page cannot be written here, in plain words with what to run; None when it can."""
+    try:
+        asset_paths()
+    except MissingAssets as error:
+        return str(error)
+    return None
 
 
 def _named(source: str, name: str) -> str:

@@ -7,6 +7,7 @@ into the directory the notebook runs in."""
 
 from __future__ import annotations
 
+import html
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -15,6 +16,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
+from workbench.ui.export import assets_missing
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.panels.exaggerate import trail_points
 from workbench.ui.panels.record import default_recordings_dir
@@ -76,6 +78,12 @@ class CameraPanel(Panel):
             button = widgets.Button(description=f"Export {label}", icon="download")
             button.on_click(lambda _, kind=kind: self.run(self.export, kind))
             self.export_buttons[kind] = button
+        # Said beside the button when the offline page's scripts are not installed.
+        missing = assets_missing()
+        self.export_buttons["html"].disabled = missing is not None
+        self.html_note = widgets.HTML("" if missing is None else
+                                      f"<span style='font-size:15px'>{html.escape(missing)}</span>",
+                                      layout={"max_width": "420px"})
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
         self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
@@ -83,7 +91,8 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
         return [widgets.HBox([self.ground, self.distance]), self.camera_note,
                 widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
-                widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
+                widgets.HBox([self.folder, *self.export_buttons.values(), self.html_note],
+                            layout={"flex_flow": "row wrap"}), self.export_list]
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
