@@ -36,3 +36,10 @@ def ucr_wiimote_dir() -> Path:
 @pytest.fixture
 def bvh_dir() -> Path:
     return require_shared(BVH_DIR)
+
+
+
+# The run's checks (allowed skips, processes left running): hooks in run_checks.py.
+from run_checks import (  # noqa: E402,F401
+    pytest_addoption, pytest_collectreport, pytest_configure, pytest_runtest_logreport,
+    pytest_sessionfinish, pytest_terminal_summary)

@@ -2,9 +2,12 @@
 browser benchmark (plain functions; tests/browser/conftest.py wraps them as
 fixtures).
 
-The server runs on a copy of notebooks/ and sample_data/ in a temporary folder
-(with ../shared beside it linked, so real data is found the same way as in the
-project), so running the notebooks here never rewrites the project's files.
+The server runs on a copy of notebooks/ in a temporary folder (with ../shared
+beside it linked, so real data is found the same way as in the project), so
+running the notebooks here never rewrites the project's files; the notebooks
+find the bundled sample data through the package (workbench.resources).
+Every process of a lab (the server and its kernels) is stopped when it ends,
+also after a failure or an interruption (see processes.py).
 Jupyter's config, data and runtime folders are temporary too; the venv's
 share/jupyter stays on JUPYTER_PATH so the widget extensions (ipywidgets,
 pythreejs, bqplot, ipycanvas) load. The news/update toast is switched off in
@@ -27,9 +30,10 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .processes import stop_marked
+
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
-SAMPLE_DATA = PROJECT_ROOT / "sample_data"
 SHARED = PROJECT_ROOT.parent / "shared"
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = PROJECT_ROOT / "test-artifacts" / "browser"
@@ -74,15 +78,21 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def _stop(process: subprocess.Popen) -> None:
-    """Ask the server to shut down; kill it if it is still there after 20 s."""
+# Every process of one lab (the server, its kernels) carries WORKBENCH_LAB=<id>.
+LAB_MARKER = "WORKBENCH_LAB"
+
+
+def _stop(process: subprocess.Popen, lab_id: str) -> None:
+    """Ask the server to shut down (it stops its kernels); kill it if it is still
+    there after 20 s; then stop whatever of this lab is left (kernels run in
+    sessions of their own, so they outlive a killed server)."""
     process.terminate()
-    for _ in range(200):
-        if process.poll() is not None:
-            return
-        time.sleep(0.1)
-    process.kill()
-    process.wait()
+    try:
+        process.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    stop_marked(lab_id, LAB_MARKER, grace_s=5)
 
 
 @dataclass
@@ -90,7 +100,7 @@ class LabServer:
     """A running JupyterLab: where it listens and which folder it serves."""
 
     url: str
-    root: Path  # the temporary project copy (notebooks/, sample_data/)
+    root: Path  # the temporary project copy (notebooks/)
     notebooks: Path
     log: Path
 
@@ -101,15 +111,13 @@ class LabServer:
 
 @contextmanager
 def start_lab(base: Path, artifacts: Path = ARTIFACTS):
-    """Run JupyterLab on a copy of notebooks/ and sample_data/ made in ``base``; yield a LabServer.
+    """Run JupyterLab on a copy of notebooks/ made in ``base``; yield a LabServer.
 
     The token is off: the server listens on 127.0.0.1 only and lives as long as
     the tests (``workbench lab`` keeps JupyterLab's token for people).
     """
     root = base / "project"
     shutil.copytree(NOTEBOOKS, root / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-    if SAMPLE_DATA.exists():
-        shutil.copytree(SAMPLE_DATA, root / "sample_data")
     if SHARED.exists():
         (base / "shared").symlink_to(SHARED, target_is_directory=True)
     home = base / "jupyter"
@@ -118,6 +126,7 @@ def start_lab(base: Path, artifacts: Path = ARTIFACTS):
         target = settings / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(json.dumps(values))
+    lab_id = uuid.uuid4().hex
     env = dict(os.environ)
     env.update(
         JUPYTER_CONFIG_DIR=str(home / "config"),
@@ -125,9 +134,9 @@ def start_lab(base: Path, artifacts: Path = ARTIFACTS):
         JUPYTER_RUNTIME_DIR=str(home / "runtime"),
         JUPYTER_PATH=str(Path(sys.prefix) / "share" / "jupyter"),
         IPYTHONDIR=str(home / "ipython"),
-        WORKBENCH_SAMPLE_DATA=str(root / "sample_data"),
         WORKBENCH_RECORDINGS=str(root / "recordings"),
         JUPYTER_PLATFORM_DIRS="1",
+        **{LAB_MARKER: lab_id},
         PYDEVD_DISABLE_FILE_VALIDATION="1",
     )
     port = _free_port()
@@ -143,7 +152,9 @@ def start_lab(base: Path, artifacts: Path = ARTIFACTS):
         f"--LabApp.workspaces_dir={home / 'workspaces'}",
     ]
     with open(log, "w") as log_file:
-        process = subprocess.Popen(command, env=env, stdout=log_file, stderr=subprocess.STDOUT, cwd=root)
+        # A session of its own: Ctrl-C reaches the test process, which stops the server in order.
+        process = subprocess.Popen(command, env=env, stdout=log_file, stderr=subprocess.STDOUT, cwd=root,
+                                   start_new_session=True)
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 90
@@ -161,7 +172,7 @@ def start_lab(base: Path, artifacts: Path = ARTIFACTS):
             time.sleep(0.3)
         yield LabServer(url=url, root=root, notebooks=root / "notebooks", log=log)
     finally:
-        _stop(process)
+        _stop(process, lab_id)
         artifacts.mkdir(parents=True, exist_ok=True)
         if log.exists():
             shutil.copy(log, artifacts / "jupyterlab.log")
