@@ -1,6 +1,8 @@
 # The workbench's two commands: `make lab` and `make test`. Both set up what they
-# need (a venv in .venv, the package with its extras, Debian's chromium for the
-# browser tests) and can be run again: each step is skipped once done.
+# need (a venv in .venv with the package and its test extra; the node tools from
+# package-lock.json in .node/; for the tests, Debian's chromium) and can be run
+# again: each step is skipped once done. A step that cannot install what the
+# tests need stops the command with an error.
 SHELL := /bin/bash
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 VENV := $(ROOT)/.venv
@@ -30,12 +32,15 @@ node-tools:
 browser:
 	@bash $(ROOT)/.ci/install-chromium.sh
 
-# Unit tests, notebooks (nbval) and browser tests, in one pytest run.
+# Unit tests, notebooks (nbval), the wheel installed in a fresh venv, and browser
+# tests, in one pytest run. A skip whose reason tests/allowed_skips.txt does not
+# list fails it, and so does a process the run started and left running.
 # Recordings made by the notebooks and the app during the tests go to a fresh
 # folder, not to the user's own (~/.local/share/cartoon-motion-workbench).
 test: venv browser node-tools
 	rm -rf $(ROOT)/test-artifacts/recordings
-	cd $(ROOT) && WORKBENCH_RECORDINGS=$(ROOT)/test-artifacts/recordings $(PY) -m pytest tests notebooks --nbval --nbval-sanitize-with notebooks/sanitize.cfg $(PYTEST_ARGS)
+	cd $(ROOT) && WORKBENCH_RECORDINGS=$(ROOT)/test-artifacts/recordings $(PY) -m pytest tests notebooks \
+		--nbval --nbval-sanitize-with notebooks/sanitize.cfg --allowed-skips=tests/allowed_skips.txt $(PYTEST_ARGS)
 
 unit: venv
 	cd $(ROOT) && WORKBENCH_RECORDINGS=$(ROOT)/test-artifacts/recordings $(PY) -m pytest tests -m "not browser" $(PYTEST_ARGS)
