@@ -38,6 +38,51 @@ def bvh_dir() -> Path:
     return require_shared(BVH_DIR)
 
 
+def run_lab_and_list(command, *, env, cwd, timeout_s: float = 180.0) -> tuple[set[str], str]:
+    """Start ``command`` (a ``workbench lab`` with ``--no-browser``) on a free port with a token;
+    return the names it serves and its output, once it checked that the token is required.
+
+    The server is stopped before this returns.
+    """
+    import json
+    import socket
+    import subprocess
+    import time
+    import urllib.error
+    import urllib.request
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    token = "workbench-test-token"
+    server = subprocess.Popen([*map(str, command), f"--port={port}", f"--IdentityProvider.token={token}"],
+                              env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        listing, deadline = None, time.monotonic() + timeout_s
+        while listing is None:
+            if server.poll() is not None:
+                pytest.fail("JupyterLab exited: " + server.communicate()[0][-3000:])
+            assert time.monotonic() < deadline, f"JupyterLab did not answer on localhost in {timeout_s} s"
+            try:
+                with urllib.request.urlopen(f"http://localhost:{port}/api/contents?token={token}",
+                                            timeout=5) as reply:
+                    listing = json.load(reply)
+            except OSError:
+                time.sleep(0.5)
+        # The token is on: without it the API refuses.
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"http://localhost:{port}/api/contents", timeout=5)
+        assert refused.value.code == 403
+    finally:
+        server.terminate()
+        try:
+            out = server.communicate(timeout=30)[0]
+        except subprocess.TimeoutExpired:
+            server.kill()
+            out = server.communicate()[0]
+    return {item["name"] for item in listing["content"]}, out
+
+
 
 # The run's checks (allowed skips, processes left running): hooks in run_checks.py.
 from run_checks import (  # noqa: E402,F401

@@ -68,47 +68,12 @@ def test_every_command_module_is_importable():
 
 @pytest.mark.timeout(120)
 def test_lab_command_serves_the_notebooks(tmp_path):
-    """``workbench lab`` starts a server on localhost that lists the notebooks."""
-    import json
-    import socket
-    import time
-    import urllib.request
+    """``workbench lab`` starts a server on localhost, with its token, that lists the notebooks."""
+    from conftest import PROJECT_ROOT, run_lab_and_list
 
-    from conftest import PROJECT_ROOT
-
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    token = "workbench-test-token"
     env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
                JUPYTER_CONFIG_DIR=str(tmp_path / "config"), JUPYTER_DATA_DIR=str(tmp_path / "data"))
-    env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(Path(sys.prefix) / "share" / "jupyter"),) if p)
-    server = subprocess.Popen(
-        [sys.executable, "-m", "workbench", "lab", "--no-browser", f"--port={port}",
-         f"--IdentityProvider.token={token}"],
-        cwd=PROJECT_ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 90
-        listing = None
-        while time.monotonic() < deadline and listing is None:
-            if server.poll() is not None:
-                pytest.fail("JupyterLab exited: " + server.stderr.read().decode()[-2000:])
-            try:
-                with urllib.request.urlopen(
-                        f"http://localhost:{port}/api/contents?token={token}", timeout=5) as reply:
-                    listing = json.load(reply)
-            except OSError:
-                time.sleep(0.5)
-        assert listing is not None, "JupyterLab did not answer on localhost"
-        names = {item["name"] for item in listing["content"]}
-        assert "00_workbench.ipynb" in names
-        # The token is on: without it the API refuses.
-        with pytest.raises(urllib.error.HTTPError) as refused:
-            urllib.request.urlopen(f"http://localhost:{port}/api/contents", timeout=5)
-        assert refused.value.code == 403
-    finally:
-        server.terminate()
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
+    env["JUPYTER_PATH"] = str(Path(sys.prefix) / "share" / "jupyter")
+    names, _ = run_lab_and_list([sys.executable, "-m", "workbench", "lab", "--no-browser"],
+                                env=env, cwd=PROJECT_ROOT, timeout_s=90)
+    assert "00_workbench.ipynb" in names

@@ -13,18 +13,15 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import sysconfig
-import time
-import urllib.request
 import zipfile
 from pathlib import Path
 
 import pytest
 
-from conftest import PROJECT_ROOT
+from conftest import PROJECT_ROOT, run_lab_and_list
 
 SOURCES = ("pyproject.toml", "README.md", "LICENSE", "package.json", "package-lock.json",
            "workbench", "sample_data", "notebooks")
@@ -139,38 +136,10 @@ def test_a_tutorial_runs_under_nbval_from_a_copy(installed):
 
 def test_lab_outside_a_checkout_copies_the_tutorials_and_keeps_the_token(installed):
     env, cwd = installed["env"], installed["cwd"]
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    token = "wheel-test-token"
-    server = subprocess.Popen([installed["bin"] / "workbench", "lab", "--no-browser", f"--port={port}",
-                               f"--IdentityProvider.token={token}"], env=env, cwd=cwd,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        copies = Path(env["XDG_DATA_HOME"]) / "cartoon-motion-workbench" / "notebooks"
-        listing, deadline = None, time.monotonic() + 180
-        while listing is None:
-            assert server.poll() is None, server.communicate()[0][-3000:]
-            assert time.monotonic() < deadline, "JupyterLab did not answer in 180 s"
-            try:
-                with urllib.request.urlopen(f"http://localhost:{port}/api/contents?token={token}",
-                                            timeout=5) as reply:
-                    listing = json.load(reply)
-            except OSError:
-                time.sleep(0.5)
-        served = {item["name"] for item in listing["content"]}
-        assert {"00_workbench.ipynb", TUTORIAL} <= served
-        assert (copies / "00_workbench.ipynb").is_file()
-        with pytest.raises(urllib.error.HTTPError) as refused:
-            urllib.request.urlopen(f"http://localhost:{port}/api/contents", timeout=5)
-        assert refused.value.code == 403
-    finally:
-        server.terminate()
-        try:
-            out = server.communicate(timeout=30)[0]
-        except subprocess.TimeoutExpired:
-            server.kill()
-            out = server.communicate()[0]
+    served, out = run_lab_and_list([installed["bin"] / "workbench", "lab", "--no-browser"], env=env, cwd=cwd)
+    copies = Path(env["XDG_DATA_HOME"]) / "cartoon-motion-workbench" / "notebooks"
+    assert {"00_workbench.ipynb", TUTORIAL} <= served
+    assert (copies / "00_workbench.ipynb").is_file()
     assert f"The tutorials are in {copies}" in out
 
 
