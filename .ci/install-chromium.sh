@@ -4,18 +4,19 @@
 # root; exits non-zero when it is missing and cannot be installed, because the
 # test command needs it.
 set -euo pipefail
-if [ -x /usr/bin/chromium ]; then
+chromium=${WORKBENCH_CHROMIUM:-/usr/bin/chromium}  # where the browser tests look
+if [ -x "$chromium" ]; then
     exit 0
 fi
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
-    echo "error: /usr/bin/chromium is missing and this is not root with apt-get: the browser tests need it." >&2
+    echo "error: $chromium is missing and this is not root with apt-get: the browser tests need it." >&2
     echo "Install it (Debian: sudo apt-get install chromium fonts-dejavu-core), then run this again." >&2
     exit 1
 fi
 echo "Installing Debian's chromium for the browser tests..."
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
-if ! apt-get install -y -qq chromium fonts-dejavu-core >/dev/null || [ ! -x /usr/bin/chromium ]; then
+if ! apt-get install -y -qq chromium fonts-dejavu-core >/dev/null || [ ! -x "$chromium" ]; then
     echo "error: installing chromium with apt-get failed: the browser tests cannot run." >&2
     exit 1
 fi
