@@ -22,7 +22,7 @@ dependencies:
   - traitlets>=5.9,<6
   - ipycanvas>=0.14,<0.15
   - ipython>=8.12
-  - platformdirs>=3
+  - platformdirs>=4,<5
   # the tests
   - pytest>=8,<10
   - pytest-timeout>=2.2

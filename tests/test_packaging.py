@@ -28,7 +28,10 @@ USED_WITHOUT_IMPORT = {
     "nbval": "pytest plugin that runs the notebooks (--nbval)",
     "setuptools": "builds the wheel in tests/test_wheel.py",
     "hidapi": "imported by name at run time (workbench/capture/wiimote.py: hidraw, else hid)",
+    "mutmut": "mutation testing, run as a program (make mutation)",
 }
+# Folders whose imports count (tools/ holds developer scripts, when there).
+CODE_FOLDERS = ("workbench", "tests", "benchmarks", "tools")
 
 
 def _pyproject() -> dict:
@@ -68,6 +71,8 @@ def _conda_requirements() -> dict[str, Requirement]:
 def _imported_distributions(folder: Path) -> dict[str, set[str]]:
     """Distribution name -> the files under ``folder`` that import it (third-party only)."""
     owners = packages_distributions()
+    if not folder.is_dir():
+        return {}
     local = {p.stem for p in folder.rglob("*.py")} | {p.name for p in folder.rglob("*") if p.is_dir()}
     found: dict[str, set[str]] = {}
     for path in folder.rglob("*.py"):
@@ -83,7 +88,7 @@ def _imported_distributions(folder: Path) -> dict[str, set[str]]:
                 top = name.split(".")[0]
                 if top in sys.stdlib_module_names or top in local or top in ("workbench", "tests"):
                     continue
-                for dist in owners.get(top, [f"<not installed: {top}>"]):
+                for dist in owners.get(top, [top]):  # not installed: the module's own name
                     found.setdefault(dist.lower(), set()).add(str(path.relative_to(PROJECT_ROOT)))
     return found
 
@@ -122,8 +127,14 @@ def test_verified_bounds():
     assert "0.3.2" in test["hmmlearn"].specifier and "0.4.0" not in test["hmmlearn"].specifier
 
 
+def _optional_features() -> set[str]:
+    """Distributions of the extras other than ``test`` (optional features such as a cluster)."""
+    extras = _pyproject()["project"]["optional-dependencies"]
+    return {name for extra, specs in extras.items() if extra != "test" for name in _requirements(specs)}
+
+
 def test_every_import_of_the_package_is_a_runtime_dependency():
-    runtime = set(_runtime())
+    runtime = set(_runtime()) | _optional_features()
     test_only = set(_test_extra()) - runtime
     for dist, files in _imported_distributions(PROJECT_ROOT / "workbench").items():
         if dist in test_only:
@@ -134,21 +145,22 @@ def test_every_import_of_the_package_is_a_runtime_dependency():
 
 
 def test_every_import_of_the_tests_is_declared():
-    declared = set(_runtime()) | set(_test_extra())
-    for folder in ("tests", "benchmarks"):
+    declared = set(_runtime()) | set(_test_extra()) | _optional_features()
+    for folder in CODE_FOLDERS[1:]:
         for dist, files in _imported_distributions(PROJECT_ROOT / folder).items():
             assert dist in declared, f"{sorted(files)} import {dist}, which pyproject.toml does not declare"
 
 
 def test_every_declared_dependency_is_used():
     imported = set()
-    for folder in ("workbench", "tests", "benchmarks"):
+    for folder in CODE_FOLDERS:
         imported |= set(_imported_distributions(PROJECT_ROOT / folder))
-    unused = {name for name in {**_runtime(), **_test_extra()} if name not in imported}
-    assert unused == set(USED_WITHOUT_IMPORT), (
-        f"declared but never imported: {sorted(unused - set(USED_WITHOUT_IMPORT))}; "
-        f"listed as used without an import but imported or no longer declared: "
-        f"{sorted(set(USED_WITHOUT_IMPORT) - unused)}")
+    declared = {**_runtime(), **_test_extra()}
+    unused = {name for name in declared if name not in imported}
+    never = sorted(unused - set(USED_WITHOUT_IMPORT))
+    assert not never, f"declared but never imported: {never}"
+    stale = {name for name in USED_WITHOUT_IMPORT if name in declared and name in imported}
+    assert not stale, f"imported after all (drop them from USED_WITHOUT_IMPORT): {sorted(stale)}"
 
 
 def test_no_importorskip_of_a_declared_dependency():

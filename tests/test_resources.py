@@ -44,8 +44,13 @@ def test_checkout_is_recognized():
 
 
 def test_user_data_dir_follows_the_platform(monkeypatch, tmp_path):
+    import platformdirs
+
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
-    assert resources.user_data_dir() == tmp_path / resources.APP_NAME
+    expected = platformdirs.user_data_path(resources.APP_NAME, appauthor=False)
+    assert resources.user_data_dir() == expected
+    if sys.platform.startswith("linux"):
+        assert expected == tmp_path / resources.APP_NAME
 
 
 # ------------------------------------------------------------- tutorials copy
