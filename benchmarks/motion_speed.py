@@ -28,11 +28,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from adaptation_speed import BUDGET_MS, ten_second_clip, timed  # noqa: E402
 
 from workbench.exaggeration.caf import cartoon_filter  # noqa: E402
-from workbench.exaggeration.commands import exaggerate_motion  # noqa: E402
 from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate  # noqa: E402
 from workbench.motion.bodymap import GROUP_NAMES, body_map  # noqa: E402
 from workbench.motion.bvh import format_bvh, parse_bvh  # noqa: E402
 from workbench.motion.kinematics import forward_kinematics  # noqa: E402
+from workbench.pipeline.core import run  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -70,15 +70,15 @@ def main(argv=None) -> int:
     pipeline, exporting = [], []
     for group in GROUP_NAMES:
         order = ExaggerationOrder(group, 3.0, 2.0, args.window)
-        ms, outcome = timed(lambda: exaggerate_motion(motion, order, export=False), args.repeat)
+        ms, outcome = timed(lambda: run(motion, order), args.repeat)
         pipeline.append((ms, group, outcome))
-        exporting.append(timed(lambda: exaggerate_motion(motion, order), args.repeat)[0])
+        exporting.append(timed(lambda: run(motion, order).exported, args.repeat)[0])
     ms, group, outcome = max(pipeline, key=lambda row: row[0])
     # The machine may be shared: the processor time of the slowest group as well.
     order = ExaggerationOrder(group, 3.0, 2.0, args.window)
     start = time.process_time()
     for _ in range(args.repeat):
-        exaggerate_motion(motion, order, export=False)
+        run(motion, order)
     cpu_ms = (time.process_time() - start) / args.repeat * 1000.0
     rows.append(("with the export's position channels, slowest group", max(exporting)))
     rows.append((f"pipeline FK + body map + exaggeration + ground + camera, slowest ({group})", ms))

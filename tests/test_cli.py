@@ -58,13 +58,11 @@ def test_lab_passes_unknown_options_to_jupyterlab_and_keeps_localhost():
     assert not any("token=" in part for part in command), "the lab command must keep the token"
 
 
-def test_every_command_module_is_importable_or_absent():
-    import importlib.util
+def test_every_command_module_registers():
+    import importlib
 
     for name in COMMAND_MODULES:
-        if importlib.util.find_spec(name) is not None:
-            module = importlib.import_module(name)
-            assert callable(module.register), name
+        assert callable(importlib.import_module(name).register), name
 
 
 @pytest.mark.timeout(120)

@@ -16,22 +16,9 @@ from importlib import import_module
 COMMAND_MODULES = (
     "workbench.capture.commands",      # record, measure
     "workbench.recognition.commands",  # train, recognize, evaluate, bench
-    "workbench.exaggeration.commands",  # exaggerate
+    "workbench.pipeline.commands",     # exaggerate
     "workbench.labserver",             # lab, info
 )
-
-
-def _load_command_modules():
-    modules = []
-    for name in COMMAND_MODULES:
-        try:
-            modules.append(import_module(name))
-        except ModuleNotFoundError as error:
-            # A stage whose command module does not exist yet adds no commands;
-            # any other missing module is a real error and is raised.
-            if error.name != name:
-                raise
-    return modules
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,8 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"workbench {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
-    for module in _load_command_modules():
-        module.register(subparsers)
+    for name in COMMAND_MODULES:
+        import_module(name).register(subparsers)
     return parser
 
 

@@ -262,12 +262,26 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
 def test_camera_and_exports(exaggerated, tmp_path):
     bench = exaggerated
     camera = bench.panel("camera")
-    assert camera.last_error is None and bench.state.grounded is not None
-    if bench.state.camera is not None:
-        camera.distance.value = 4.0
-        assert bench.state.camera.distance * bench.state.camera.unit_scale == pytest.approx(4.0)
+    state = bench.state
+    assert camera.last_error is None and state.ground_result is not None
+    # One result downstream: the mesh deforms the ground-corrected positions the camera and exports use.
+    np.testing.assert_array_equal(state.result.positions, state.ground_result.positions)
+    mesh = bench.panel("mesh")
+    shown = mesh._deformed.translations
+    np.testing.assert_array_equal(shown, mesh._animation(state.result)[0].translations)
+    if state.ground_result.frames_corrected:  # then the result before the correction looks different
+        assert not np.allclose(shown, mesh._animation(state.exaggerated)[0].translations)
+    camera.distance.value = 4.0
+    assert state.camera.distance * state.camera.unit_scale == pytest.approx(4.0)
+    facing = state.camera.direction
+    camera.side.value = "paper"
+    assert "the paper's side" in state.camera.how
+    assert abs(float(np.dot(state.camera.direction, facing))) == pytest.approx(1.0)  # same axis, maybe flipped
+    camera.weighted.value = True
+    assert "size-weighted" in state.camera.how
     camera.ground.value = False
-    assert bench.state.grounded is bench.state.result
+    assert state.ground_result is None and state.result is state.exaggerated
+    np.testing.assert_array_equal(mesh._animation(state.result)[0].translations, mesh._deformed.translations)
     camera.folder.value = str(tmp_path / "out")
     for kind in ("bvh", "glb", "html"):
         camera.export_buttons[kind].click()
@@ -285,31 +299,6 @@ def test_camera_and_exports(exaggerated, tmp_path):
     assert {"AnimationActionModel", "VectorKeyframeTrackModel", "RendererModel"} <= models
     morph_tracks = [e for e in state["state"].values() if e["model_name"] == "NumberKeyframeTrackModel"]
     assert len(morph_tracks) == 2 * 16  # the deformed character travels with the page
-
-
-def test_a_missing_stage_says_not_available_yet(tmp_path, monkeypatch):
-    from workbench.ui.panels import base
-
-    real = base.stage
-    monkeypatch.setattr(base, "stage", lambda name: None if name.startswith("workbench.mesh") else real(name))
-    bench = Workbench(recordings_dir=tmp_path, realtime=False)
-    mesh = bench.panel("mesh")
-    assert not mesh.available
-    assert "Not available yet" in mesh.body.value and "workbench.mesh" in mesh.body.value
-    assert bench.panel("exaggerate").available  # the others still work
-    assert real("workbench.no_such_stage") is None  # a module that does not exist yet
-    assert real("workbench.no_such_stage.inner") is None  # nor its package
-
-
-def test_a_broken_stage_is_not_hidden(monkeypatch):
-    from workbench.ui.panels import base
-
-    def broken(name):  # the module exists but needs something that is not installed
-        raise ModuleNotFoundError("No module named 'somelib'", name="somelib")
-
-    monkeypatch.setattr(base.importlib, "import_module", broken)
-    with pytest.raises(ModuleNotFoundError, match="somelib"):
-        base.stage("workbench.mesh.deform")
 
 
 def test_sliders_follow_the_session_beyond_their_range(bench):

@@ -61,6 +61,11 @@ FORMAT = "workbench-camera"
 VERSION = 1
 DEFAULT_FOV_DEG = 40.0
 CANCEL_RATIO = 0.05
+#: which side of the motion plane the camera takes: "facing" (the side the
+#: character faces, and the other rules of the module docstring) or "paper"
+#: (D = -S/|S| exactly as the sum gives it)
+CAMERA_SIDES = ("facing", "paper")
+DEFAULT_CAMERA_SIDE = "facing"
 SIGN_THRESHOLD = 0.2
 
 
@@ -342,7 +347,7 @@ def _place(target, direction, distance, up, front, fov_deg, how, unit_scale) -> 
 def auto_camera(positions, frame_time: float, body_map=None, group: str | None = None, window=None,
                 distance: float | None = None, weighted: bool = False, *, centre: int | None = None,
                 up_axis: int = 1, front=None, fov_deg: float = DEFAULT_FOV_DEG, min_speed: float = 0.005,
-                unit_scale: float = 1.0) -> CameraPlacement:
+                unit_scale: float = 1.0, side: str = DEFAULT_CAMERA_SIDE) -> CameraPlacement:
     """Place the camera to show the motion of a group (the paper's section 6.2).
 
     Parameters
@@ -370,11 +375,17 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
         In character heights per second: slower terms are skipped as ~0.
     unit_scale : float
         Metres per file unit, recorded with the placement.
+    side : "facing" or "paper"
+        "facing" chooses the side of the motion plane by the rules of the module
+        docstring (the side the character faces first); "paper" keeps the sign of
+        D = -S/|S| (on the bundled punch the two are opposite).
 
     Returns
     -------
     CameraPlacement
     """
+    if side not in CAMERA_SIDES:
+        raise ValueError(f"side must be one of {CAMERA_SIDES}, got {side!r}")
     positions = _check_positions(positions)
     if not frame_time > 0:
         raise ValueError(f"frame_time must be positive, got {frame_time}")
@@ -400,6 +411,8 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
     if direction is None:
         direction = -front_vector
         how = "fallback: front view (no motion of the group in the window)"
+    elif side == "paper":
+        how = f"{how}{' (size-weighted)' if weighted else ''}; the paper's side (sign of -S kept)"
     else:
         body_centre = span.reshape(-1, 3).mean(axis=0)
         side = _horizontal(target - body_centre, up)

@@ -23,6 +23,8 @@ GROUP_NAMES = (
     "left_arm", "right_arm", "left_leg", "right_leg",
     "both_legs", "upper_body", "head", "full_body",
 )
+#: the group an order or a new gesture gets until the user picks one (a right-handed swipe)
+DEFAULT_GROUP = "right_arm"
 
 
 @dataclass(frozen=True)

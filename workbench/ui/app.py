@@ -57,9 +57,8 @@ class Workbench:
         options = {"recordings_dir": recordings_dir, "sample_data": Path(sample_data or default_sample_data()),
                    "realtime": realtime}
         self.panels = [panel(self.state, **options) for panel in PANELS]
-        camera, mesh = self.panel("camera"), self.panel("mesh")
-        if camera.available and mesh.available:  # the exported page shows the character too
-            camera.page_views.append(mesh.deformed_view.widget)
+        # The exported page shows the deformed character too.
+        self.panel("camera").page_views.append(self.panel("mesh").deformed_view.widget)
         self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):

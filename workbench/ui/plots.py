@@ -21,7 +21,8 @@ with warnings.catch_warnings():
                             category=DeprecationWarning)
     import bqplot as bq
 
-__all__ = ["FONT", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "set_lines", "set_matrix"]
+__all__ = ["FONT", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "set_lines", "set_matrix",
+           "span_marks", "set_spans"]
 
 FONT = {"title": {"font-size": "20px"}, "tick": {"font-size": "15px"}, "legend": {"font-size": "15px"}}
 PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
@@ -111,3 +112,25 @@ def set_matrix(heatmap, labels, matrix):
         heatmap.color = matrix
         heatmap.row = labels
         heatmap.column = labels
+
+
+def span_marks(lines, label: str, color: str = "#c92a2a"):
+    """A Lines mark on the scales of ``lines`` that draws time spans as thick bars
+    on y = 0 (``set_spans``); add it to the figure's marks."""
+    return bq.Lines(x=np.zeros((1, 2)), y=np.zeros((1, 2)), scales=lines.scales, colors=[color],
+                    labels=[label], stroke_width=8, opacities=[0.0], display_legend=False)
+
+
+def set_spans(marks, spans):
+    """Show ``spans`` [[start, end], ...] (x units) as bars on y = 0; none hides the mark."""
+    spans = np.asarray(spans, dtype=np.float64).reshape(-1, 2)
+    with marks.hold_sync():
+        if len(spans):
+            marks.x = spans
+            marks.y = np.zeros_like(spans)
+            marks.colors = [marks.colors[0]] * len(spans)
+            marks.opacities = [0.85] * len(spans)
+        else:
+            marks.x = np.zeros((1, 2))
+            marks.y = np.zeros((1, 2))
+            marks.opacities = [0.0]

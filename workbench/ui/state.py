@@ -15,12 +15,14 @@ from __future__ import annotations
 
 from traitlets import Any, Bool, Dict, Float, HasTraits, Int, List, TraitError, Unicode, validate
 
-from workbench.motion.bodymap import GROUP_NAMES
+from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE
+from workbench.mesh.deform import EXPANSION_RANGE
+from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
+from workbench.pipeline.core import METHODS
+from workbench.recognition.augment import NOISE_KINDS
 
-NOISE_KINDS = ("gaussian", "uniform", "none")  # as workbench.recognition.augment
-METHODS = ("paper", "smooth", "caf")  # quadratic F(t), its smoothed form, Cartoon Animation Filter
-_CHOICES = {"noise_kind": NOISE_KINDS, "method": METHODS, "order_group": GROUP_NAMES}
-EXPANSION_RANGE = (1.2, 3.3)  # the paper's best-looking range for F (section 7)
+_CHOICES = {"noise_kind": NOISE_KINDS, "method": METHODS, "order_group": GROUP_NAMES,
+            "camera_side": CAMERA_SIDES}
 
 
 class SessionState(HasTraits):
@@ -67,7 +69,7 @@ class SessionState(HasTraits):
     performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognise.")
     prediction = Any(None, allow_none=True, help="The recognizer's Prediction for it, or None.")
     measurement = Any(None, allow_none=True, help="Its Measurement (magnitude, duration), or None.")
-    order_group = Unicode("right_arm", help="Exaggeration order: the limb group to exaggerate.")
+    order_group = Unicode(DEFAULT_GROUP, help="Exaggeration order: the limb group to exaggerate.")
     order_magnitude = Float(2.0, help="Exaggeration order: the magnitude B, the peak of F(t).")
     order_start = Float(0.0, help="Exaggeration order: start time in the clip, seconds.")
     order_duration = Float(1.0, help="Exaggeration order: duration in seconds.")
@@ -78,15 +80,23 @@ class SessionState(HasTraits):
     clip_positions = Any(None, allow_none=True, help="Its joint positions, array (F, J, 3) in file units.")
     body_map = Any(None, allow_none=True, help="The clip's BodyMap (segments and limb groups).")
     method = Unicode("paper", help="'paper' (quadratic F(t)), 'smooth', or 'caf' (Cartoon Animation Filter).")
-    result = Any(None, allow_none=True, help="The ExaggerationResult, or None.")
+    exaggerated = Any(None, allow_none=True,
+                      help="The ExaggerationResult before the ground constraint, or None (for comparison).")
+    ground_result = Any(None, allow_none=True, help="The GroundResult of the ground constraint, or None (off).")
+    negative_factor = Any(None, allow_none=True, help="Where F(t) < 0 (the pipeline's NegativeFactor), or None.")
+    result = Any(None, allow_none=True,
+                 help="The final ExaggerationResult, after the ground constraint when it is on; the mesh, "
+                      "the camera and the exports all use it.")
 
     # -- Mesh --------------------------------------------------------------------
     expansion = Float(2.0, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
 
     # -- Camera and export -------------------------------------------------------
     ground = Bool(True, help="Apply the ground constraint (no joint under the floor).")
-    grounded = Any(None, allow_none=True, help="The result after the ground constraint, or None.")
-    camera_distance = Float(3.0, help="Distance from the centre of view to the camera, metres.")
+    camera_distance = Float(3.0, help="Distance from the center of view to the camera, meters.")
+    camera_weighted = Bool(False, help="The size-weighted view direction (big links and fast motions count more).")
+    camera_side = Unicode(DEFAULT_CAMERA_SIDE, help="'facing': the camera on the side the character faces; "
+                                                    "'paper': the paper's D = -S/|S| as it comes.")
     camera = Any(None, allow_none=True, help="The automatic CameraPlacement, or None.")
     exports = List(help="Paths of the files exported in this session.")
 
@@ -132,4 +142,4 @@ class SessionState(HasTraits):
             vocabulary[recording.label] = [*vocabulary.get(recording.label, []), recording]
             self.vocabulary = vocabulary
             if recording.label not in self.limb_groups:
-                self.limb_groups = {**self.limb_groups, recording.label: "right_arm"}
+                self.limb_groups = {**self.limb_groups, recording.label: DEFAULT_GROUP}

@@ -6,7 +6,8 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.recognition import augment as augment_stage
+from workbench.ui.panels.base import Panel
 
 AXES = ("ax", "ay", "az")
 
@@ -22,12 +23,10 @@ class AugmentPanel(Panel):
     explanation = ("One performance is too few to train on, so noisy copies stand in for more. "
                    "The SNR is signal variance / noise variance per axis:<br>4 means the noise is "
                    "half as large as the signal's spread (the paper finds about 4 works best).")
-    requires = ("workbench.recognition.augment",)
 
     def build(self):
-        augment = stage("workbench.recognition.augment")
         state = self.state
-        self.kind = self.bound("noise_kind", widgets.Dropdown(options=augment.NOISE_KINDS, description="noise"))
+        self.kind = self.bound("noise_kind", widgets.Dropdown(options=augment_stage.NOISE_KINDS, description="noise"))
         self.snr = self.bound("snr", widgets.FloatLogSlider(base=10, min=-0.5, max=1.5, step=0.05,
                                                             description="SNR", readout_format=".2f"))
         self.copies = self.bound("n_copies", widgets.IntSlider(min=0, max=50, description="copies"))
@@ -58,9 +57,8 @@ class AugmentPanel(Panel):
 
     def copies_of(self, recording):
         """(C, n, 3) noisy copies of a recording's order with the session's settings."""
-        augment = stage("workbench.recognition.augment")
         n = max(1, self.state.n_copies)
-        return augment.augment(gesture_samples(recording), n, self.state.snr, kind=self.state.noise_kind,
+        return augment_stage.augment(gesture_samples(recording), n, self.state.snr, kind=self.state.noise_kind,
                                seed=0)
 
     def update(self):

@@ -3,14 +3,11 @@
 A panel is a thin view on the ``SessionState``: it reads the traits it needs,
 calls the numpy stages, and writes the traits it produces. ``locked_reason()``
 says what is still missing before the step can be used (``None`` when ready).
-Stages that have not been installed or written yet are looked up with
-``stage()``; a panel that needs one shows "not available yet" instead of data.
 """
 
 from __future__ import annotations
 
 import html
-import importlib
 import traceback
 
 import ipywidgets as widgets
@@ -18,24 +15,7 @@ from ipywidgets.widgets.widget_description import DescriptionWidget
 
 from workbench.ui.state import SessionState
 
-__all__ = ["Panel", "stage", "missing_stages"]
-
-
-def stage(module_name: str):
-    """The module ``module_name``, or None when it (or its package) does not exist yet.
-
-    Any other import error (a bug inside an existing module) is raised.
-    """
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as error:
-        if error.name and (module_name == error.name or module_name.startswith(error.name + ".")):
-            return None
-        raise
-
-
-def missing_stages(*module_names: str) -> list[str]:
-    return [name for name in module_names if stage(name) is None]
+__all__ = ["Panel", "widen_descriptions"]
 
 
 def widen_descriptions(widget) -> None:
@@ -49,13 +29,12 @@ def widen_descriptions(widget) -> None:
 
 
 class Panel:
-    """Base of the workbench's steps. Subclasses set ``title``, ``explanation``,
-    ``requires`` (module names) and implement ``build()`` and ``locked_reason()``."""
+    """Base of the workbench's steps. Subclasses set ``title`` and ``explanation``
+    and implement ``build()`` and ``locked_reason()``."""
 
     key = ""
     title = ""
     explanation = ""  # two lines: what the step does, and why
-    requires: tuple = ()
 
     def __init__(self, state: SessionState, **options):
         self.state = state
@@ -65,17 +44,8 @@ class Panel:
         heading = widgets.HTML(f"<h3 style='margin:4px 0'>{html.escape(self.title)}</h3>"
                                f"<div style='font-size:15px;color:#444'>{self.explanation}</div>")
         self.lock_note = widgets.HTML("")
-        missing = missing_stages(*self.requires)
-        if missing:
-            self.body = widgets.HTML(
-                "<p style='font-size:15px;color:#a61e4d'><b>Not available yet:</b> this step needs "
-                + ", ".join(f"<code>{html.escape(m)}</code>" for m in missing)
-                + ", which is not part of this installation yet.</p>")
-            self.available = False
-        else:
-            self.body = widgets.VBox(self.build())
-            widen_descriptions(self.body)
-            self.available = True
+        self.body = widgets.VBox(self.build())
+        widen_descriptions(self.body)
         self.widget = widgets.VBox([heading, self.lock_note, self.status, self.body],
                                    layout={"padding": "6px"})
         self.refresh_lock()
@@ -91,11 +61,10 @@ class Panel:
     def refresh_lock(self) -> str | None:
         if not hasattr(self, "widget"):  # still being built
             return None
-        reason = self.locked_reason() if self.available else None
+        reason = self.locked_reason()
         self.lock_note.value = ("" if reason is None else
                                 f"<p style='font-size:15px;color:#e67700'>Locked: {html.escape(reason)}</p>")
-        if self.available:
-            self.body.layout.display = "none" if reason else None
+        self.body.layout.display = "none" if reason else None
         return reason
 
     def bound(self, name: str, widget):
@@ -113,8 +82,8 @@ class Panel:
         widgets.link((widget, "value"), (self.state, name))
         return widget
 
-    def say(self, message: str, colour: str = "#2b8a3e"):
-        self.status.value = f"<span style='font-size:15px;color:{colour}'>{html.escape(message)}</span>"
+    def say(self, message: str, color: str = "#2b8a3e"):
+        self.status.value = f"<span style='font-size:15px;color:{color}'>{html.escape(message)}</span>"
 
     def run(self, action, *args, **kwargs):
         """Call ``action``; on an error show it in the status line, keep it in

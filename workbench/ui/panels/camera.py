@@ -1,6 +1,12 @@
 """Camera and export: the ground constraint, the automatic camera beside the
 front, side and top views, and the files (BVH, glTF, a standalone HTML page).
 
+The ground constraint itself runs in the pipeline with the exaggeration (the
+Exaggerate step reruns when the checkbox changes), so ``state.result`` is
+already the final, corrected result; this step shows it against
+``state.exaggerated`` (before the correction), places the camera on it and
+exports it.
+
 Exports go by default to ``exports/`` beside the recordings folder (so, by
 default, in the user's data folder, see ``record.default_recordings_dir``), not
 into the directory the notebook runs in."""
@@ -8,35 +14,23 @@ into the directory the notebook runs in."""
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import ipywidgets as widgets
 import numpy as np
 
+from workbench.pipeline import core as pipeline
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
-from workbench.ui.panels.exaggerate import trail_points
+from workbench.ui.panels.base import Panel
+from workbench.ui.panels.exaggerate import session_clip, trail_points
 from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (300, 240)
 
 
-def grounded_result(state):
-    """The session's result with the ground constraint applied (or as it is when off)."""
-    result = state.result
-    if not state.ground:
-        return result, None
-    ground = stage("workbench.adaptation.ground")
-    fixed = ground.apply_ground_constraint(
-        result.positions, result.original, state.body_map, state.clip.skeleton,
-        float(state.clip.unit_scale), frame_time=float(result.frame_time))
-    return replace(result, positions=fixed.positions), fixed
-
-
 def lowest_height(positions, unit_scale: float) -> np.ndarray:
-    """(F,) the lowest point's height in every frame, metres (y up)."""
+    """(F,) the lowest point's height in every frame, meters (y up)."""
     return np.asarray(positions)[..., 1].min(axis=1) * unit_scale
 
 
@@ -47,14 +41,18 @@ class CameraPanel(Panel):
                    "the floor; the automatic camera looks across the exaggerated motion so it is seen "
                    "best.<br>Export the result as BVH (any animation tool), glTF (with the mesh) or an "
                    "HTML page that plays without Python.")
-    requires = ("workbench.adaptation.ground",)
 
     def build(self):
         state = self.state
-        self.camera_module = stage("workbench.adaptation.camera")
         self.ground = self.bound("ground", widgets.Checkbox(description="ground constraint"))
         self.distance = self.bound("camera_distance", widgets.FloatSlider(
             min=0.5, max=10.0, step=0.1, description="distance (m)", continuous_update=False))
+        self.weighted = self.bound("camera_weighted", widgets.Checkbox(description="size-weighted"))
+        self.side = self.bound("camera_side", widgets.ToggleButtons(
+            options=(("Side the character faces", "facing"), ("Paper: D = -S/|S|", "paper")),
+            style={"button_width": "190px"}, tooltips=(
+                "the camera on the side of the motion plane the character faces",
+                "the paper's view direction as the sum of the normals gives it")))
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "m", ["before", "after"],
             colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
@@ -65,9 +63,7 @@ class CameraPanel(Panel):
             view = self.view.stage.add_view(*VIEW_SIZE)
             self.classic[name] = view
             boxes.append(widgets.VBox([widgets.HTML(f"<b style='font-size:15px'>{name}</b>"), view[2]]))
-        self.camera_note = widgets.HTML("" if self.camera_module else
-                                        "<i>Automatic camera: not available yet (needs "
-                                        "<code>workbench.adaptation.camera</code>).</i>")
+        self.camera_note = widgets.HTML("")
         recordings = Path(state.recordings_dir) if state.recordings_dir else default_recordings_dir()
         self.folder = widgets.Text(value=str(recordings.resolve().parent / "exports"), description="folder",
                                    layout={"width": "420px"})
@@ -79,9 +75,10 @@ class CameraPanel(Panel):
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
         self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
-        state.observe(lambda _: self.run(self.update), ["result", "ground"])
-        state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
-        return [widgets.HBox([self.ground, self.distance]), self.camera_note,
+        state.observe(lambda _: self.run(self.update), ["result"])
+        state.observe(lambda _: self.run(self.place_cameras), ["camera_distance", "camera_weighted",
+                                                               "camera_side"])
+        return [widgets.HBox([self.ground, self.distance, self.weighted]), self.side, self.camera_note,
                 widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
 
@@ -92,13 +89,13 @@ class CameraPanel(Panel):
         state = self.state
         if state.result is None:
             return None
-        result, fixed = grounded_result(state)
-        state.grounded = result
+        result, fixed = state.result, state.ground_result
+        before = state.exaggerated if state.exaggerated is not None else result
         scale = float(state.clip.unit_scale)
         t = np.arange(result.positions.shape[0]) * float(result.frame_time)
-        plots.set_lines(self.height_lines, t, np.stack([lowest_height(state.result.positions, scale),
+        plots.set_lines(self.height_lines, t, np.stack([lowest_height(before.positions, scale),
                                                          lowest_height(result.positions, scale)]))
-        before = None if fixed is None else np.asarray(state.result.positions) * scale
+        before = None if fixed is None else np.asarray(before.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
                        state.clip.skeleton.parents, ghost=before,
                        trail_points=trail_points(state.body_map, state.order_group))
@@ -110,20 +107,16 @@ class CameraPanel(Panel):
 
     def place_cameras(self):
         state = self.state
-        if self.camera_module is None or state.grounded is None:
+        if state.result is None:
             return None
-        result = state.grounded
-        scale = float(state.clip.unit_scale)
-        window = getattr(result, "window", None)
-        placement = self.camera_module.auto_camera(
-            result.positions, float(result.frame_time), state.body_map, state.order_group, window=window,
-            distance=state.camera_distance / scale, unit_scale=scale)
+        result, clip = state.result, session_clip(state)
+        group = result.order.group
+        placement = pipeline.place_camera(result, clip, group, distance_m=state.camera_distance,
+                                          weighted=state.camera_weighted, side=state.camera_side)
         state.camera = placement
         shown = placement.in_metres()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
-        views = self.camera_module.classic_views(result.positions, state.body_map, state.order_group,
-                                                 window=window, distance=state.camera_distance / scale,
-                                                 unit_scale=scale)
+        views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
         for name, view in self.classic.items():
             p = views[name].in_metres()
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
@@ -131,9 +124,9 @@ class CameraPanel(Panel):
         return placement
 
     def export(self, kind: str, folder=None):
-        """Write the (grounded) result as ``kind`` ("bvh", "glb", "html") in ``folder``."""
+        """Write the final result as ``kind`` ("bvh", "glb", "html") in ``folder``."""
         state = self.state
-        result = state.grounded if state.grounded is not None else state.result
+        result = state.result
         if result is None:
             raise ValueError("nothing to export: exaggerate a clip first")
         folder = Path(folder or self.folder.value)
@@ -141,13 +134,10 @@ class CameraPanel(Panel):
         stem = f"{Path(str(state.clip.source)).stem or 'clip'}-{state.order_group}-{time.strftime('%H%M%S')}"
         path = folder / f"{stem}.{kind}"
         if kind == "bvh":
-            path = self._export_bvh(result, path)
+            path = pipeline.export_bvh(result, session_clip(state), path)
         elif kind == "glb":
-            gltf = stage("workbench.mesh.gltf")
-            if gltf is None:
-                raise ValueError("glTF export (workbench.mesh.gltf) is not available yet")
-            gltf.export_glb(path, result, state.body_map, float(state.clip.unit_scale),
-                            expansion=state.expansion, camera=state.camera)
+            path = pipeline.export_glb(result, session_clip(state), path, expansion=state.expansion,
+                                       camera=state.camera)
         elif kind == "html":
             from workbench.ui.export import standalone_html
 
@@ -159,12 +149,3 @@ class CameraPanel(Panel):
         self.export_list.value = "<br>".join(f"<code>{p}</code>" for p in state.exports)
         self.say(f"Wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
         return path
-
-    def _export_bvh(self, result, path):
-        bvh = stage("workbench.motion.bvh")
-        for name in ("save_exaggerated_bvh", "save_positions_bvh"):
-            writer = getattr(bvh, name, None)
-            if writer is not None:
-                return Path(writer(self.state.clip, result.positions, path) or path)
-        raise ValueError("BVH export of exaggerated positions (workbench.motion.bvh.save_exaggerated_bvh) "
-                         "is not available yet")

@@ -1,6 +1,11 @@
 """Exaggerate: a clip, an order (group, magnitude, start, duration), the paper's
 velocity-curve exaggeration or the Cartoon Animation Filter, and a 3D view of the
-result over the original (a ghost) with trails."""
+result over the original (a ghost) with trails.
+
+The step runs ``workbench.pipeline.core.run`` (exaggeration, then the ground
+constraint when it is on) and puts the final result in ``state.result``: the
+Mesh and Camera steps read that same result. Where the paper's F(t) falls below
+0 the F(t) plot is marked and the status line offers the smoothed variant."""
 
 from __future__ import annotations
 
@@ -12,7 +17,8 @@ import numpy as np
 
 from workbench.motion.bodymap import GROUP_NAMES
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.pipeline import core as pipeline
+from workbench.ui.panels.base import Panel
 from workbench.ui.view3d import SkeletonView
 
 MAX_SECONDS = 30.0
@@ -27,17 +33,6 @@ METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth
                  ("Cartoon Animation Filter", "caf"))
 
 
-def load_clip(path):
-    """(Motion, positions (F, P, 3) in file units, BodyMap) of a BVH file."""
-    from workbench.motion.bodymap import body_map
-    from workbench.motion.bvh import load_bvh
-    from workbench.motion.kinematics import forward_kinematics
-
-    motion = load_bvh(path)
-    positions = forward_kinematics(motion)
-    return motion, positions, body_map(motion.skeleton, rest_positions=positions[0])
-
-
 def trail_points(body_map, group: str) -> list[int]:
     """The end point of each chain of a limb group (hands, feet, head)."""
     return sorted({int(chain[-1]) for chain in body_map.groups[group].chains if len(chain)})
@@ -48,31 +43,39 @@ def speeds(positions, frame_time: float) -> np.ndarray:
     return np.linalg.norm(np.gradient(np.asarray(positions), frame_time, axis=0), axis=-1)
 
 
-def run_order(state):
-    """Apply the session's order to its clip with its method -> ExaggerationResult."""
-    velocity = stage("workbench.exaggeration.velocity")
-    order = velocity.ExaggerationOrder(group=state.order_group, magnitude=float(state.order_magnitude),
-                                       start=float(state.order_start), duration=float(state.order_duration),
-                                       smooth=state.method == "smooth")
-    frame_time = float(state.clip.frame_time)
-    if state.method == "caf":
-        caf = stage("workbench.exaggeration.caf")
-        if caf is None:
-            raise ValueError("the Cartoon Animation Filter (workbench.exaggeration.caf) is not available yet")
-        # The filter has its own amplitude A (0: no change); B - 1 keeps "1 = unchanged".
-        return caf.cartoon_filter(state.clip_positions, frame_time, state.body_map, order,
-                                  amplitude=float(state.order_magnitude) - 1.0)
-    return velocity.exaggerate(state.clip_positions, frame_time, state.body_map, order)
+def session_clip(state) -> pipeline.Clip:
+    """The session's clip as the pipeline's Clip."""
+    return pipeline.Clip(state.clip, state.clip_positions, state.body_map)
+
+
+def run_order(state) -> pipeline.Outcome:
+    """Apply the session's order to its clip with its method, then the ground
+    constraint when it is on -> the pipeline's Outcome (no camera: the Camera step
+    places it with its own settings)."""
+    order = pipeline.make_order(state.order_group, state.order_magnitude, state.order_start,
+                                state.order_duration, state.method)
+    return pipeline.run(session_clip(state), order, state.method, ground=state.ground, camera=False)
+
+
+def negative_factor_note(negative) -> str:
+    """The status line's warning where the paper's F(t) < 0 ('' when it is not)."""
+    if not negative:
+        return ""
+    spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in negative.spans_seconds)
+    return (f"F(t) falls below 0 over {spans} (lowest {negative.minimum:.2f}): the limb runs backwards "
+            f"along its path there. The smoothed variant keeps F between 2 - B and B.")
 
 
 class ExaggeratePanel(Panel):
     key = "exaggerate"
     title = "6. Exaggerate a motion"
     explanation = ("Inside the order's window the selected limbs move faster along their own path: "
-                   "the velocity is multiplied by F(t), which rises from 1 to the magnitude B and back.<br>"
+                   "the velocity is multiplied by F(t), which rises from 1 to the magnitude B. The paper's "
+                   "F keeps the distance travelled, so after its peak it falls below 1 (the limb slows "
+                   "down) and, on long windows, below 0 (it runs backwards); the smoothed variant returns "
+                   "to 1 at the end instead.<br>"
                    "Compare with the Cartoon Animation Filter, which adds an inverted, smoothed copy of "
                    "the acceleration (anticipation and follow-through).")
-    requires = ("workbench.exaggeration.velocity", "workbench.motion.bvh", "workbench.motion.kinematics")
 
     def build(self):
         state = self.state
@@ -105,16 +108,21 @@ class ExaggeratePanel(Panel):
             self.bound(name, widget)
         self.factor_figure, self.factor_lines = plots.line_plot(
             FACTOR_TITLE, "time (s)", "F", ["x", "y", "z"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
+        self.negative_marks = plots.span_marks(self.factor_lines, "F < 0")
+        self.factor_figure.marks = [*self.factor_figure.marks, self.negative_marks]
+        self.smooth_button = widgets.Button(description="Use the smoothed variant", icon="magic",
+                                            button_style="warning", layout={"display": "none"})
+        self.smooth_button.on_click(lambda _: setattr(self.state, "method", "smooth"))
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
             colors=["#868e96", "#d9480f"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
         self.plot_note = widgets.HTML("", layout={"width": f"{PLOT_SIZE[0]}px"})
         self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (grey)")
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
-                                                       "order_duration", "method", "clip"])
+                                                       "order_duration", "method", "clip", "ground"])
         return [widgets.HBox([self.clip_choice, self.path, self.load_button]),
                 widgets.HBox([self.group, self.magnitude]), widgets.HBox([self.start, self.duration]),
-                self.method, widgets.HBox([self.view.widget, widgets.VBox([self.factor_figure, self.speed_figure,
+                self.method, self.smooth_button, widgets.HBox([self.view.widget, widgets.VBox([self.factor_figure, self.speed_figure,
                                                                            self.plot_note])],
                                           layout={"flex_flow": "row wrap"})]
 
@@ -148,7 +156,8 @@ class ExaggeratePanel(Panel):
         path = path or self.path.value.strip() or self.clip_choice.value
         if not path:
             raise ValueError("choose a bundled clip or give the path of a BVH file")
-        motion, positions, body_map = load_clip(path)
+        clip = pipeline.load_clip(path)
+        motion, positions, body_map = clip.motion, clip.positions, clip.body_map
         state = self.state
         duration = motion.duration
         self.loaded = (f"Loaded {path}: {motion.n_frames} frames at {motion.fps:.0f} fps, "
@@ -168,18 +177,29 @@ class ExaggeratePanel(Panel):
         state = self.state
         if state.clip is None or state.clip_positions is None:
             return None
-        result = run_order(state)
-        state.result = result
-        self.draw(result)
-        fallbacks = list(getattr(result, "fallbacks", []) or [])
-        self.say(f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
-                 f"{state.order_start:.2f} s for {state.order_duration:.2f} s ({state.method})"
-                 + (f"; {len(fallbacks)} coordinates kept as they were ("
-                    + ", ".join(sorted({str(f.get("reason", "?")) for f in fallbacks})) + ")"
-                    if fallbacks else ""))
+        outcome = run_order(state)
+        result = outcome.result
+        with state.hold_trait_notifications():
+            state.exaggerated = outcome.exaggerated
+            state.ground_result = outcome.ground
+            state.negative_factor = outcome.negative
+            state.result = result
+        self.draw(result, outcome.negative)
+        fallbacks = list(result.fallbacks)
+        message = (f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = "
+                   f"{state.order_magnitude:.2f} from {state.order_start:.2f} s for "
+                   f"{state.order_duration:.2f} s ({state.method})"
+                   + (f"; {len(fallbacks)} coordinates kept as they were ("
+                      + ", ".join(sorted({str(f["reason"]) for f in fallbacks})) + ")" if fallbacks else ""))
+        warning = negative_factor_note(outcome.negative)
+        if warning:
+            self.say(f"{message}. Warning: {warning}", color="#c92a2a")
+        else:
+            self.say(message)
+        self.smooth_button.layout.display = None if warning else "none"
         return result
 
-    def draw(self, result):
+    def draw(self, result, negative):
         state = self.state
         scale = float(state.clip.unit_scale)
         frame_time = float(result.frame_time)
@@ -187,7 +207,8 @@ class ExaggeratePanel(Panel):
         t = np.arange(result.positions.shape[0]) * frame_time
         end = ends[0] if ends else 0
         plots.set_lines(self.factor_lines, t, np.asarray(result.factor)[:, end].T)  # one curve per coordinate
-        if result.velocities_original is not None and result.velocities_exaggerated is not None:
+        plots.set_spans(self.negative_marks, negative.spans_seconds)
+        if result.velocities_exaggerated is not None:
             pair = [np.linalg.norm(np.asarray(v)[:, end], axis=-1)
                     for v in (result.velocities_original, result.velocities_exaggerated)]
             relative = ", relative to the group's root"
@@ -199,6 +220,8 @@ class ExaggeratePanel(Panel):
         self.plot_note.value = (
             f"<span style='font-size:14px;color:#444'>End point of {html.escape(state.order_group)}: "
             f"<code>{html.escape(str(names[end]))}</code>; F(t) per coordinate and its speed"
-            f"{relative}, original (grey) and exaggerated (orange).</span>")
+            f"{relative}, original (gray) and exaggerated (orange)"
+            + ("; the red bars on F = 0 mark where F(t) &lt; 0 for some joint of the group" if negative else "")
+            + ".</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
                        ghost=np.asarray(result.original) * scale, trail_points=ends)

@@ -7,7 +7,8 @@ import numpy as np
 
 from workbench.ui import plots
 from workbench.ui.panels.augment import gesture_samples
-from workbench.ui.panels.base import Panel, stage
+from workbench.recognition import features as feature_stage
+from workbench.ui.panels.base import Panel
 
 
 class FeaturesPanel(Panel):
@@ -16,7 +17,6 @@ class FeaturesPanel(Panel):
     explanation = ("Every gesture is resampled to the same number of frames with a cubic spline, so "
                    "slow and fast performances line up.<br>PCA then turns the three axes into a few "
                    "decorrelated features, ordered by how much of the variance each explains.")
-    requires = ("workbench.recognition.features",)
 
     def build(self):
         self.n_frames = self.bound("n_frames", widgets.IntSlider(min=8, max=80, description="frames"))
@@ -49,15 +49,14 @@ class FeaturesPanel(Panel):
             self.run(self.update)
 
     def update(self):
-        features = stage("workbench.recognition.features")
         vocabulary = self.state.vocabulary
         labels = sorted(vocabulary)
         if not labels:
             return None
         sequences = [gesture_samples(r) for label in labels for r in vocabulary[label]]
         owners = np.array([i for i, label in enumerate(labels) for _ in vocabulary[label]])
-        pipeline = features.FeaturePipeline(self.state.n_frames,
-                                            self.state.n_components or None).fit(sequences)  # 0: all
+        pipeline = feature_stage.FeaturePipeline(self.state.n_frames,
+                                                 self.state.n_components or None).fit(sequences)  # 0: all
         self.state.pipeline = pipeline
         projected = pipeline.transform(sequences)                 # (N, T, k)
         k = projected.shape[2]

@@ -19,7 +19,11 @@ from dataclasses import replace
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.ui.panels.base import Panel, stage
+from workbench.mesh.animation import MORPH_TARGET_NAMES, character_animation
+from workbench.mesh.deform import EXPANSION_RANGE, mesh_scale
+from workbench.pipeline import core as pipeline
+from workbench.ui.panels.base import Panel
+from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
 from workbench.ui.view3d import COLOURS, MeshView, make_track
 
@@ -37,9 +41,8 @@ def transform_widgets(animation) -> list:
                                       segment["quaternions"])]
 
 
-#: index of the girth target among a segment's morph targets (the order of
-#: ``workbench.mesh.animation.MORPH_TARGET_NAMES``, not imported here: the stage is optional)
-GIRTH = 1
+#: index of the girth target among a segment's morph targets
+GIRTH = MORPH_TARGET_NAMES.index("girth")
 
 
 def girth_form(deformed, frames):
@@ -99,11 +102,9 @@ class MeshPanel(Panel):
     explanation = ("Each of the 16 body parts follows its bone: the distal half slides so the limb "
                    "stretches with the motion, and it swells along its normals.<br>The swelling grows "
                    "down the selected limb, MS_i = B + i * F: F (1.2 to 3.3 looks right) sets how fast.")
-    requires = ("workbench.mesh.character", "workbench.mesh.deform", "workbench.mesh.animation")
 
     def build(self):
-        deform = stage("workbench.mesh.deform")
-        low, high = getattr(deform, "EXPANSION_RANGE", (1.2, 3.3))
+        low, high = EXPANSION_RANGE
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
         self.deformed_view = MeshView(460, 420, "Deformed (the result)")
@@ -120,22 +121,17 @@ class MeshPanel(Panel):
         return None if self.state.result is not None else "exaggerate a clip first"
 
     def _animation(self, result):
-        deform = stage("workbench.mesh.deform")
-        animation = stage("workbench.mesh.animation")
-        deformed = deform.deform(self.character, result, self.state.body_map, expansion=self.state.expansion)
-        return deformed, animation.character_animation(self.character, deformed, max_fps=30.0)
+        deformed = pipeline.deform_character(self.character, result, session_clip(self.state),
+                                             expansion=self.state.expansion)
+        return deformed, character_animation(self.character, deformed, max_fps=30.0)
 
     def update(self):
-        """A new result: (re)build the character when the clip changed, send all tracks."""
+        """A new (final) result: (re)build the character when the clip changed, send all tracks."""
         state = self.state
         if state.result is None or state.clip is None:
             return None
-        from workbench.motion.kinematics import rest_positions
-
         if self._clip is not state.clip:
-            self.character = stage("workbench.mesh.character").build_character(
-                state.clip.skeleton, state.body_map, rest_positions(state.clip.skeleton),
-                float(state.clip.unit_scale))
+            self.character = pipeline.clip_character(session_clip(state))
             self._clip = None
         deformed, animation = self._animation(state.result)
         new_character = self._clip is not state.clip
@@ -172,8 +168,7 @@ class MeshPanel(Panel):
         if self._transforms is None or self.state.result is None:
             return None
         deformed = self._deformed
-        scale = stage("workbench.mesh.deform").mesh_scale(deformed.hierarchy, deformed.magnitude,
-                                                          self.state.expansion)
+        scale = mesh_scale(deformed.hierarchy, deformed.magnitude, self.state.expansion)
         factors = np.where(deformed.hierarchy >= 0, scale, 1.0)
         self.deformed_view.scale_target(GIRTH, dict(zip(self.character.names, factors)))
         self._say_scale(scale)

@@ -9,7 +9,9 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.capture import measure
+from workbench.capture import simulated
+from workbench.ui.panels.base import Panel
 
 WINNER, OTHER = "#2b8a3e", "#74c0fc"
 
@@ -21,16 +23,12 @@ class RecognisePanel(Panel):
                    "more likely); the best wins unless it is implausible for all, then it is unknown.<br>"
                    "How far and how long the hand moved become the magnitude and the duration of the "
                    "exaggeration order.")
-    requires = ("workbench.recognition.recognizer", "workbench.capture.measure")
 
     def build(self):
-        self.simulated = stage("workbench.capture.simulated")
-        options = [("a test repetition", "test"), ("the last recording", "last")]
-        if self.simulated is not None:
-            options.insert(0, ("the simulated remote", "simulated"))
+        options = [("the simulated remote", "simulated"), ("a test repetition", "test"),
+                   ("the last recording", "last")]
         self.source = widgets.Dropdown(options=options, description="perform with")
-        self.gesture = widgets.Dropdown(options=list(getattr(self.simulated, "GESTURES", ())) or ["-"],
-                                        description="gesture")
+        self.gesture = widgets.Dropdown(options=list(simulated.GESTURES), description="gesture")
         self.seed = widgets.IntText(value=100, description="seed", layout={"width": "160px"})
         self.size = widgets.FloatSlider(value=1.0, min=0.3, max=2.0, step=0.05, description="size")
         self.test_choice = widgets.Dropdown(description="repetition")
@@ -66,7 +64,7 @@ class RecognisePanel(Panel):
         """The Recording to recognise, from the selected source."""
         kind = self.source.value
         if kind == "simulated":
-            return self.simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
+            return simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
                                                    size=float(self.size.value))
         if kind == "test":
             if self.test_choice.value is None:
@@ -81,7 +79,7 @@ class RecognisePanel(Panel):
         recording = self.performance() if recording is None else recording
         state = self.state
         prediction = state.recognizer.predict(recording)
-        measurement = stage("workbench.capture.measure").measure(recording)
+        measurement = measure.measure(recording)
         labels = sorted(prediction.log_likelihoods)
         values = np.array([prediction.log_likelihoods[label] for label in labels], dtype=np.float64)
         with self.bars.hold_sync():

@@ -28,9 +28,13 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.motion.bodymap import GROUP_NAMES
+from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.capture import io as capture_io
+from workbench.capture import simulated
+from workbench.capture import sources
+from workbench.capture import wiimote
+from workbench.ui.panels.base import Panel
 
 SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
            "drawing": "Drawing pad (mouse or pen)"}
@@ -54,11 +58,8 @@ def default_recordings_dir() -> Path:
 
 def _find_remotes() -> list:
     """Wii Remotes the driver can see (empty without hidapi or a remote)."""
-    driver = stage("workbench.capture.wiimote")
-    if driver is None:
-        return []
     try:
-        return list(driver.find_remotes())
+        return list(wiimote.find_remotes())
     except (OSError, ImportError):
         return []
 
@@ -70,26 +71,21 @@ class RecordPanel(Panel):
                    "accelerometer stream between press and release is one recording.<br>"
                    "It is saved to disk at once and joins the vocabulary under its label; each "
                    "gesture selects the limb group it will exaggerate.")
-    requires = ("workbench.capture.io", "workbench.capture.sources")
 
     def build(self):
         state = self.state
         if not state.recordings_dir:
             given = self.options.get("recordings_dir")
             state.recordings_dir = str(Path(given).resolve() if given else default_recordings_dir())
-        self.simulated = stage("workbench.capture.simulated")
-        self.sources = stage("workbench.capture.sources")
         self.remotes = _find_remotes()
         options = [(SOURCES["replay"], "replay")]
         if self.remotes:
             options.insert(0, (SOURCES["wiimote"], "wiimote"))
-        if self.simulated is not None:
-            options.append((SOURCES["simulated"], "simulated"))
-        options.append((SOURCES["drawing"], "drawing"))
-        self.source = widgets.Dropdown(options=options, value=options[0][1] if not self.simulated
-                                       or self.remotes else "simulated", description="source")
-        gestures = tuple(getattr(self.simulated, "GESTURES", ()))
-        self.gesture = widgets.Dropdown(options=gestures or ["-"], description="gesture")
+        options += [(SOURCES["simulated"], "simulated"), (SOURCES["drawing"], "drawing")]
+        self.source = widgets.Dropdown(options=options, value="wiimote" if self.remotes else "simulated",
+                                       description="source")
+        gestures = tuple(simulated.GESTURES)
+        self.gesture = widgets.Dropdown(options=gestures, description="gesture")
         self.seed = widgets.IntText(value=0, description="seed", layout={"width": "160px"})
         self.path = widgets.Text(placeholder="path/to/recording.csv", description="file")
         self.label = widgets.Combobox(value=gestures[0] if gestures else "", options=list(gestures),
@@ -170,11 +166,11 @@ class RecordPanel(Panel):
             path = self.path.value.strip()
             if not path:
                 raise ValueError("give the path of a recording file to replay")
-            return self.sources.ReplaySource(path, realtime=realtime)
+            return sources.ReplaySource(path, realtime=realtime)
         if kind == "simulated":
-            return self.sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value), realtime=realtime)
+            return sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value), realtime=realtime)
         if kind == "wiimote":
-            return self.sources.WiimoteSource(self.remotes[0].path)
+            return sources.WiimoteSource(self.remotes[0].path)
         raise ValueError(f"source {kind!r} records from the drawing pad, not the record button")
 
     def _on_toggle(self, change):
@@ -261,12 +257,11 @@ class RecordPanel(Panel):
         if not label:
             raise ValueError("give the gesture a label before recording")
         recording = recording.with_label(label)
-        io = stage("workbench.capture.io")
         folder = Path(self.state.recordings_dir)
         folder.mkdir(parents=True, exist_ok=True)
         stamp = time.strftime("%Y%m%d-%H%M%S")
         path = folder / f"{label}-{stamp}-{len(self.state.recordings):03d}.csv"
-        io.save_recording(recording, path)
+        capture_io.save_recording(recording, path)
         self.state.add_recording(recording)
         plots.set_lines(self.live_lines, recording.t, recording.accel.T)
         self.say(f"Saved {recording.n_samples} samples ({recording.duration:.2f} s) as {path.name}")
@@ -301,7 +296,7 @@ class RecordPanel(Panel):
         label = self.label.value.strip()
         if not label:
             raise ValueError("give the gesture a label before drawing it")
-        recording = self.sources.drawing_to_recording(np.asarray(xy), np.asarray(t), label=label)
+        recording = sources.drawing_to_recording(np.asarray(xy), np.asarray(t), label=label)
         return self.keep(recording)
 
     # -- vocabulary ---------------------------------------------------------------
@@ -309,8 +304,7 @@ class RecordPanel(Panel):
         folder = Path(self.state.recordings_dir)
         if not folder.is_dir() or not any(folder.glob("*.csv")):
             return
-        io = stage("workbench.capture.io")
-        vocabulary = io.load_vocabulary(folder, errors="report")
+        vocabulary = capture_io.load_vocabulary(folder, errors="report")
         for label in sorted(vocabulary):
             for recording in vocabulary[label]:
                 self.state.add_recording(recording)
@@ -321,11 +315,10 @@ class RecordPanel(Panel):
     def load_bundled(self):
         """Add sample_data/gestures (train split) and its test split for the confusion matrix."""
         folder = Path(self.options.get("sample_data") or "sample_data") / "gestures"
-        io = stage("workbench.capture.io")
-        if not (folder / io.MANIFEST_NAME).exists():
-            raise FileNotFoundError(f"{folder / io.MANIFEST_NAME}: the bundled vocabulary is not there")
-        train = io.load_vocabulary(folder, split="train")
-        test = io.load_vocabulary(folder, split="test")
+        if not (folder / capture_io.MANIFEST_NAME).exists():
+            raise FileNotFoundError(f"{folder / capture_io.MANIFEST_NAME}: the bundled vocabulary is not there")
+        train = capture_io.load_vocabulary(folder, split="train")
+        test = capture_io.load_vocabulary(folder, split="test")
         state = self.state
         with state.hold_trait_notifications():
             vocabulary = dict(state.vocabulary)
@@ -334,14 +327,14 @@ class RecordPanel(Panel):
             state.vocabulary = vocabulary
             state.test_vocabulary = {**state.test_vocabulary, **dict(test)}
             groups = {label: group for label, group in train.groups.items() if group in GROUP_NAMES}
-            state.limb_groups = {**{label: "right_arm" for label in vocabulary}, **state.limb_groups, **groups}
+            state.limb_groups = {**{label: DEFAULT_GROUP for label in vocabulary}, **state.limb_groups, **groups}
         self.say(f"Added {sum(map(len, train.values()))} training and {sum(map(len, test.values()))} "
                  f"test recordings of {len(train)} gestures from {folder}")
 
     def _refresh_vocabulary(self):
         rows = []
         for label in sorted(self.state.vocabulary):
-            group = widgets.Dropdown(options=GROUP_NAMES, value=self.state.limb_groups.get(label, "right_arm"),
+            group = widgets.Dropdown(options=GROUP_NAMES, value=self.state.limb_groups.get(label, DEFAULT_GROUP),
                                      layout={"width": "160px"})
             group.observe(lambda change, label=label: self._set_group(label, change["new"]), "value")
             rows.append(widgets.HBox([

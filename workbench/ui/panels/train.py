@@ -18,7 +18,8 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.recognition import recognizer as recognizer_stage
+from workbench.ui.panels.base import Panel
 
 SAVED_NAME = "recognizer.npz"
 
@@ -40,7 +41,7 @@ def adopt_config(state, name: str):
     """Set the session's sliders to a recogniser config's values (``n_components``
     None, every PCA component, is 0 on the slider), so that training with the
     sliders untouched trains exactly the named config."""
-    config = stage("workbench.recognition.recognizer").CONFIGS[name]
+    config = recognizer_stage.CONFIGS[name]
     with state.hold_trait_notifications():
         state.recognizer_config = name
         for trait, setting in SETTINGS.items():
@@ -75,10 +76,9 @@ class TrainPanel(Panel):
     explanation = ("Each gesture gets an HMM: a few hidden states (phases of the movement) that emit "
                    "the PCA features through a mixture of Gaussians.<br>Baum-Welch raises the "
                    "likelihood of the training copies at every iteration; the curves show it converging.")
-    requires = ("workbench.recognition.recognizer", "workbench.recognition.evaluate")
 
     def build(self):
-        configs = stage("workbench.recognition.recognizer").CONFIGS
+        configs = recognizer_stage.CONFIGS
         self.config = widgets.Dropdown(options=list(configs), value=self.state.recognizer_config
                                        if self.state.recognizer_config in configs else list(configs)[0],
                                        description="settings")
@@ -108,7 +108,7 @@ class TrainPanel(Panel):
         path = self.saved_path()
         if path is None or not path.exists() or self.state.recognizer is not None:
             return
-        recognizer = stage("workbench.recognition.recognizer").GestureRecognizer.load(path)
+        recognizer = recognizer_stage.GestureRecognizer.load(path)
         self.state.recognizer = recognizer
         self.say(f"Reloaded the recogniser saved in {path} ({len(recognizer.models)} gestures); "
                  "train again after new recordings.")
@@ -141,7 +141,6 @@ class TrainPanel(Panel):
             self.train_button.disabled = False
 
     def fit(self):
-        recognizer_module = stage("workbench.recognition.recognizer")
         state = self.state
         vocabulary = dict(state.vocabulary)
         labels = sorted(vocabulary)
@@ -155,7 +154,7 @@ class TrainPanel(Panel):
             self.progress.value = min(total, sum(map(len, history.values())))
             self._draw_curves(history)
 
-        recognizer = recognizer_module.GestureRecognizer(**recognizer_options(state))
+        recognizer = recognizer_stage.GestureRecognizer(**recognizer_options(state))
         recognizer.fit(vocabulary, on_iteration=on_iteration)
         curves = {label: list(map(float, values)) for label, values in
                   (getattr(recognizer, "training_history", None) or history).items()}

@@ -11,8 +11,8 @@ import pytest
 from conftest import SAMPLE_DATA
 from conftest import real_bvh_clips
 from workbench.cli import main
-from workbench.exaggeration.commands import exaggerate_motion
 from workbench.exaggeration.velocity import ExaggerationOrder
+from workbench.pipeline.core import run
 from workbench.motion.bodymap import GROUP_NAMES
 from workbench.motion.bvh import format_bvh, load_bvh, parse_bvh
 from workbench.motion.kinematics import forward_kinematics
@@ -62,8 +62,8 @@ def check_outcome(outcome, order, ground=True):
 def test_every_real_clip_every_group(path):
     motion = _motion(path)
     for index, group in enumerate(GROUP_NAMES):
-        order = ExaggerationOrder(group, 3.0, 1.0, 0.6, smooth=bool(index % 2))
-        outcome = exaggerate_motion(motion, order, method="caf" if index == 7 else "paper")
+        order = ExaggerationOrder(group, 3.0, 1.0, 0.6)
+        outcome = run(motion, order, "caf" if index == 7 else ("smooth" if index % 2 else "paper"))
         check_outcome(outcome, order)
 
 
@@ -74,7 +74,7 @@ def test_rigs_never_seen(style):
     motion = parse_bvh(rig_bvh(style, n_frames=45), source=f"{style}.bvh")
     for group in ("left_arm", "right_leg", "upper_body"):
         order = ExaggerationOrder(group, 2.5, 0.2, 1.0)
-        outcome = exaggerate_motion(motion, order, ground=False)
+        outcome = run(motion, order, ground=False)
         check_outcome(outcome, order, ground=False)
         assert outcome.result.frames_changed > 0
 
@@ -92,7 +92,7 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert set(camera) >= {"position", "target", "up", "fov_deg"}
     assert load_bvh(out).n_frames == load_bvh(clip).n_frames
     # Text output, the smooth variant, the filter, and no ground constraint.
-    for extra in (["--smooth"], ["--filter", "caf"], ["--no-ground"]):
+    for extra in (["--method", "smooth"], ["--method", "caf"], ["--no-ground"]):
         assert main(["exaggerate", str(clip), "--group", "right_arm", "--magnitude", "2", "--start", "0.5",
                      "--duration", "1.5", "-o", str(out), *extra]) == 0
         assert "frames changed" in capsys.readouterr().out
@@ -127,19 +127,14 @@ def test_cli_errors(tmp_path, capsys):
 
 
 def test_cli_gesture(tmp_path, capsys):
-    """--gesture: recognised and measured once the recogniser has landed; a clear error until then."""
+    """--gesture: the recording is recognized with the saved model and measured for the order."""
     recording = sorted((SAMPLE_DATA / "gestures").rglob("train.csv"))
     if not recording:
         pytest.skip("no sample gestures")
     args = ["exaggerate", str(SAMPLE_DATA / "clips" / "walk.bvh"), "--gesture", str(recording[0]),
             "--model", str(tmp_path / "model.json"), "-o", str(tmp_path / "o.bvh"), "--json"]
-    try:
-        from workbench.recognition.recognizer import GestureRecognizer
-    except ModuleNotFoundError:
-        assert main(args) == 1
-        assert "needs workbench.recognition.recognizer" in capsys.readouterr().err
-        return
     from workbench.capture.io import Vocabulary, load_vocabulary
+    from workbench.recognition.recognizer import GestureRecognizer
 
     full = load_vocabulary(SAMPLE_DATA / "gestures", split="train")
     # Three gestures are enough here (and quick to train): the recorded one and two others.
