@@ -372,7 +372,7 @@ def test_errors_name_the_field(kwargs, message):
 
 
 def test_empty_clip_is_refused():
-    with pytest.raises(ValueError, match="F, P >= 1"):
+    with pytest.raises(ValueError, match="F >= 1 and P >= 1"):
         apply_ground_constraint(np.zeros((0, 17, 3)), None, FEET, PARENTS, 1.0, frame_time=DT)
 
 

@@ -57,6 +57,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.checks import check_positions, check_up_axis
+
 FORMAT = "workbench-camera"
 VERSION = 1
 DEFAULT_FOV_DEG = 40.0
@@ -161,16 +163,6 @@ def _is_number_list(value) -> bool:
 
 # ---------------------------------------------------------------- inputs
 
-def _check_positions(positions) -> np.ndarray:
-    positions = np.asarray(positions, dtype=np.float64)
-    if positions.ndim != 3 or positions.shape[2] != 3 or positions.shape[0] == 0:
-        raise ValueError(f"positions must have shape (F, P, 3) with F >= 1, got {positions.shape}")
-    if not np.all(np.isfinite(positions)):
-        frame = int(np.flatnonzero(~np.isfinite(positions).all(axis=(1, 2)))[0])
-        raise ValueError(f"positions has a non-finite value at frame {frame}")
-    return positions
-
-
 def _window(window, n_frames: int) -> tuple[int, int]:
     if window is None:
         return 0, n_frames
@@ -235,10 +227,8 @@ def _unit(v) -> np.ndarray:
 
 
 def _up_vector(up_axis: int) -> np.ndarray:
-    if up_axis not in (0, 1, 2):
-        raise ValueError(f"up_axis must be 0, 1 or 2, got {up_axis}")
     e = np.zeros(3)
-    e[up_axis] = 1.0
+    e[check_up_axis(up_axis)] = 1.0
     return e
 
 
@@ -386,7 +376,7 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
     """
     if side not in CAMERA_SIDES:
         raise ValueError(f"side must be one of {CAMERA_SIDES}, got {side!r}")
-    positions = _check_positions(positions)
+    positions = check_positions(positions)
     if not frame_time > 0:
         raise ValueError(f"frame_time must be positive, got {frame_time}")
     if not 0 < fov_deg < 180:
@@ -437,7 +427,7 @@ def classic_views(positions, body_map=None, group: str | None = None, *, window=
     same default as :func:`auto_camera`. Returns ``{"front", "side", "top"}`` ->
     CameraPlacement.
     """
-    positions = _check_positions(positions)
+    positions = check_positions(positions)
     up = _up_vector(up_axis)
     first, stop = _window(window, positions.shape[0])
     span = positions[first:stop]

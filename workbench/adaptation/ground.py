@@ -106,6 +106,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.checks import check_positions, check_up_axis
+
 FOOT_SEGMENTS = ("left_foot", "right_foot")
 
 
@@ -231,18 +233,6 @@ def _resolve_parents(parents, n_points: int) -> np.ndarray:
     return parents
 
 
-def _check_positions(name: str, array, shape=None) -> np.ndarray:
-    array = np.asarray(array, dtype=np.float64)
-    if array.ndim != 3 or array.shape[2] != 3 or array.shape[0] == 0 or array.shape[1] == 0:
-        raise ValueError(f"{name} must have shape (F, P, 3) with F, P >= 1, got {array.shape}")
-    if shape is not None and array.shape != shape:
-        raise ValueError(f"{name} has shape {array.shape}, expected {shape} like positions")
-    if not np.all(np.isfinite(array)):
-        frame = int(np.flatnonzero(~np.isfinite(array).all(axis=(1, 2)))[0])
-        raise ValueError(f"{name} has a non-finite value at frame {frame}")
-    return array
-
-
 # ---------------------------------------------------------------- tree tables
 
 def _ancestor_table(parents: np.ndarray) -> np.ndarray:
@@ -347,7 +337,8 @@ def support_phases(original, feet, unit_scale: float, frame_time: float, *, up_a
     hysteresis : factor (>= 1) on both thresholds to stay in contact
     min_duration : seconds; shorter support phases and gaps are removed
     """
-    original = _check_positions("original", original)
+    original = check_positions(original, "original")
+    up_axis = check_up_axis(up_axis)
     if unit_scale <= 0 or frame_time <= 0:
         raise ValueError(f"unit_scale ({unit_scale}) and frame_time ({frame_time}) must be positive")
     if hysteresis < 1:
@@ -579,10 +570,9 @@ def apply_ground_constraint(positions, original=None, feet=None, parents=None, u
     -------
     GroundResult
     """
-    positions = _check_positions("positions", positions)
-    original = positions if original is None else _check_positions("original", original, positions.shape)
-    if up_axis not in (0, 1, 2):
-        raise ValueError(f"up_axis must be 0, 1 or 2, got {up_axis}")
+    positions = check_positions(positions)
+    original = positions if original is None else check_positions(original, "original", shape=positions.shape)
+    up_axis = check_up_axis(up_axis)
     n_frames, n_points = positions.shape[:2]
     feet = _resolve_feet(feet, n_points)
     parents = _resolve_parents(parents, n_points)

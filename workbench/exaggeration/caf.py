@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.checks import check_positions
 from workbench.exaggeration.velocity import ExaggerationOrder, ExaggerationResult, _group, window_frames
 
 __all__ = ["cartoon_filter", "dominant_frequency"]
@@ -82,9 +83,7 @@ def cartoon_filter(positions, frame_time: float, body_map, order: ExaggerationOr
     """
     from scipy.ndimage import gaussian_filter1d
 
-    original = np.asarray(positions, dtype=np.float64)
-    if original.ndim != 3 or original.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {original.shape}")
+    original = check_positions(positions)
     if not np.isfinite(amplitude):
         raise ValueError(f"the amplitude must be finite, got {amplitude!r}")
     group = _group(body_map, order.group)

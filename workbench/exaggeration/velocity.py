@@ -53,6 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.checks import check_positions
+
 __all__ = ["ExaggerationOrder", "ExaggerationResult", "exaggerate", "window_frames",
            "segment_stretch", "FALLBACK_REASONS"]
 
@@ -211,11 +213,7 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
     """
     from scipy.interpolate import CubicSpline
 
-    original = np.asarray(positions, dtype=np.float64)
-    if original.ndim != 3 or original.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {original.shape}")
-    if not np.all(np.isfinite(original)):
-        raise ValueError("positions contain NaN or infinite values")
+    original = check_positions(positions)
     B = float(order.magnitude)
     if not (np.isfinite(B) and B > 0):
         raise ValueError(f"the magnitude must be a positive number, got {order.magnitude!r}")

@@ -50,7 +50,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.checks import check_positions
 from workbench.mesh.character import Character, body_frame, segment_ends
+from workbench.motion.rotations import shortest_arc_matrices
 
 __all__ = [
     "MS_UNIT_FRACTION", "DEFAULT_EXPANSION", "EXPANSION_RANGE", "DeformedFrames", "MorphTargets",
@@ -121,28 +123,6 @@ def mesh_scale(hierarchy: np.ndarray, magnitude: float, expansion: float = DEFAU
     return np.where(hierarchy >= 0, float(magnitude) + hierarchy * float(expansion), 0.0)
 
 
-def _swing(a: np.ndarray, b: np.ndarray, perpendicular: np.ndarray) -> np.ndarray:
-    """Shortest rotations taking unit vectors a (S, 3) to b (F, S, 3) -> (F, S, 3, 3).
-
-    ``perpendicular`` (S, 3), unit and orthogonal to a, is the axis of the half
-    turn used when b = -a.
-    """
-    a = np.broadcast_to(a, b.shape)
-    v = np.cross(a, b)
-    c = np.einsum("...i,...i->...", a, b)
-    K = np.zeros(b.shape + (3,))
-    K[..., 0, 1], K[..., 0, 2] = -v[..., 2], v[..., 1]
-    K[..., 1, 0], K[..., 1, 2] = v[..., 2], -v[..., 0]
-    K[..., 2, 0], K[..., 2, 1] = -v[..., 1], v[..., 0]
-    opposite = c < -1 + 1e-9
-    scale = 1.0 / np.where(opposite, 1.0, 1.0 + c)
-    R = np.eye(3) + K + (K @ K) * scale[..., None, None]
-    if np.any(opposite):
-        k = np.broadcast_to(perpendicular, b.shape)[opposite]
-        R[opposite] = 2.0 * k[:, :, None] * k[:, None, :] - np.eye(3)
-    return R
-
-
 def segment_frames(character: Character, positions: np.ndarray):
     """Each segment's world rotation, proximal position and length in every frame.
 
@@ -156,9 +136,7 @@ def segment_frames(character: Character, positions: np.ndarray):
     translations : array, shape (F, S, 3), the proximal joints
     lengths : array, shape (F, S)
     """
-    positions = np.asarray(positions, dtype=np.float64)
-    if positions.ndim != 3 or positions.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {positions.shape}")
+    positions = check_positions(positions)
     needed = int(max(character.proximal.max(), character.distal.max())) + 1
     if positions.shape[1] < needed:
         raise ValueError(f"positions have {positions.shape[1]} points; the character's body map "
@@ -175,7 +153,7 @@ def segment_frames(character: Character, positions: np.ndarray):
     direction = np.where(lengths[..., None] > 1e-12, bone / np.maximum(lengths, 1e-300)[..., None],
                          rest_dir[None])
     b = np.einsum("fji,fsj->fsi", B, direction)
-    S = _swing(a, b, perpendicular)
+    S = shortest_arc_matrices(a, b, perpendicular)
     rest_in_body = np.einsum("ji,sjk->sik", B0, R0)  # B0^T R0, (S, 3, 3)
     rotations = B[:, None] @ S @ rest_in_body[None]
     return rotations, prox, lengths

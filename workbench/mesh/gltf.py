@@ -31,6 +31,7 @@ import numpy as np
 
 from workbench.mesh.character import Character, build_character
 from workbench.mesh.deform import DEFAULT_EXPANSION, deform, morph_targets
+from workbench.motion.rotations import look_at_quaternion
 
 __all__ = ["export_glb", "glb_document", "read_glb", "validate_glb", "look_at_quaternion",
            "ValidatorUnavailable", "VALIDATOR_DIR", "GLB_MAGIC"]
@@ -90,26 +91,6 @@ class _Buffer:
     def bytes(self) -> bytes:
         data = b"".join(self.chunks)
         return data + b"\0" * ((-len(data)) % 4)
-
-
-def look_at_quaternion(position, target, up) -> np.ndarray:
-    """Rotation (x, y, z, w) of a glTF camera at ``position`` looking at ``target``.
-
-    A glTF camera looks down its local -Z with +Y up.
-    """
-    from scipy.spatial.transform import Rotation
-
-    position, target, up = (np.asarray(v, dtype=np.float64) for v in (position, target, up))
-    back = position - target
-    if np.linalg.norm(back) < 1e-12:
-        raise ValueError("camera: position and target coincide")
-    back /= np.linalg.norm(back)
-    side = np.cross(up, back)
-    if np.linalg.norm(side) < 1e-9:  # up along the view: any side will do
-        side = np.cross([0.0, 0.0, 1.0] if abs(back[1]) > 0.9 else [0.0, 1.0, 0.0], back)
-    side /= np.linalg.norm(side)
-    true_up = np.cross(back, side)
-    return Rotation.from_matrix(np.stack([side, true_up, back], axis=1)).as_quat()
 
 
 def _camera_fields(camera) -> tuple:

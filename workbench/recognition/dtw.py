@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.checks import NotFittedError
 from workbench.recognition.features import resample_many
 
 __all__ = ["dtw_distances", "DTWClassifier", "band_width"]
@@ -147,7 +148,7 @@ class DTWClassifier:
     def distances(self, sequences) -> np.ndarray:
         """DTW distance of each gesture to every reference, shape (Q, N)."""
         if not hasattr(self, "references_"):
-            raise ValueError("DTWClassifier is not fitted: call fit() first")
+            raise NotFittedError("DTWClassifier is not fitted: call fit() first")
         return dtw_distances(self._prepare(sequences), self.references_, self.window)
 
     def predict(self, sequences) -> np.ndarray:

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from workbench.checks import NotFittedError
+
 __all__ = ["resample", "resample_many", "FeaturePipeline", "NORMALIZATIONS"]
 
 NORMALIZATIONS = ("none", "zscore", "mean", "rms")
@@ -194,7 +196,7 @@ class FeaturePipeline:
     def transform(self, sequences) -> np.ndarray:
         """Features of gestures, shape (N, T, k) (a single (n, d) gesture gives (1, T, k))."""
         if not hasattr(self, "components_"):
-            raise ValueError("FeaturePipeline is not fitted: call fit() first")
+            raise NotFittedError("FeaturePipeline is not fitted: call fit() first")
         frames = self._frames(sequences)
         expected = self.components_.shape[1]
         if frames.shape[2] != expected:
@@ -209,7 +211,7 @@ class FeaturePipeline:
     # Persistence: plain arrays and numbers, for NPZ or JSON.
     def get_state(self) -> dict:
         if not hasattr(self, "components_"):
-            raise ValueError("FeaturePipeline is not fitted: call fit() first")
+            raise NotFittedError("FeaturePipeline is not fitted: call fit() first")
         return {"n_frames": int(self.n_frames),
                 "n_components": None if self.n_components is None else int(self.n_components),
                 "standardize": bool(self.standardize), "normalize": str(self.normalize),

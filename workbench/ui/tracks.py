@@ -25,6 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.checks import check_positions
+from workbench.motion.rotations import look_at_quaternion, shortest_arc_quaternions
+
 __all__ = [
     "keyframe_indices", "bone_pairs", "quaternions_from_y", "skeleton_tracks",
     "morph_weight_tracks", "transform_tracks", "track_bytes", "look_at_quaternion",
@@ -69,13 +72,7 @@ def quaternions_from_y(directions) -> np.ndarray:
     d = np.asarray(directions, dtype=np.float64)
     length = np.linalg.norm(d, axis=-1, keepdims=True)
     unit = np.where(length > _EPS, d / np.maximum(length, _EPS), [0.0, 1.0, 0.0])
-    # q = (y x u, 1 + y . u) normalised, the half-way rotation from y to u.
-    x, y, z = unit[..., 0], unit[..., 1], unit[..., 2]
-    q = np.stack([z, np.zeros_like(y), -x, 1.0 + y], axis=-1)
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
-    flipped = norm[..., 0] < 1e-6  # u = -y: any axis perpendicular to y works
-    q = np.where(flipped[..., None], [1.0, 0.0, 0.0, 0.0], q / np.maximum(norm, 1e-12))
-    return q
+    return shortest_arc_quaternions([0.0, 1.0, 0.0], unit, perpendicular=[1.0, 0.0, 0.0])
 
 
 def _track(name: str, kind: str, times: np.ndarray, values: np.ndarray) -> dict:
@@ -102,9 +99,7 @@ def skeleton_tracks(positions, frame_time: float, parents, *, prefix: str = "",
     names, P), ``bones`` (list of (node name, parent, child)), ``tracks`` (list
     of track dicts: P position tracks, then per bone position, quaternion, scale)
     """
-    positions = np.asarray(positions, dtype=np.float64)
-    if positions.ndim != 3 or positions.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {positions.shape}")
+    positions = check_positions(positions)
     parents = np.asarray(parents, dtype=np.int64).reshape(-1)
     if parents.shape[0] != positions.shape[1]:
         raise ValueError(f"parents has {parents.shape[0]} entries for {positions.shape[1]} points")
@@ -160,21 +155,3 @@ def morph_weight_tracks(name: str, times, weights) -> list[dict]:
 def track_bytes(tracks) -> int:
     """Bytes of keyframe data in a list of track dicts (what goes to the browser)."""
     return int(sum(t["times"].nbytes + t["values"].nbytes for t in tracks))
-
-
-def look_at_quaternion(position, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
-    """The orientation (x, y, z, w) of a three.js camera at ``position`` looking at
-    ``target`` (a camera looks down its own -Z with +Y up), shape (4,)."""
-    position, target, up = (np.asarray(v, dtype=np.float64) for v in (position, target, up))
-    z = position - target
-    if np.linalg.norm(z) < _EPS:
-        raise ValueError("the camera is at its target: no direction to look in")
-    z = z / np.linalg.norm(z)
-    x = np.cross(up, z)
-    if np.linalg.norm(x) < 1e-9:  # looking along up: pick any side
-        x = np.cross([0.0, 0.0, 1.0] if abs(z[2]) < 0.9 else [1.0, 0.0, 0.0], z)
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(np.stack([x, y, z], axis=1)).as_quat()
