@@ -1,7 +1,7 @@
 """The cartoon-motion workbench.
 
 Record one gesture with a handheld accelerometer, turn it into a trained
-recogniser, and let it exaggerate a motion-captured character: stretched limbs,
+recognizer, and let it exaggerate a motion-captured character: stretched limbs,
 enlarged meshes, feet kept on the ground and a camera placed to show it best.
 
 The subpackages follow the pipeline of the paper (Liang, "Interactive
@@ -10,7 +10,7 @@ cartoon-style motion generation of avatar"):
 - ``workbench.capture``: the Wii Remote driver, recordings on disk, simulated
   and replayed sources, magnitude and duration of a gesture (section 4).
 - ``workbench.recognition``: noise augmentation, spline resampling, PCA,
-  Gaussian-mixture HMMs and the recogniser (section 4.1).
+  Gaussian-mixture HMMs and the recognizer (section 4.1).
 - ``workbench.motion``: skeletons, BVH files, forward kinematics, the body map.
 - ``workbench.exaggeration``: velocity-curve exaggeration (section 5.1) and
   the Cartoon Animation Filter for comparison.

@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="workbench",
         description=(
-            "The cartoon-motion workbench: record one gesture, train a recogniser "
+            "The cartoon-motion workbench: record one gesture, train a recognizer "
             "from it, and exaggerate a motion-captured character."
         ),
     )

@@ -63,7 +63,7 @@ def test_arm_turning_in_one_plane_is_seen_perpendicular_to_it(normal, weighted):
 def test_back_and_forth_swing_is_seen_perpendicular_to_its_plane(normal):
     n = np.asarray(normal, float) / np.linalg.norm(normal)
     positions = _swinging_arm(n, 0.8 * np.sin(np.linspace(0.0, 4 * np.pi, 240)))
-    camera = auto_camera(positions, DT, R_ARM, centre=7)
+    camera = auto_camera(positions, DT, R_ARM, center=7)
     assert abs(np.dot(camera.direction, n)) == pytest.approx(1.0, abs=1e-9)
     assert "principal axis" in camera.how
 
@@ -140,8 +140,8 @@ def test_size_weighted_variant_follows_the_big_link():
     positions[:, 1] = np.stack([np.cos(angles), np.sin(angles), 0 * angles], axis=1)          # normal Z
     positions[:, 3] = positions[:, 2] + 0.1 * np.stack([0 * angles, np.cos(angles), np.sin(angles)], axis=1)
     chains = ((0, 1), (2, 3))
-    plain = auto_camera(positions, DT, chains, centre=1, front=FRONT)
-    weighted = auto_camera(positions, DT, chains, centre=1, front=FRONT, weighted=True)
+    plain = auto_camera(positions, DT, chains, center=1, front=FRONT)
+    weighted = auto_camera(positions, DT, chains, center=1, front=FRONT, weighted=True)
     assert abs(plain.direction[2]) == pytest.approx(abs(plain.direction[0]), abs=1e-9)   # equal counts
     assert abs(weighted.direction[2]) > 0.9999                                          # the big one
     assert "size-weighted" in weighted.how
@@ -181,7 +181,7 @@ def test_json_round_trip_and_errors(tmp_path):
         np.testing.assert_allclose(getattr(again, name), getattr(camera, name), rtol=0, atol=1e-12)
     assert (again.fov_deg, again.distance, again.how, again.unit_scale) == \
         (camera.fov_deg, camera.distance, camera.how, camera.unit_scale)
-    metres = camera.in_metres()
+    metres = camera.in_meters()
     np.testing.assert_allclose(metres.position, camera.position * 0.01)
     assert metres.unit_scale == 1.0
     broken = dict(data, up=[0, 1])

@@ -152,8 +152,8 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     assert ask("print(app.state.recognizer is not None)", "True", 120) == "True"
     lab.wait_kernel_idle(page)
 
-    session.open_step(page, "Recognise a gesture")
-    _click(page, "Recognise")
+    session.open_step(page, "Recognize a gesture")
+    _click(page, "Recognize")
     assert ask("print(app.state.prediction is not None)", "True") == "True"
     session.save_app_screenshot(page, artifacts / "workbench-recognised.png")
 

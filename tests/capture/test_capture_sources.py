@@ -105,7 +105,7 @@ def test_drawing_a_stroke_gives_its_size():
     t -= t[0]
     x = 500 * (t / t[-1]) ** 2 * (3 - 2 * t / t[-1])
     xy = np.column_stack([100 + x, 300 + rng.normal(0, 1.0, 32)])
-    recording = drawing_to_recording(xy, t, label="swipe_right", pixels_per_metre=1000)
+    recording = drawing_to_recording(xy, t, label="swipe_right", pixels_per_meter=1000)
     assert recording.source == "drawing" and recording.label == "swipe_right"
     first, stop = recording.press_window()
     assert first > 20 and recording.n_samples - stop > 20
@@ -114,7 +114,7 @@ def test_drawing_a_stroke_gives_its_size():
     assert result.net_displacement_m[0] > 0.45           # to the right, in the remote's x
     np.testing.assert_allclose(recording.accel[:first].mean(axis=0), [0, 0, 1], atol=0.02)
     # Upwards on the screen is up for the remote.
-    up = drawing_to_recording([[0, 400], [0, 100]], [0.0, 0.4], pixels_per_metre=1000)
+    up = drawing_to_recording([[0, 400], [0, 100]], [0.0, 0.4], pixels_per_meter=1000)
     assert measure(up).net_displacement_m[2] > 0.25
 
 

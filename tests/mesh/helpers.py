@@ -76,7 +76,7 @@ def _subtree(skeleton, root: int) -> tuple:
 
 def make_body_map(skeleton, segments=SEGMENTS, groups=None) -> BodyMap:
     """A BodyMap by joint names: ``segments`` name -> (proximal name, distal name),
-    ``groups`` name -> (root name, centre name, segment names)."""
+    ``groups`` name -> (root name, center name, segment names)."""
     idx = skeleton.index
     segs = {n: Segment(n, idx(a), idx(b)) for n, (a, b) in segments.items()}
     sides = {"left_arm": "left", "right_arm": "right", "left_leg": "left", "right_leg": "right"}
@@ -92,7 +92,7 @@ def make_body_map(skeleton, segments=SEGMENTS, groups=None) -> BodyMap:
         groups["head"] = ("head", "head", ("head",))
         groups["full_body"] = ("pelvis", "chest", tuple(segments))
     out = {}
-    for g, (root_seg, centre_seg, parts) in groups.items():
+    for g, (root_seg, center_seg, parts) in groups.items():
         root = segs[root_seg].proximal
         points = _subtree(skeleton, root)
         parents = np.asarray(skeleton.parents)
@@ -106,7 +106,7 @@ def make_body_map(skeleton, segments=SEGMENTS, groups=None) -> BodyMap:
                     break
                 p = parents[p]
             chains.append(tuple(reversed(chain)))
-        out[g] = LimbGroup(g, root, segs[centre_seg].distal, points, tuple(parts), tuple(chains))
+        out[g] = LimbGroup(g, root, segs[center_seg].distal, points, tuple(parts), tuple(chains))
     return BodyMap(segments=segs, groups=out, how="names:test")
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from conftest import real_bvh_clips
 from motion.rigs import _layout, rig_bvh
-from workbench.motion.bodymap import GROUP_NAMES, SEGMENT_NAMES, body_map, normalise_name
+from workbench.motion.bodymap import GROUP_NAMES, SEGMENT_NAMES, body_map, normalize_name
 from workbench.motion.bvh import load_bvh, parse_bvh
 from workbench.motion.kinematics import forward_kinematics
 
@@ -29,7 +29,7 @@ def check_consistent(skeleton, bmap):
     for name, group in bmap.groups.items():
         assert group.points[0] == group.root or group.root in group.points, name
         assert list(group.points) == sorted(set(group.points))
-        assert group.centre in group.points, name
+        assert group.center in group.points, name
         assert set(group.segments) <= set(SEGMENT_NAMES)
         for chain in group.chains:
             assert chain[0] == group.root, name
@@ -38,11 +38,11 @@ def check_consistent(skeleton, bmap):
     for side in ("left", "right"):
         arm = bmap.groups[f"{side}_arm"]
         assert arm.root == bmap.segments[f"{side}_upper_arm"].proximal
-        assert arm.centre == bmap.segments[f"{side}_forearm"].proximal
+        assert arm.center == bmap.segments[f"{side}_forearm"].proximal
         assert bmap.segments[f"{side}_hand"].distal in arm.points
         leg = bmap.groups[f"{side}_leg"]
         assert leg.root == bmap.segments[f"{side}_thigh"].proximal
-        assert leg.centre == bmap.segments[f"{side}_shin"].proximal
+        assert leg.center == bmap.segments[f"{side}_shin"].proximal
         assert bmap.segments[f"{side}_foot"].distal in leg.points
     assert bmap.groups["full_body"].root == bmap.segments["pelvis"].proximal
     assert set(bmap.groups["both_legs"].points) >= set(bmap.groups["left_leg"].points) | set(
@@ -142,11 +142,11 @@ def test_synthetic_rigs(style, how):
     joints = motion.skeleton.joint_indices
     expected = {key: int(joints[i]) for key, i in _expected_anchors(style).items()}
     assert bmap.groups["left_arm"].root == expected["left_shoulder"]
-    assert bmap.groups["left_arm"].centre == expected["left_elbow"]
+    assert bmap.groups["left_arm"].center == expected["left_elbow"]
     assert bmap.segments["left_forearm"].distal == expected["left_wrist"]
-    assert bmap.groups["right_leg"].centre == expected["right_knee"]
+    assert bmap.groups["right_leg"].center == expected["right_knee"]
     assert bmap.segments["right_shin"].distal == expected["right_ankle"]
-    assert bmap.groups["head"].centre == expected["head"]
+    assert bmap.groups["head"].center == expected["head"]
     # Topology alone, from the T-pose and from a moving frame, gives the same map.
     for pose in (None, forward_kinematics(motion)[7]):
         alone = body_map(motion.skeleton, pose, use_names=False)
@@ -174,21 +174,21 @@ def test_overrides():
     bmap = body_map(sk, overrides={
         "left_shoulder": "mixamorig:LeftShoulder",
         "right_hand": ("mixamorig:RightHand", "mixamorig:RightHandMiddle3"),
-        "head": {"centre": "mixamorig:Neck"},
+        "head": {"center": "mixamorig:Neck"},
         "right_arm": {"root": sk.index("mixamorig:RightShoulder")},
     })
     assert bmap.how == "names:mixamo+overrides"
     assert bmap.groups["left_arm"].root == sk.index("mixamorig:LeftShoulder")
     assert bmap.segments["left_upper_arm"].proximal == sk.index("mixamorig:LeftShoulder")
     assert bmap.segments["right_hand"].distal == sk.index("mixamorig:RightHandMiddle3")
-    assert bmap.groups["head"].centre == sk.index("mixamorig:Neck")
+    assert bmap.groups["head"].center == sk.index("mixamorig:Neck")
     right = bmap.groups["right_arm"]
     assert right.root == sk.index("mixamorig:RightShoulder") and right.points[0] == right.root
     with pytest.raises(ValueError, match="unknown body-map override .left_wing."):
         body_map(sk, overrides={"left_wing": "x"})
     with pytest.raises(ValueError, match="no joint named 'Nope'"):
         body_map(sk, overrides={"left_elbow": "Nope"})
-    with pytest.raises(ValueError, match="only 'root' and 'centre'"):
+    with pytest.raises(ValueError, match="only 'root' and 'center'"):
         body_map(sk, overrides={"head": {"points": [1]}})
     with pytest.raises(ValueError, match="is not an ancestor"):
         body_map(sk, overrides={"left_elbow": "mixamorig:RightForeArm"})

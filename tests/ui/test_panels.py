@@ -33,7 +33,7 @@ def _front_end_event(canvas, event, x, y):
 
 def test_steps_unlock_when_their_inputs_exist(bench):
     keys = [p.key for p in bench.panels]
-    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera"]
+    assert keys == ["record", "augment", "features", "train", "recognize", "exaggerate", "mesh", "camera"]
     assert bench.next_button.disabled  # augment needs a recording
     assert not bench.go(keys.index("mesh"))  # locked: no result yet
     assert bench.index == 0
@@ -136,7 +136,7 @@ def test_augment_and_features_follow_their_sliders(bench):
     assert np.asarray(features.time_lines.y).shape == (2, 20)
 
 
-def test_train_and_recognise(bench):
+def test_train_and_recognize(bench):
     _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
@@ -167,21 +167,21 @@ def test_train_and_recognise(bench):
     confusion = bench.state.confusion
     assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
     assert confusion["accuracy"] > 0.5
-    recognise = bench.panel("recognise")
-    recognise.source.value = "simulated"
-    recognise.gesture.value = "swipe_up"
-    recognise.go.click()
-    assert recognise.last_error is None
+    recognize = bench.panel("recognize")
+    recognize.source.value = "simulated"
+    recognize.gesture.value = "swipe_up"
+    recognize.go.click()
+    assert recognize.last_error is None
     prediction = bench.state.prediction
-    assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    assert list(recognize.bars.x) == sorted(prediction.log_likelihoods)
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
-    assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
+    assert ("unknown" in recognize.verdict.value) or (prediction.label in recognize.verdict.value)
     # the recogniser was saved beside the recordings; a new session (a kernel restart) reads it
     assert (Path(bench.state.recordings_dir) / "recognizer.npz").exists()
     again = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
-    assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
-    replayed = again.panel("recognise").recognise(bench.state.performed)
+    assert again.state.recognizer is not None and not again.panel("recognize").refresh_lock()
+    replayed = again.panel("recognize").recognize(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
 
 
@@ -306,3 +306,26 @@ def test_sliders_follow_the_session_beyond_their_range(bench):
     assert bench.panel("features").n_frames.value == 200 and bench.state.n_frames == 200
     bench.state.n_copies = 0
     assert bench.panel("augment").copies.value == 0
+
+
+def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(exaggerated):
+    bench = exaggerated
+    panel, state = bench.panel("exaggerate"), bench.state
+    with state.hold_trait_notifications():
+        state.method = "paper"
+        state.order_group, state.order_magnitude = "right_arm", 3.8
+        state.order_start, state.order_duration = 0.0, 2.67
+    negative = state.negative_factor
+    assert negative and panel.last_error is None
+    spans = np.asarray(panel.negative_marks.x)
+    np.testing.assert_allclose(spans, negative.spans_seconds)
+    np.testing.assert_array_equal(panel.negative_marks.y, np.zeros_like(spans))
+    assert panel.negative_marks.opacities == [0.85] * len(spans)
+    assert "Warning: F(t) falls below 0" in panel.status.value
+    assert panel.smooth_button.layout.display is None  # shown
+    panel.smooth_button.click()
+    assert state.method == "smooth" and panel.method.value == "smooth"
+    assert panel.smooth_button.layout.display == "none"
+    state.order_magnitude = 2.0  # the smoothed variant stays within [2 - B, B]: no reversal
+    assert not state.negative_factor
+    assert panel.negative_marks.opacities == [0.0] and "Warning" not in panel.status.value

@@ -1,4 +1,4 @@
-"""Automatic camera (paper section 6.2, method-math section 5) and the classic views.
+"""Automatic camera (paper section 6.2) and the classic views.
 
 For the joints of the selected group, each link (J_n -> J_{n+1}, a parent and
 its child along one of the group's chains) and each pair of consecutive frames
@@ -8,14 +8,14 @@ its child along one of the group's chains) and each pair of consecutive frames
     V_nt = (J_{n+1,t+1} - J_{n,t}) x (J_{n,t+1} - J_{n,t})
 
 which are normal to the small surfaces the link sweeps. ``S = sum U/|U| +
-V/|V|`` (``weighted=True`` drops the normalisations: big links and fast
-motions count more) and the view direction is ``D = -S/|S|``. The centre of
-view ``CV`` is the mean position of the group's centre joint (the elbow for an
-arm, the knee for a leg: ``LimbGroup.centre``) over the window, and the camera
+V/|V|`` (``weighted=True`` drops the normalizations: big links and fast
+motions count more) and the view direction is ``D = -S/|S|``. The center of
+view ``CV`` is the mean position of the group's center joint (the elbow for an
+arm, the knee for a leg: ``LimbGroup.center``) over the window, and the camera
 sits at ``CV - distance * D`` looking along ``D``.
 
-Written by hand: it is the paper's formula on arrays of shape (F, P, 3); no
-library computes it. Choices the paper leaves open, made here:
+The formula runs on arrays of shape (F, P, 3) (why it is written here, and why
+the default side: docs/design.md). Choices the paper leaves open, made here:
 
 * Terms whose cross product is ~0 are skipped: a term counts when it is larger
   than the cross product of a link a tenth of the character's height long whose
@@ -29,13 +29,14 @@ library computes it. Choices the paper leaves open, made here:
 * No motion at all (every term skipped, or a window of fewer than two frames):
   the fallback is the front view, the camera in front of the character looking
   at CV (``how`` starts with ``"fallback"``).
-* Sign (which side of the motion plane): the paper does not discuss it. The
-  camera is put on the side the character faces when ``|D . front| >= 0.2``;
+* Sign (which side of the motion plane): the paper does not discuss it. With
+  ``side="paper"`` the sign of D = -S/|S| is kept as the sum gives it. With
+  ``side="facing"`` (the default) the camera is put on the side the character faces when ``|D . front| >= 0.2``;
   otherwise above the character when ``|D . up| >= 0.2``; otherwise (the normal
-  is along the character's left-right axis) on the side of the group's centre
-  relative to the body's centre (a right arm is seen from the right); and if
+  is along the character's left-right axis) on the side of the group's center
+  relative to the body's center (a right arm is seen from the right); and if
   that is also undecided, the paper's sign of S is kept. ``how`` names the rule.
-* Whatever the rule, a camera that would sit below the character's lowest
+* Whatever the ``"facing"`` rule, a camera that would sit below the character's lowest
   point (under the floor) is flipped to the other side when that one is not.
 * The character's front is ``left x up``, with ``left`` the horizontal vector
   from the right hip to the left hip (shoulders when there are no hips) of a
@@ -46,7 +47,7 @@ library computes it. Choices the paper leaves open, made here:
   with H the character's median height over the window.
 
 Positions are in file units; the placement is in the same units
-(``unit_scale`` metres per unit is recorded with it).
+(``unit_scale`` meters per unit is recorded with it).
 """
 
 from __future__ import annotations
@@ -76,13 +77,13 @@ class CameraPlacement:
     """A camera: where it is, what it looks at, which way is up.
 
     position : (3,)   camera position, file units
-    target : (3,)     the point looked at (the centre of view)
+    target : (3,)     the point looked at (the center of view)
     up : (3,)         unit vector, the top of the picture, perpendicular to direction
     direction : (3,)  unit vector, the view direction D (from position to target)
     fov_deg : float   vertical field of view
     distance : float  |target - position|, file units
     how : str         how the direction, its sign and the distance were chosen
-    unit_scale : float  metres per unit of position, target and distance
+    unit_scale : float  meters per unit of position, target and distance
     """
 
     position: np.ndarray
@@ -149,8 +150,8 @@ class CameraPlacement:
             raise ValueError(f"{source}: line {error.lineno}: not JSON ({error.msg})") from None
         return cls.from_dict(data, source)
 
-    def in_metres(self) -> "CameraPlacement":
-        """The same camera with lengths in metres."""
+    def in_meters(self) -> "CameraPlacement":
+        """The same camera with lengths in meters."""
         s = self.unit_scale
         return CameraPlacement(self.position * s, self.target * s, self.up.copy(), self.direction.copy(),
                                self.fov_deg, self.distance * s, self.how, 1.0)
@@ -176,8 +177,8 @@ def _window(window, n_frames: int) -> tuple[int, int]:
     return first, stop
 
 
-def _group_points(body_map, group, centre, n_points: int):
-    """(chains as a tuple of index tuples, centre index, body map or None)."""
+def _group_points(body_map, group, center, n_points: int):
+    """(chains as a tuple of index tuples, center index, body map or None)."""
     if hasattr(body_map, "groups"):
         if group is None:
             raise ValueError(f"group is required with a body map (one of {sorted(body_map.groups)})")
@@ -185,7 +186,7 @@ def _group_points(body_map, group, centre, n_points: int):
             raise ValueError(f"unknown group {group!r}; the body map has {sorted(body_map.groups)}")
         limb = body_map.groups[group]
         chains = tuple(tuple(int(i) for i in c) for c in limb.chains) or (tuple(int(i) for i in limb.points),)
-        centre = int(limb.centre) if centre is None else int(centre)
+        center = int(limb.center) if center is None else int(center)
         found = body_map
     else:
         if body_map is None:
@@ -195,17 +196,17 @@ def _group_points(body_map, group, centre, n_points: int):
             chains = (tuple(int(i) for i in items),)
         else:
             chains = tuple(tuple(int(i) for i in c) for c in items)
-        if centre is None:
+        if center is None:
             first = chains[0] if chains else ()
-            centre = first[len(first) // 2] if first else None
+            center = first[len(first) // 2] if first else None
         found = None
-    if not chains or any(len(c) == 0 for c in chains) or centre is None:
+    if not chains or any(len(c) == 0 for c in chains) or center is None:
         raise ValueError("the group has no points")
-    for c in chains + ((centre,),):
+    for c in chains + ((center,),):
         for i in c:
             if not 0 <= int(i) < n_points:
                 raise ValueError(f"point index {i} out of range for {n_points} points")
-    return chains, int(centre), found
+    return chains, int(center), found
 
 
 def _links(chains) -> np.ndarray:
@@ -335,7 +336,7 @@ def _place(target, direction, distance, up, front, fov_deg, how, unit_scale) -> 
 
 
 def auto_camera(positions, frame_time: float, body_map=None, group: str | None = None, window=None,
-                distance: float | None = None, weighted: bool = False, *, centre: int | None = None,
+                distance: float | None = None, weighted: bool = False, *, center: int | None = None,
                 up_axis: int = 1, front=None, fov_deg: float = DEFAULT_FOV_DEG, min_speed: float = 0.005,
                 unit_scale: float = 1.0, side: str = DEFAULT_CAMERA_SIDE) -> CameraPlacement:
     """Place the camera to show the motion of a group (the paper's section 6.2).
@@ -347,16 +348,16 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
     frame_time : float
         Seconds per frame.
     body_map : BodyMap, or a chain of point indices, or a sequence of chains
-        With a BodyMap the group's chains and centre joint are used.
+        With a BodyMap the group's chains and center joint are used.
     group : str
         A group of the body map (``"right_arm"``...); ignored with explicit indices.
     window : (first, stop) frame indices, or an object with ``.window``, or None for the whole clip
     distance : float or None
-        Camera to centre of view, file units; None frames the whole character.
+        Camera to center of view, file units; None frames the whole character.
     weighted : bool
-        The size-weighted variant (no normalisation of U and V).
-    centre : int or None
-        Centre-of-view point (default: the group's centre joint, or the middle of the chain).
+        The size-weighted variant (no normalization of U and V).
+    center : int or None
+        Center-of-view point (default: the group's center joint, or the middle of the chain).
     up_axis : int
     front : (3,) or None
         The direction the character faces; None finds it (module docstring).
@@ -364,7 +365,7 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
     min_speed : float
         In character heights per second: slower terms are skipped as ~0.
     unit_scale : float
-        Metres per file unit, recorded with the placement.
+        Meters per file unit, recorded with the placement.
     side : "facing" or "paper"
         "facing" chooses the side of the motion plane by the rules of the module
         docstring (the side the character faces first); "paper" keeps the sign of
@@ -385,11 +386,11 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
         raise ValueError(f"distance must be positive, got {distance}")
     up = _up_vector(up_axis)
     first, stop = _window(window, positions.shape[0])
-    chains, centre, found = _group_points(body_map, group, centre, positions.shape[1])
+    chains, center, found = _group_points(body_map, group, center, positions.shape[1])
     span = positions[first:stop]
     height = character_height(span, up_axis) or 1.0
     front_vector, front_how = character_front(span, found, up_axis, front)
-    target = span[:, centre].mean(axis=0)
+    target = span[:, center].mean(axis=0)
     if distance is None:
         distance = _default_distance(span, up_axis, fov_deg)
         distance_how = "; distance frames the character"
@@ -404,8 +405,8 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
     elif side == "paper":
         how = f"{how}{' (size-weighted)' if weighted else ''}; the paper's side (sign of -S kept)"
     else:
-        body_centre = span.reshape(-1, 3).mean(axis=0)
-        side = _horizontal(target - body_centre, up)
+        body_center = span.reshape(-1, 3).mean(axis=0)
+        side = _horizontal(target - body_center, up)
         side = _unit(side) if np.linalg.norm(side) > 0.05 * height else None
         direction, rule = _choose_sign(direction, front_vector, up, side, how.startswith("D ="))
         floor = float(span[..., up_axis].min())
@@ -418,11 +419,11 @@ def auto_camera(positions, frame_time: float, body_map=None, group: str | None =
 
 
 def classic_views(positions, body_map=None, group: str | None = None, *, window=None,
-                  distance: float | None = None, centre: int | None = None, up_axis: int = 1, front=None,
+                  distance: float | None = None, center: int | None = None, up_axis: int = 1, front=None,
                   fov_deg: float = DEFAULT_FOV_DEG, unit_scale: float = 1.0) -> dict:
     """The front, side (from the character's right) and top views, for comparison.
 
-    They look at the group's centre of view when a group (or ``centre``) is
+    They look at the group's center of view when a group (or ``center``) is
     given, else at the mean of all points over the window; the distance is the
     same default as :func:`auto_camera`. Returns ``{"front", "side", "top"}`` ->
     CameraPlacement.
@@ -432,9 +433,9 @@ def classic_views(positions, body_map=None, group: str | None = None, *, window=
     first, stop = _window(window, positions.shape[0])
     span = positions[first:stop]
     found = body_map if hasattr(body_map, "segments") else None
-    if group is not None or centre is not None:
-        _, centre, _ = _group_points(body_map, group, centre, positions.shape[1])
-        target = span[:, centre].mean(axis=0)
+    if group is not None or center is not None:
+        _, center, _ = _group_points(body_map, group, center, positions.shape[1])
+        target = span[:, center].mean(axis=0)
     else:
         target = span.reshape(-1, 3).mean(axis=0)
     front_vector, front_how = character_front(span, found, up_axis, front)

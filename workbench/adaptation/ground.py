@@ -1,4 +1,4 @@
-"""Ground constraint (paper section 6.1, method-math section 4).
+"""Ground constraint (paper section 6.1).
 
 After exaggeration a stretched leg (or a stretched arm reaching down) can go
 through the floor. This module detects the support phases of the ORIGINAL
@@ -9,28 +9,26 @@ exaggerated positions so that
   original height (no sinking, no floating), and
 * no point of the body is below the ground in any frame.
 
-Written by hand: the libraries that detect foot contacts (e.g. in motion
-retargeting toolkits) work on their own skeleton and data classes and do not
-implement the paper's two correction cases (lift the character / shrink the
-limbs by ``h(J_above) / (h(J_above) - h(J_under))``); this is a few vectorised
-numpy passes over arrays of shape (F, P, 3).
+The paper's two correction cases (lift the character / shrink the limbs by
+``h(J_above) / (h(J_above) - h(J_under))``) are a few vectorized numpy passes
+over arrays of shape (F, P, 3). Why this is written here rather than taken from a library: docs/design.md.
 
 Glossary (shapes)
 -----------------
 F   frames, P points (joints and End Sites, as from forward kinematics),
 K   feet (usually 2), each given as an (ankle, toe) pair of point indices.
-positions, original : (F, P, 3) in file units; ``unit_scale`` metres per unit.
+positions, original : (F, P, 3) in file units; ``unit_scale`` meters per unit.
 heights             : the coordinate along ``up_axis``.
 
 Support phases (computed on the original clip)
 -----------------------------------------------
 For each contact point (ankle and toe of each foot) its *resting height* r is
 the 5th percentile of its height over the frames where it is slow (all frames
-if it is never slow): joint centres sit above the floor by different amounts
+if it is never slow): joint centers sit above the floor by different amounts
 (an ankle ~8-12 cm, a toe joint 2-7 cm in the CMU and Bandai Namco clips), so
 the height threshold is applied to ``height - r``. A point is *in contact*
 when ``height - r < height_threshold`` and ``speed < speed_threshold``
-(metres and metres per second, converted with ``unit_scale``); a foot is in
+(meters and meters per second, converted with ``unit_scale``); a foot is in
 support when at least one of its two points is (the paper's rule). Hysteresis:
 a support phase starts when the strict thresholds are met and goes on while
 the thresholds times ``hysteresis`` are met. Gaps and phases shorter than
@@ -39,8 +37,8 @@ clip's ends, where the clip may have cut them. The support
 joint of a foot is the lower of its two points in the original (the paper's
 rule).
 
-Defaults: height 4 cm (method-math), speed 15 cm/s rather than the 8 cm/s of
-method-math: on the raw real clips 8 cm/s cuts stances into pieces (the Bandai
+Defaults: height 4 cm, speed 15 cm/s rather than the 8 cm/s often used for
+foot contacts: on the raw real clips 8 cm/s cuts stances into pieces (the Bandai
 Namco punch: 17 support phases instead of 11; the CMU walk 02_01 finds a stance
 of 0.26 of the cycle per foot instead of 0.32, where a walk has about 0.6).
 
@@ -50,7 +48,7 @@ Ground height (documented choice)
 supporting foot`` (the ankle and its descendants, toe-tip End Sites included):
 the floor touches the lowest support contact, so the support joints are never
 below it and "keep the original height" and "nothing below the ground" can both
-hold. Real clips are not at 0 (bvh.md: the CMU dance 05_06
+hold. Real clips are not at 0 (the CMU dance 05_06
 dips to -1 unit; the Bandai Namco helper root sits at 0 while the toe joints
 rest at 4 cm), which is why it is estimated and not assumed. With no support
 frame at all the lowest height reached by a contact point is used. A float
@@ -76,7 +74,7 @@ lifted by ``dy``. The paper asks the other joints to be no lower than the
 support joint; here they are asked to be no lower than the ground, which is the
 lowest support height (a toe-tip End Site rests below the toe joint in real
 clips and must not be shrunk for that). Frames without support take ``dy``
-interpolated between the neighbouring support frames, so the lift has no jumps
+interpolated between the neighboring support frames, so the lift has no jumps
 in flight or swing phases, and are then shrunk like the others.
 
 Lower body not exaggerated: ``dy = 0``; every point under the ground is put on
@@ -147,7 +145,7 @@ class GroundResult:
     case : str                  "lower_body" (lift and shrink) or "upper_body" (shrink only)
     feet : tuple                the (ankle, toe) pairs used
     helpers : tuple             helper points left out of the checks
-    unit_scale : float          metres per file unit
+    unit_scale : float          meters per file unit
     support_missed : (F,) bool  support frames where a support joint could not keep its original
                                 height without a point going under the ground (the ground wins)
     """
@@ -171,7 +169,7 @@ class GroundResult:
     support_missed: np.ndarray | None = None
 
     def summary(self) -> dict:
-        """JSON-ready numbers (metres where a length)."""
+        """JSON-ready numbers (meters where a length)."""
         return {
             "case": self.case,
             "frames_corrected": int(self.frames_corrected),
@@ -310,7 +308,7 @@ def _remove_short(mask: np.ndarray, min_frames: int, value: bool) -> np.ndarray:
 
 
 def _hysteresis(strict: np.ndarray, loose: np.ndarray) -> np.ndarray:
-    """On where ``loose`` holds since a frame where ``strict`` held (vectorised), (F, ...) bool."""
+    """On where ``loose`` holds since a frame where ``strict`` held (vectorized), (F, ...) bool."""
     n = strict.shape[0]
     frame = np.arange(n).reshape((n,) + (1,) * (strict.ndim - 1))
     frame = np.broadcast_to(frame, strict.shape)
@@ -330,10 +328,10 @@ def support_phases(original, feet, unit_scale: float, frame_time: float, *, up_a
     ----------
     original : (F, P, 3) positions, file units
     feet : BodyMap or sequence of (ankle, toe) point indices
-    unit_scale : metres per file unit
+    unit_scale : meters per file unit
     frame_time : seconds per frame
-    height_threshold : metres above the point's resting height
-    speed_threshold : metres per second
+    height_threshold : meters above the point's resting height
+    speed_threshold : meters per second
     hysteresis : factor (>= 1) on both thresholds to stay in contact
     min_duration : seconds; shorter support phases and gaps are removed
     """
@@ -346,7 +344,7 @@ def support_phases(original, feet, unit_scale: float, frame_time: float, *, up_a
     feet = _resolve_feet(feet, original.shape[1])
     n_frames = original.shape[0]
     points = np.array(feet, dtype=np.int64)                      # (K, 2)
-    track = original[:, points, :] * unit_scale                   # (F, K, 2, 3) metres
+    track = original[:, points, :] * unit_scale                   # (F, K, 2, 3) meters
     height = track[..., up_axis]                                  # (F, K, 2)
     if n_frames > 1:
         speed = np.linalg.norm(np.gradient(track, frame_time, axis=0), axis=-1)
@@ -358,7 +356,7 @@ def support_phases(original, feet, unit_scale: float, frame_time: float, *, up_a
     with np.errstate(all="ignore"):
         rest_slow = np.nanpercentile(np.where(enough[None], masked, 0.0), 5, axis=0) if n_frames else np.zeros(points.shape)
     rest_all = np.percentile(height, 5, axis=0) if n_frames else np.zeros(points.shape)
-    rest = np.where(enough, rest_slow, rest_all)                  # (K, 2) metres
+    rest = np.where(enough, rest_slow, rest_all)                  # (K, 2) meters
     above = height - rest
     strict = (above < height_threshold) & (speed < speed_threshold)
     loose = (above < height_threshold * hysteresis) & (speed < speed_threshold * hysteresis)
@@ -553,14 +551,14 @@ def apply_ground_constraint(positions, original=None, feet=None, parents=None, u
         With a BodyMap, its ``left_foot`` and ``right_foot`` segments (proximal = ankle, distal = toe).
     parents : Skeleton or (P,) int array
     unit_scale : float
-        Metres per file unit (thresholds are in metres).
+        Meters per file unit (thresholds are in meters).
     up_axis : int
         0, 1 or 2.
     frame_time : float
-        Seconds per frame (speeds are in metres per second).
+        Seconds per frame (speeds are in meters per second).
     lower_body : bool or None
         Whether the lower body was exaggerated (the paper's first case). None:
-        True when a foot point moved by more than ``moved_tolerance`` metres.
+        True when a foot point moved by more than ``moved_tolerance`` meters.
     ground : float or None
         Ground height in file units; None estimates it (module docstring).
     height_threshold, speed_threshold, hysteresis, min_duration

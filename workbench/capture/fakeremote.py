@@ -2,7 +2,7 @@
 
 The driver (``workbench.capture.wiimote``) cannot tell it from a remote: it
 enumerates, opens by path, takes output reports as bytes and returns input
-reports as lists of ints, byte for byte as in ../shared/notes/wiimote-protocol.md.
+reports as lists of ints, byte for byte as ``workbench.capture.protocol`` lays them out.
 It answers 0x15 with 0x20, 0x17 with 0x21 chunks from its EEPROM, switches its
 reporting mode on 0x12 (continuous or on change), lights LEDs on 0x11, acknowledges
 with 0x22, and streams 0x30/0x31 reports at 100 Hz from a stream of raw counts and

@@ -2,8 +2,7 @@
 
 The same interface as the Wii Remote driver (``workbench.capture.wiimote``):
 ``JoyCon.open()``, ``poll() -> Sample``, and ``ButtonRecorder`` records the
-order in a background thread. Facts from ../shared/notes/wiimote-protocol.md
-("Other controllers") and Linux hid-nintendo: output report 0x01 carries a
+order in a background thread. Facts from Linux hid-nintendo: output report 0x01 carries a
 subcommand, ``[01, counter 0..15, 00 01 40 40 00 01 40 40, subcommand, args]``;
 subcommand 0x40 0x01 turns the IMU on, 0x03 0x30 selects the full report 0x30
 (about 66 per second), 0x30 sets the player lights; replies come as report 0x21
@@ -19,8 +18,8 @@ d-pad, plus, minus and home map to their namesakes, X to one and Y to two.
 Axes are the Joy-Con's own, not rotated to the Wii Remote's; the factory IMU
 calibration in SPI flash is not read (the nominal scale is used, and said so).
 
-Written by hand for the same reason as the Wii Remote driver: no maintained
-library talks to a Joy-Con through hidapi from Python. Not tried on hardware;
+Written here for the same reason as the Wii Remote driver (docs/design.md).
+Not tried on hardware;
 the tests drive it through ``fakeremote.FakeJoyCon``.
 """
 
@@ -149,7 +148,7 @@ class JoyCon(HidController):
 
     def initialise(self):
         """IMU on, full report 0x30, player light 1; each waits for its reply."""
-        self._initialise_device()
+        self._initialize_device()
         self.subcommand(SUB_IMU, b"\x01")
         self.subcommand(SUB_REPORT_MODE, bytes([IN_FULL]))
         self._last_mode = self.clock()

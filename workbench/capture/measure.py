@@ -30,8 +30,7 @@ and levels off below MAX_MAGNITUDE = 5 for very large movements.
 
 Duration = frame count / rate, over the press window.
 
-Written by hand: three numpy lines of integration with the paper's own
-rest-at-both-ends assumptions; no library offers that particular correction.
+Why this is written here rather than taken from a library: docs/design.md.
 """
 
 from __future__ import annotations

@@ -12,10 +12,9 @@ EEPROM dump of the notes) and decoded back to g exactly as the driver decodes a
 report. Samples come at 100 Hz; B is held over the gesture, with the remote at
 rest for a while before the press and after the release.
 
-Written by hand: the trajectories are a few closed-form curves (minimum-jerk
-point-to-point moves, sideways swings on an arc about the elbow with the remote
-turning along, two-stroke L shapes, a circle, a windowed oscillation) and no
-library simulates a handheld accelerometer. Their durations and sizes were set
+The trajectories are a few closed-form curves (minimum-jerk point-to-point
+moves, sideways swings on an arc about the elbow with the remote turning along,
+two-stroke L shapes, a circle, a windowed oscillation). Their durations and sizes were set
 against real recordings (see ``_GESTURES``).
 
 Frames

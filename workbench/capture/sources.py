@@ -272,7 +272,7 @@ class JoyConSource(WiimoteSource):
         return JoyCon, NOMINAL_RATE
 
 
-def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: float = 1000.0,
+def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_meter: float = 1000.0,
                          rate: float = 100.0, rest_s: float = 0.4, tilt_deg: float = 0.0,
                          noise_g: float = 0.0, seed: int = 0, smoothing_s: float = 0.03
                          ) -> Recording:
@@ -284,7 +284,7 @@ def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: f
         Pointer positions in pixels (x right, y down, as on a canvas).
     t : array, shape (n,)
         Their times in seconds, non-decreasing (repeated times keep the last point).
-    pixels_per_metre : how many pixels stand for a metre of hand movement
+    pixels_per_meter : how many pixels stand for a metre of hand movement
         (1000: a 600-pixel pad is a 60 cm arm swing).
     rest_s : the remote at rest before and after the stroke (B held over the stroke).
     smoothing_s : the hand's inertia; a Gaussian of this width (s) smooths the
@@ -309,8 +309,8 @@ def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: f
         raise ValueError("the stroke has non-finite points or times")
     if np.any(np.diff(t) < 0):
         raise ValueError("stroke times must not decrease")
-    if pixels_per_metre <= 0 or rate <= 0:
-        raise ValueError("pixels_per_metre and rate must be positive")
+    if pixels_per_meter <= 0 or rate <= 0:
+        raise ValueError("pixels_per_meter and rate must be positive")
     keep = np.append(np.diff(t) > 0, True)
     xy, t = xy[keep], t[keep]
     if t.shape[0] < 2 or t[-1] - t[0] < 2.0 / rate:
@@ -318,8 +318,8 @@ def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: f
                          f"got {t.shape[0]} point(s) over {t[-1] - t[0]:g} s")
     grid = np.arange(0.0, t[-1] - t[0] + 0.5 / rate, 1.0 / rate) + t[0]
     stroke = np.zeros((grid.shape[0], 3))
-    stroke[:, 0] = np.interp(grid, t, xy[:, 0] - xy[0, 0]) / pixels_per_metre
-    stroke[:, 2] = -np.interp(grid, t, xy[:, 1] - xy[0, 1]) / pixels_per_metre
+    stroke[:, 0] = np.interp(grid, t, xy[:, 0] - xy[0, 0]) / pixels_per_meter
+    stroke[:, 2] = -np.interp(grid, t, xy[:, 1] - xy[0, 1]) / pixels_per_meter
     n_rest = max(int(round(rest_s * rate)), 1)
     positions = np.concatenate([np.repeat(stroke[:1], n_rest, 0), stroke,
                                 np.repeat(stroke[-1:], n_rest, 0)])
@@ -330,7 +330,7 @@ def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_metre: f
     rotations = rotation_y(np.full(positions.shape[0], math.radians(tilt_deg)))
     trajectory = Trajectory(positions, rotations, n_rest - margin,
                             n_rest + stroke.shape[0] + margin, float(rate),
-                            {"pixels_per_metre": float(pixels_per_metre),
+                            {"pixels_per_meter": float(pixels_per_meter),
                              "stroke_points": int(xy.shape[0]),
                              "stroke_duration_s": float(t[-1] - t[0]),
                              "tilt_deg": float(tilt_deg)})

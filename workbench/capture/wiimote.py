@@ -18,9 +18,7 @@ mode is re-sent), and a disconnect in the middle of a recording
 (``RemoteDisconnected`` carries the samples recorded so far). A permission error
 on /dev/hidraw* says which udev rule fixes it.
 
-Written by hand: no maintained library drives a Wii Remote through hidapi
-(cwiid and wiiuse need their own Bluetooth stacks and are unmaintained); the
-protocol itself is in ``workbench.capture.protocol``. Nothing here was tried on
+The protocol itself is in ``workbench.capture.protocol``; why this is written here rather than taken from a library: docs/design.md. Nothing here was tried on
 a real remote; the tests drive it through ``workbench.capture.fakeremote``.
 """
 
@@ -230,7 +228,7 @@ class HidController:
         return controller
 
     def initialise(self):
-        self._initialise_device()
+        self._initialize_device()
 
     def close(self):
         try:
@@ -289,7 +287,7 @@ class HidController:
         self._last_t = now
         return now
 
-    def _initialise_device(self):
+    def _initialize_device(self):
         set_nonblocking = getattr(self.device, "set_nonblocking", None)
         if set_nonblocking is not None:
             set_nonblocking(0)
@@ -324,7 +322,7 @@ class Wiimote(HidController):
 
     def initialise(self):
         """Blocking reads, calibration, LED 1, continuous 0x31 reports."""
-        self._initialise_device()
+        self._initialize_device()
         self.read_calibration()
         self.set_leds(p.LED_1)
         self.set_mode()

@@ -1,4 +1,4 @@
-"""Velocity-curve exaggeration, the paper's section 5.1 as derived in method-math §2.
+"""Velocity-curve exaggeration, the paper's section 5.1.
 
 For each coordinate of each point of the selected limb group, taken relative to
 the group's root joint and shifted to start at 0 on the window [0, T]:
@@ -40,8 +40,10 @@ Choices the paper leaves open, made here:
   clipped to [0, 1]: 0 outside the window, rising and falling with the
   exaggeration. The mesh deformation scales its growth with it.
 
-Written by hand: no maintained library implements this method (it is the
-paper's own); scipy provides the spline.
+After its peak the paper's F(t) falls below 1, and below 0 on long windows or
+large B: the coordinate then runs backwards along its path (the displacement
+over the window is still kept). ``workbench.pipeline.core.negative_factor``
+finds those frames. Why this is written here rather than taken from a library: docs/design.md.
 
 Glossary (shapes): F frames, P points (joints and End Sites), K = 3 x the number
 of exaggerated points, n frames in the window.
@@ -62,7 +64,7 @@ FALLBACK_REASONS = ("still", "no peak", "peak outside", "overshoot")
 # A solved coordinate may leave its original path by at most this many times
 # its extent over the window, times max(|B - 1|, 0.5): beyond it the quadratic's
 # far end (F(T) << 0 when t* is close to 0, or a punch that goes out and back)
-# throws the joint metres away and stretches a limb tenfold. A constant-velocity
+# throws the joint meters away and stretches a limb tenfold. A constant-velocity
 # move departs by about 0.3 |B - 1| x its extent, well inside.
 OVERSHOOT_LIMIT = 2.0
 _AXES = "xyz"

@@ -9,7 +9,7 @@ builds the pythreejs objects from these arrays.
 Glossary (shapes)
 -----------------
 K keyframes (all F frames, or a thinned set at about ``max_fps`` that keeps
-the first and the last), V vertices, T triangles per segment; lengths in metres
+the first and the last), V vertices, T triangles per segment; lengths in meters
 by default (``scale`` = the character's unit scale).
 
 CharacterAnimation.times (K,) float32 seconds; each entry of ``segments`` is a
@@ -90,7 +90,7 @@ def character_animation(character, deformed, *, max_fps: float | None = 30.0,
     max_fps : float or None
         Keyframes per second kept (None keeps every frame).
     scale : float, optional
-        View units per file unit; default the character's unit scale (metres).
+        View units per file unit; default the character's unit scale (meters).
     """
     scale = character.unit_scale if scale is None else float(scale)
     frames = keyframes(deformed.n_frames, deformed.frame_time, max_fps)

@@ -130,7 +130,7 @@ class Character:
     height : float
         The character's height in the rest pose, file units.
     unit_scale : float
-        Metres per file unit.
+        Meters per file unit.
     extend_from : array of int, shape (S,)
         -1, or for a segment whose joints coincide (a zero End Site) the point
         before its proximal joint, whose bone it continues (``segment_ends``).
@@ -217,7 +217,7 @@ def segment_mesh(name: str, length: float, width: float, height: float, *,
     The surface is the zero set of f = r^p + |u|^p - 1, with
     r^2 = (x / a)^2 + (z / b)^2, a = width / 2, b = height / 2 and
     u = -(2 y / length + 1) in [-1, 1] (u = -1 at the proximal joint); the
-    normals are the normalised gradient of f, so N_y has the sign of -u.
+    normals are the normalized gradient of f, so N_y has the sign of -u.
     """
     if length <= 0 or width <= 0 or height <= 0:
         raise ValueError(f"segment {name!r}: length, width and height must be > 0 "
@@ -296,7 +296,7 @@ def build_character(skeleton, body_map, rest_positions, unit_scale: float = 1.0)
         frame of the clip for rigs whose zero pose is not a body (Bandai Namco: all
         bones along X); ``character_for_motion`` takes the first frame.
     unit_scale : float
-        Metres per file unit.
+        Meters per file unit.
     """
     rest = np.asarray(rest_positions, dtype=np.float64)
     if rest.ndim != 2 or rest.shape[1] != 3:

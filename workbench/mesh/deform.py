@@ -1,4 +1,4 @@
-"""The paper's mesh deformation (section 5.2, equations 8 and 9), vectorised over frames.
+"""The paper's mesh deformation (section 5.2, equations 8 and 9), vectorized over frames.
 
 For every frame t and segment M of the character:
 

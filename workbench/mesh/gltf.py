@@ -1,13 +1,9 @@
 """glTF 2.0 binary (.glb) export of the deformed character, and its validation.
 
-Written by hand with ``struct`` and ``json``: the file is small and fixed in
-shape (16 meshes, their two morph targets, one animation, a camera), the
-runtime dependencies are fixed (numpy, scipy, ...) and the maintained Python
-glTF writers (pygltflib, trimesh) would add a dependency for a few dozen lines.
-The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
+Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
 by ``make node-tools``) checks what is written.
 
-What the file holds (units: metres, Y up, as glTF wants)
+What the file holds (units: meters, Y up, as glTF wants)
 ---------------------------------------------------------
 - one node per segment under a root node ``character``; each segment node's
   mesh is the segment in its local frame (see ``workbench.mesh.character``)
@@ -211,7 +207,7 @@ def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXP
         ``order`` (group, magnitude).
     body_map : BodyMap
     character : Character or float
-        The character, or the unit scale (metres per file unit): the character is
+        The character, or the unit scale (meters per file unit): the character is
         then built from the first original frame.
     expansion : float
         The expansion factor F of the mesh scale.

@@ -41,7 +41,7 @@ class LimbGroup:
     """What a gesture selects.
 
     root : int       the joint the group's motion is taken relative to
-    centre : int     the centre-of-view joint for the camera (elbow for an arm)
+    center : int     the center-of-view joint for the camera (elbow for an arm)
     points : tuple   the group's points, root first, parents before children
     segments : tuple segment names, the root limb first
     chains : tuple   tuple of point-index tuples, each a chain root -> end
@@ -49,7 +49,7 @@ class LimbGroup:
 
     name: str
     root: int
-    centre: int
+    center: int
     points: tuple
     segments: tuple
     chains: tuple
@@ -74,7 +74,7 @@ class BodyMap:
 # anchors of known rigs; for any other rig they are found from the topology and
 # the rest pose. Everything else (spine, chest, neck, the end points of the hand,
 # foot and head, the chains) follows from the anchors and the hierarchy, so a
-# name table only has to name the joints a person would recognise.
+# name table only has to name the joints a person would recognize.
 #
 # Nothing here is a library's job: motion libraries (fairmotion, bvhtoolbox)
 # stop at the hierarchy and leave the semantic labelling to the user.
@@ -86,7 +86,7 @@ ANCHOR_NAMES = ("hips", "head") + tuple(
     f"{side}_{joint}" for side in ("left", "right") for joint in SIDE_ANCHORS)
 OPTIONAL_ANCHORS = ("left_toe", "right_toe")
 
-# Normalised names (namespace prefix dropped, lower case, no "_"/"-"/" ").
+# Normalized names (namespace prefix dropped, lower case, no "_"/"-"/" ").
 # "{s}" is "left"/"right", "{c}" is "l"/"r" (Bandai's suffix).
 NAME_TABLES = {
     # CMU's converted ASF files (LeftUpLeg/LeftLeg/LeftFoot/LeftToeBase); Mixamo
@@ -108,7 +108,7 @@ NAME_TABLES = {
 _COINCIDENT = 1e-3
 
 
-def normalise_name(name: str) -> str:
+def normalize_name(name: str) -> str:
     """``"mixamorig:LeftForeArm"`` -> ``"leftforearm"``, ``"UpperArm_L"`` -> ``"upperarml"``."""
     for separator in (":", "|"):
         name = name.rsplit(separator, 1)[-1]
@@ -208,7 +208,7 @@ def _anchors_from_names(skeleton) -> tuple[dict | None, str]:
     lookup = {}
     for index, name in enumerate(skeleton.names):
         if not skeleton.is_end_site[index]:
-            lookup.setdefault(normalise_name(name), index)
+            lookup.setdefault(normalize_name(name), index)
     for rig, table in NAME_TABLES.items():
         anchors = {}
         for key in ANCHOR_NAMES:
@@ -300,7 +300,7 @@ def _anchors_from_topology(tree: _Tree) -> dict:
         raise ValueError("cannot find the head: no branch above the chest besides the arms")
     top = max(top_candidates, key=lambda i: ref[i, 1])
     head = top if not tree.skeleton.is_end_site[top] else int(tree.parents[top])
-    # A "head top" joint (Mixamo's HeadTop_End) sits a few centimetres from the
+    # A "head top" joint (Mixamo's HeadTop_End) sits a few centimeters from the
     # tip: the head is the joint below it.
     while (np.linalg.norm(ref[head] - ref[top]) < 0.04 * tree.size
            and tree.parents[head] >= 0 and tree.parents[head] != chest):
@@ -356,7 +356,7 @@ def body_map(skeleton, rest_positions=None, overrides=None, *, use_names: bool =
     overrides : dict, optional
         Any of: an anchor (``ANCHOR_NAMES``: ``"left_elbow": "LeftForeArm"``), a
         segment (``"left_hand": ("LeftHand", "LeftFingerTip")``), a group
-        (``"head": {"root": "Neck", "centre": "Head"}``). Joint names or indices.
+        (``"head": {"root": "Neck", "center": "Head"}``). Joint names or indices.
     use_names : bool
         False skips the name tables and maps the rig from its topology alone.
 
@@ -398,19 +398,19 @@ def body_map(skeleton, rest_positions=None, overrides=None, *, use_names: bool =
             raise ValueError(f"override {name}: a segment needs (proximal, distal)")
         segments[name] = Segment(name, _resolve(skeleton, value[0], name), _resolve(skeleton, value[1], name))
     for name, spec in kinds["group"].items():
-        bad = set(spec) - {"root", "centre"}
+        bad = set(spec) - {"root", "center"}
         if bad:
-            raise ValueError(f"override {name}: only 'root' and 'centre' can be set, not {sorted(bad)}")
+            raise ValueError(f"override {name}: only 'root' and 'center' can be set, not {sorted(bad)}")
         group = groups[name]
         root = _resolve(skeleton, spec.get("root", group.root), f"{name}.root")
-        centre = _resolve(skeleton, spec.get("centre", group.centre), f"{name}.centre")
+        center = _resolve(skeleton, spec.get("center", group.center), f"{name}.center")
         points, chains = group.points, group.chains
         if root != group.root:
             points = tuple(tree.subtree(root))
             chains = tuple(tuple(tree.path(root, c[-1])) for c in group.chains if c[-1] in points)
-        if centre not in points:
-            raise ValueError(f"override {name}: the centre {skeleton.names[centre]!r} is not in the group")
-        groups[name] = LimbGroup(name, root, centre, points, group.segments, chains)
+        if center not in points:
+            raise ValueError(f"override {name}: the center {skeleton.names[center]!r} is not in the group")
+        groups[name] = LimbGroup(name, root, center, points, group.segments, chains)
     if overrides:
         how += "+overrides"
     return BodyMap(segments=segments, groups=groups, how=how)
@@ -456,8 +456,8 @@ def _build(tree: _Tree, anchors: dict) -> tuple[dict, dict]:
     def chain(top: int, bottom: int) -> tuple:
         return tuple(int(p) for p in tree.path(top, bottom))
 
-    def group(name, root, centre, points, segs, chains):
-        return LimbGroup(name, int(root), int(centre), tuple(int(p) for p in sorted(points)),
+    def group(name, root, center, points, segs, chains):
+        return LimbGroup(name, int(root), int(center), tuple(int(p) for p in sorted(points)),
                          tuple(segs), tuple(chains))
 
     groups = {}

@@ -1,6 +1,6 @@
 """Reading and writing BVH files as they are found in the wild.
 
-What the reader accepts (see also ../shared/notes/bvh.md):
+What the reader accepts:
 
 - any order of the six channel names on any joint, in degrees and file units;
 - position channels on any joint: they REPLACE the joint's OFFSET as its
@@ -15,9 +15,9 @@ of values, an unknown channel, a value that is not a finite number.
 
 Units: BVH files do not say what their unit is. ``load_bvh`` measures the
 height of the character (largest extent of the posed skeleton over a few
-frames) and picks the nearest common unit (metre, centimetre, millimetre,
+frames) and picks the nearest common unit (meter, centimeter, millimeter,
 inch, or the CMU unit of 1/0.45 inch), stored as ``Motion.unit_scale`` in
-metres per file unit, so every threshold elsewhere can be given in metres.
+meters per file unit, so every threshold elsewhere can be given in meters.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ __all__ = ["BVHError", "load_bvh", "save_bvh", "parse_bvh", "format_bvh", "detec
 
 # A standing adult, used only to guess the unit of a file.
 ASSUMED_HEIGHT_M = 1.7
-# Common units of BVH files, metres per unit. CMU's converted ASF files use
+# Common units of BVH files, meters per unit. CMU's converted ASF files use
 # 1/0.45 inch (about 5.6 cm).
 KNOWN_UNITS = {
     "m": 1.0,
@@ -194,7 +194,7 @@ def parse_bvh(text: str, source: str = "<string>", unit_scale: float | None = No
     source : str
         Used in error messages and stored as ``Motion.source``.
     unit_scale : float, optional
-        Metres per file unit; detected from the skeleton's height when None.
+        Meters per file unit; detected from the skeleton's height when None.
     """
     lines = text.splitlines()
     tokens = _Tokens(lines, source)
@@ -257,7 +257,7 @@ def parse_bvh(text: str, source: str = "<string>", unit_scale: float | None = No
 
 
 def detect_unit_scale(skeleton: Skeleton, values: np.ndarray) -> tuple[float, str, float]:
-    """Guess metres per file unit from the height of the character.
+    """Guess meters per file unit from the height of the character.
 
     The height is the median, over up to 25 evenly spaced frames, of the posed
     skeleton's largest extent along X, Y or Z (the standing height, or the arm

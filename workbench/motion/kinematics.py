@@ -1,4 +1,4 @@
-"""Forward kinematics, vectorised over frames.
+"""Forward kinematics, vectorized over frames.
 
 Glossary (shapes)
 -----------------
@@ -156,7 +156,7 @@ def forward_kinematics(motion: Motion) -> np.ndarray:
 
     Returns
     -------
-    array, shape (F, J, 3), in file units (times ``motion.unit_scale`` for metres)
+    array, shape (F, J, 3), in file units (times ``motion.unit_scale`` for meters)
     """
     return forward_kinematics_values(motion.skeleton, motion.values)
 

@@ -58,7 +58,7 @@ def shortest_arc_quaternions(a, b, perpendicular=None) -> np.ndarray:
         Unit vectors orthogonal to a: the axis of the half turn used where b = -a
         (any perpendicular axis when not given).
 
-    The quaternion is (a x b, 1 + a . b) normalised: the half-way rotation.
+    The quaternion is (a x b, 1 + a . b) normalized: the half-way rotation.
     """
     a, b = np.broadcast_arrays(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
     q = np.concatenate([np.cross(a, b), 1.0 + np.einsum("...i,...i->...", a, b)[..., None]], axis=-1)

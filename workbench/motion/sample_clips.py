@@ -6,7 +6,7 @@ poses, not captured motion) and labelled so in sample_data/README.md.
 
 The standard skeleton uses CMU-style joint names (Hips, LeftUpLeg, LeftLeg,
 LeftFoot, LeftToeBase, Spine, Spine1, Neck, Head, LeftShoulder, LeftArm,
-LeftForeArm, LeftHand and the right side), 21 joints, centimetres, Y up, facing
+LeftForeArm, LeftHand and the right side), 21 joints, centimeters, Y up, facing
 +Z (the character's left is +X), a T-pose at rest with the toes on y = 0; in every frame of a clip the lowest
 point is on y = 0 (to 1e-4).
 
@@ -172,7 +172,7 @@ _MAKERS = {"walk": (_walk, 4.4), "wave": (_wave, 3.6), "punch": (_punch, 3.4), "
 
 
 def make_clip(name: str) -> Motion:
-    """One procedural clip as a Motion (centimetres, 30 fps)."""
+    """One procedural clip as a Motion (centimeters, 30 fps)."""
     try:
         maker, duration = _MAKERS[name]
     except KeyError:

@@ -13,7 +13,7 @@ Motion.values      (F, C) float64, the channel values as read (degrees, file uni
 
 Forward kinematics (``workbench.motion.kinematics``) turns a Motion into global
 positions of shape (F, J, 3) in file units; ``Motion.unit_scale`` says how many
-metres one file unit is.
+meters one file unit is.
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ class Motion:
     frame_time : float
         Seconds per frame.
     unit_scale : float
-        Metres per file unit (detected from the skeleton's height when loading).
+        Meters per file unit (detected from the skeleton's height when loading).
     source : str
         Where it came from (a path, or ``"synthetic:<name>"``).
     """

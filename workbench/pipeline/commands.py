@@ -49,7 +49,7 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", required=True, help="the exaggerated clip, BVH")
     p.add_argument("--camera", help="write the automatic camera as JSON here")
     p.add_argument("--distance", type=float,
-                   help="camera to the centre of view, metres (default: frame the whole character)")
+                   help="camera to the center of view, meters (default: frame the whole character)")
     p.add_argument("--weighted", action="store_true",
                    help="the paper's size-weighted view direction (big links and fast motions count more)")
     p.add_argument("--camera-side", choices=CAMERA_SIDES, default=DEFAULT_CAMERA_SIDE,
@@ -118,6 +118,8 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
 
 
 def _print_text(summary, order, output, outcome) -> None:
+    from workbench.pipeline.core import negative_factor_remedy
+
     stretch = summary["largest_stretch"]
     print(f"{summary['clip']}: {order.group} x{order.magnitude:g} over "
           f"[{order.start:g}, {order.start + order.duration:g}] s ({summary['method']}) -> {output}")
@@ -126,8 +128,11 @@ def _print_text(summary, order, output, outcome) -> None:
           if stretch else f"  frames changed {summary['frames_changed']}")
     if outcome.negative:
         spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in outcome.negative.spans_seconds)
+        remedy = negative_factor_remedy(outcome.method, order.magnitude)
+        if outcome.method == "paper":
+            remedy = remedy.replace("the smoothed variant", "--method smooth")
         print(f"  warning: F(t) < 0 over {spans} (lowest {outcome.negative.minimum:.2f}): the limb moves "
-              f"backwards along its path there; --method smooth keeps F between 2 - B and B")
+              f"backwards along its path there; {remedy}")
     if "penetrations_fixed" in summary:
         fixed = summary["penetrations_fixed"]
         print(f"  ground: {fixed['frames_penetrating_before']} frames under the ground before, "
@@ -155,7 +160,7 @@ def _run(args) -> int:
     if args.expansion <= 0:
         raise ValueError(f"--expansion must be positive, got {args.expansion}")
     if args.distance is not None and not args.distance > 0:
-        raise ValueError(f"--distance must be positive (metres), got {args.distance}")
+        raise ValueError(f"--distance must be positive (meters), got {args.distance}")
     outcome = exaggerate_file(args.clip, args.output, order, method=args.method, ground=not args.no_ground,
                               camera_path=args.camera, glb_path=args.glb, expansion=args.expansion,
                               camera_distance=args.distance, weighted=args.weighted,

@@ -45,6 +45,7 @@ from workbench.motion.kinematics import forward_kinematics_full, rest_positions
 
 __all__ = ["METHODS", "CAMERA_SIDES", "DEFAULT_CAMERA_SIDE", "Clip", "NegativeFactor", "Outcome",
            "load_clip", "prepare_clip", "check_method", "make_order", "exaggerate_clip", "negative_factor",
+           "negative_factor_remedy",
            "ground_result", "place_camera", "comparison_views", "clip_character", "deform_character", "run", "exported_motion",
            "export_bvh", "export_glb"]
 
@@ -74,7 +75,7 @@ class Clip:
 
     @property
     def unit_scale(self) -> float:
-        """Metres per file unit."""
+        """Meters per file unit."""
         return float(self.motion.unit_scale)
 
 
@@ -176,6 +177,14 @@ def negative_factor(result, min_share: float = MIN_SPEED_SHARE) -> NegativeFacto
     return NegativeFactor(frames=below, spans=spans, minimum=minimum, frame_time=float(result.frame_time))
 
 
+def negative_factor_remedy(method: str, magnitude: float) -> str:
+    """What to do about F(t) < 0 with this method, in one sentence."""
+    if method == "paper":
+        return ("the smoothed variant returns to F = 1 at both ends and stays within [2 - B, B]"
+                + (", so it never runs backwards" if magnitude <= 2 else ""))
+    return f"a magnitude B <= 2 keeps F >= 0 (B is {magnitude:g})"
+
+
 def ground_result(result, clip: Clip):
     """The ground constraint on a result -> (result with corrected positions, GroundResult)."""
     fixed = apply_ground_constraint(result.positions, result.original, feet=clip.body_map,
@@ -188,7 +197,7 @@ def place_camera(result, clip: Clip, group: str, *, distance_m: float | None = N
                  side: str = DEFAULT_CAMERA_SIDE):
     """The automatic camera on a (final) result's exaggeration window -> CameraPlacement.
 
-    distance_m : camera to centre of view in metres, None frames the whole character.
+    distance_m : camera to center of view in meters, None frames the whole character.
     weighted : the size-weighted sum of the paper (big links and fast motions count more).
     side : ``"facing"`` puts the camera on the side the character faces (the default),
         ``"paper"`` keeps the paper's D = -S/|S| as it comes out of the sum.
@@ -301,7 +310,7 @@ def run(clip, order: ExaggerationOrder, method: str = "paper", *, ground: bool =
     method : one of METHODS
     ground : apply the ground constraint
     camera : place the automatic camera
-    camera_distance, weighted, camera_side : see :func:`place_camera` (distance in metres)
+    camera_distance, weighted, camera_side : see :func:`place_camera` (distance in meters)
     """
     if not isinstance(clip, Clip):
         clip = prepare_clip(clip)

@@ -2,7 +2,7 @@
 
 The user performs a gesture once; noisy copies stand in for more samples. The
 signal-to-noise ratio is per axis, ``SNR = var(signal) / var(noise)``
-(../shared/notes/method-math.md section 1):
+(the paper's definition):
 
 - Gaussian noise: ``sigma^2 = var / SNR``.
 - Uniform noise on ``[-w, w]``: ``w^2 / 3 = var / SNR``, so ``w = sqrt(3 var / SNR)``.
@@ -18,8 +18,7 @@ Glossary (shapes)
 n   samples of the gesture;   d   axes (3 for a remote, 1 for a UCR axis)
 C   ``n_copies``
 
-These are a few lines of numpy each; no maintained library offers the paper's
-SNR definition for time series, so they are written here.
+Why this is written here rather than taken from a library: docs/design.md.
 """
 
 from __future__ import annotations

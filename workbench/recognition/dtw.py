@@ -1,17 +1,13 @@
-"""The baseline: 1-nearest-neighbour dynamic time warping with a Sakoe-Chiba band.
+"""The baseline: 1-nearest-neighbor dynamic time warping with a Sakoe-Chiba band.
 
 Every accuracy the workbench reports is shown next to this one, computed on the
 same gestures (the published UCR numbers for the Wii Remote sets are 1-NN DTW).
 
-Why this is written here
-------------------------
-The runtime dependencies are fixed (numpy, scipy, scikit-learn, ...) and none of
-them has DTW; the maintained DTW packages (tslearn, dtaidistance, sktime) would
-each be a new, heavy runtime dependency for about forty lines of numpy. This
-version also fits the project's batching: after resampling every gesture has
-the same length T, so the dynamic programme runs once over the 2T - 1
-anti-diagonals of the cost matrices of many (query, reference) pairs at once;
-the cells of one anti-diagonal depend only on the two before it.
+Batching: after resampling every gesture has the same length T, so the dynamic
+program runs once over the 2T - 1 anti-diagonals of the cost matrices of many
+(query, reference) pairs at once; the cells of one anti-diagonal depend only on
+the two before it. Why this is written here rather than taken from a library:
+docs/design.md.
 
 Recurrence (squared Euclidean local cost, distance = sqrt of the total)::
 

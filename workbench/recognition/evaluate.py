@@ -2,7 +2,7 @@
 
 Data sets and protocols
 -----------------------
-``ucr-wiimote`` (../shared/data/gestures/wiimote-ucr): the UCR archive's
+``ucr-wiimote`` (a folder ``gestures/wiimote-ucr`` of the data): the UCR archive's
 AllGestureWiimoteX/Y/Z, one accelerometer axis per set, rows
 ``label<TAB>v1<TAB>v2...`` padded with NaN. Protocol A: train on the 300 TRAIN
 rows, test on the 700 TEST rows (the published 1-NN DTW accuracies are 0.717

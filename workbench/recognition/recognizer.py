@@ -16,8 +16,8 @@ Named configurations
     plus its noisy copies (Gaussian, SNR 4); spline resampling to 40 frames
     (Mantyjarvi et al.) and PCA keeping every component.
 ``"default"``
-    What worked better on real Wii Remote data (the UCR set, see the notes of
-    issue 4): one left-right *template* HMM per training sample (spline
+    What worked better on real Wii Remote data (the UCR set, measured with
+    ``workbench evaluate``): one left-right *template* HMM per training sample (spline
     resampling to 64 frames, 32 states of about 2 frames each, one diagonal
     Gaussian per state, variance floor 0.1 in standardised units), the value
     and the frame-to-frame velocity of every axis as features, trained on the
@@ -95,7 +95,7 @@ CONFIGS: dict[str, dict] = {
 # The default with the movement's size normalised away (features "rms"): a
 # gesture performed at half or twice the size scores like the original, at
 # the cost of the amplitude cues that tell people's gestures apart on the UCR
-# set (see the notes of issue 4 for both numbers).
+# set (``workbench evaluate`` measures both).
 CONFIGS["size-invariant"] = dict(CONFIGS["default"], normalize="rms")
 TEMPLATE_MODES = ("class", "sample")
 

@@ -16,14 +16,14 @@ from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
 from workbench.ui.panels.features import FeaturesPanel
 from workbench.ui.panels.mesh import MeshPanel
-from workbench.ui.panels.recognise import RecognisePanel
+from workbench.ui.panels.recognize import RecognizePanel
 from workbench.ui.panels.record import RecordPanel, default_recordings_dir
 from workbench.ui.panels.train import TrainPanel
 from workbench.ui.state import SessionState
 
 __all__ = ["Workbench", "PANELS", "default_sample_data", "default_recordings_dir"]
 
-PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognisePanel, ExaggeratePanel,
+PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, ExaggeratePanel,
           MeshPanel, CameraPanel)
 
 
@@ -40,7 +40,7 @@ class Workbench:
     state : SessionState, optional
         Share a session (a new one by default).
     recordings_dir : path, optional
-        Where recordings (and the trained recogniser) are saved the moment they end;
+        Where recordings (and the trained recognizer) are saved the moment they end;
         default ``$WORKBENCH_RECORDINGS``, else
         ``~/.local/share/cartoon-motion-workbench/recordings`` (``$XDG_DATA_HOME`` instead
         of ``~/.local/share`` when set): they persist across kernel restarts and stay

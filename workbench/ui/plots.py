@@ -1,12 +1,9 @@
 """The 2-D plots of the workbench, as bqplot widgets that update in place.
 
-Why bqplot: its marks are widgets whose ``x``/``y``/``color`` arrays are traits,
-so a plot is updated by assigning new arrays (binary buffers, only the changed
-trait goes to the browser) — the live accelerometer trace and the growing
-log-likelihood curve stay cheap, and a test can read the arrays back without a
-browser. ipympl would redraw a whole matplotlib canvas as an image per update
-and needs a matplotlib backend in the kernel. Fonts are set large (16-20 px) so
-the plots read on a projector.
+A plot is updated by assigning new arrays to its marks (only the changed trait
+goes to the browser), and a test can read the arrays back without a browser
+(why bqplot: docs/design.md). Fonts are set large (16-20 px) so the plots read
+on a projector.
 """
 
 from __future__ import annotations
@@ -74,11 +71,11 @@ def bar_plot(title, y_label, *, width=520, height=300):
 
 
 def scatter_plot(title, x_label, y_label, *, width=420, height=340):
-    """A figure with one Scatter mark coloured by category; returns (figure, scatter)."""
+    """A figure with one Scatter mark colored by category; returns (figure, scatter)."""
     x_scale, y_scale = bq.LinearScale(), bq.LinearScale()
-    colour_scale = bq.OrdinalColorScale(colors=PALETTE)
+    color_scale = bq.OrdinalColorScale(colors=PALETTE)
     scatter = bq.Scatter(x=np.zeros(0), y=np.zeros(0), color=np.zeros(0, dtype=np.int64),
-                         scales={"x": x_scale, "y": y_scale, "color": colour_scale},
+                         scales={"x": x_scale, "y": y_scale, "color": color_scale},
                          default_size=40, stroke="white")
     return _figure([scatter], _axes(x_scale, y_scale, x_label, y_label), title, width, height), scatter
 
@@ -86,13 +83,13 @@ def scatter_plot(title, x_label, y_label, *, width=420, height=340):
 def matrix_plot(title, *, width=420, height=380):
     """A confusion-matrix heat map with counts; returns (figure, heatmap)."""
     x_scale, y_scale = bq.OrdinalScale(), bq.OrdinalScale(reverse=True)
-    colour_scale = bq.ColorScale(scheme="Blues", min=0)
-    # bqplot squeezes the colour array, so a 1 x 1 grid cannot be drawn: the
+    color_scale = bq.ColorScale(scheme="Blues", min=0)
+    # bqplot squeezes the color array, so a 1 x 1 grid cannot be drawn: the
     # heat map starts as an empty 2 x 2 grid and set_matrix() fills it.
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
                              font_style={"font-size": "15px"},
-                             scales={"row": y_scale, "column": x_scale, "color": colour_scale})
-    axes = [bq.Axis(scale=x_scale, label="recognised as", tick_style=FONT["tick"], tick_rotate=-30,
+                             scales={"row": y_scale, "column": x_scale, "color": color_scale})
+    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-30,
                     label_offset="45px"),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
                     label_offset="-70px")]

@@ -3,7 +3,7 @@
 A ``SessionState`` is a traitlets model: panels observe the traits they depend
 on and set the ones they produce, so the steps stay in the paper's order
 without knowing about each other (record -> augment -> features -> train ->
-recognise -> exaggerate -> mesh -> camera and export). Nothing here imports a
+recognize -> exaggerate -> mesh -> camera and export). Nothing here imports a
 widget library; the panels (``workbench.ui.panels``) are thin views on it.
 
 Traits holding arrays or stage objects are ``Any``: a new value must be
@@ -50,11 +50,11 @@ class SessionState(HasTraits):
     n_frames = Int(40, help="Length every sample is resampled to (cubic spline) before PCA "
                             "(Mantyjarvi et al. use 40).")
     n_components = Int(0, help="Number of PCA components kept as features; 0 keeps them all (the "
-                                "recogniser's n_components=None).")
+                                "recognizer's n_components=None).")
     pipeline = Any(None, allow_none=True, help="The fitted FeaturePipeline, or None.")
 
     # -- Train -------------------------------------------------------------------
-    recognizer_config = Unicode("default", help="The recogniser's base settings, a name in "
+    recognizer_config = Unicode("default", help="The recognizer's base settings, a name in "
                                                 "workbench.recognition.recognizer.CONFIGS ('paper': "
                                                 "the paper's 3 states x 3 mixtures).")
     n_states = Int(3, help="Hidden states per gesture HMM (the paper uses 3).")
@@ -65,8 +65,8 @@ class SessionState(HasTraits):
     confusion = Any(None, allow_none=True,
                     help="dict(labels=[...], matrix=(L, L) int array) on the test repetitions, or None.")
 
-    # -- Recognise ---------------------------------------------------------------
-    performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognise.")
+    # -- Recognize ---------------------------------------------------------------
+    performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognize.")
     prediction = Any(None, allow_none=True, help="The recognizer's Prediction for it, or None.")
     measurement = Any(None, allow_none=True, help="Its Measurement (magnitude, duration), or None.")
     order_group = Unicode(DEFAULT_GROUP, help="Exaggeration order: the limb group to exaggerate.")

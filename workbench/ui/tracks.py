@@ -10,7 +10,7 @@ Glossary (shapes)
 F   frames of the clip, P points (joints and End Sites), K keyframes (F, or fewer
     when the clip is thinned to ``max_fps``), B bones (one per point with a parent)
 
-positions  (F, P, 3) world positions, already in the view's units (metres)
+positions  (F, P, 3) world positions, already in the view's units (meters)
 times      (K,) float32 seconds
 track      dict(name="<node>.<property>", kind="vector" | "quaternion" | "number",
            times (K,) float32, values (K * width,) float32 flattened as three.js wants)
@@ -62,7 +62,7 @@ def quaternions_from_y(directions) -> np.ndarray:
 
     Parameters
     ----------
-    directions : array, shape (..., 3); need not be normalised. A zero vector
+    directions : array, shape (..., 3); need not be normalized. A zero vector
         gives the identity; a direction along -Y a half turn about X.
 
     Returns

@@ -1,6 +1,6 @@
 """pythreejs views: a skeleton over its ghost with trails, and the segment character.
 
-Efficiency (see ../shared/notes/3d-stack.md): a clip is sent to the browser once,
+Efficiency (the reasons: docs/design.md): a clip is sent to the browser once,
 as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by an
 ``AnimationMixer`` / ``AnimationAction`` there, at the display's rate, with no
 kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
@@ -22,7 +22,7 @@ __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
 
 _TRACK_TYPES = {"vector": three.VectorKeyframeTrack, "quaternion": three.QuaternionKeyframeTrack,
                 "number": three.NumberKeyframeTrack}
-COLOURS = {"x": "#d9480f", "o": "#adb5bd", "trail_x": "#e8590c", "trail_o": "#868e96",
+COLORS = {"x": "#d9480f", "o": "#adb5bd", "trail_x": "#e8590c", "trail_o": "#868e96",
            "mesh": "#4dabf7", "rest": "#ced4da"}
 
 
@@ -52,7 +52,7 @@ class Stage:
         # OrbitControls start orbiting the origin whatever their target says (the
         # target is not applied when the view is created, in JupyterLab as in a
         # standalone page), so the world is moved instead: ``world.position`` is
-        # minus the centre of view and the controls orbit (0, 0, 0).
+        # minus the center of view and the controls orbit (0, 0, 0).
         self.world = three.Group(children=[self.root, self.grid])
         self.offset = np.zeros(3)
         self.scene = three.Scene(children=[self.world, self.camera,
@@ -66,7 +66,7 @@ class Stage:
         self.action = None
 
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
-        """Place the camera (metres) and aim the orbit controls at ``target``.
+        """Place the camera (meters) and aim the orbit controls at ``target``.
         ``view`` is a (camera, controls, renderer) from ``add_view`` (default: the main one)."""
         position, target = np.asarray(position, dtype=np.float64), np.asarray(target, dtype=np.float64)
         if view is None:
@@ -100,11 +100,11 @@ class Stage:
         """Aim at the middle of ``points`` (N, 3) from ``direction``, far enough to see them."""
         points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         low, high = points.min(axis=0), points.max(axis=0)
-        centre = (low + high) / 2
+        center = (low + high) / 2
         radius = max(float(np.linalg.norm(high - low)) / 2, 0.5)
         distance = radius / np.tan(np.radians(self.camera.fov / 2)) * 1.1
         direction = np.asarray(direction, dtype=np.float64)
-        self.look(centre + direction / np.linalg.norm(direction) * distance, centre)
+        self.look(center + direction / np.linalg.norm(direction) * distance, center)
 
     def play_clip(self, clip):
         """Replace the animation with ``clip`` (the nodes stay), returning the new action."""
@@ -117,7 +117,7 @@ class Stage:
 
 
 class SkeletonView:
-    """The exaggerated skeleton (orange) over the original (grey ghost), with trails.
+    """The exaggerated skeleton (orange) over the original (gray ghost), with trails.
 
     ``show(positions, frame_time, parents, ghost=..., trail_points=...)`` sends the
     whole clip as tracks; ``seek(seconds)`` scrubs; ``play()`` / ``pause()``.
@@ -132,8 +132,8 @@ class SkeletonView:
         self._cylinder = three.CylinderGeometry(radiusTop=bone_radius, radiusBottom=bone_radius,
                                                 height=1.0, radialSegments=8)
         self._materials = {
-            "x": three.MeshStandardMaterial(color=COLOURS["x"], roughness=0.6),
-            "o": three.MeshStandardMaterial(color=COLOURS["o"], transparent=True, opacity=0.35)}
+            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.6),
+            "o": three.MeshStandardMaterial(color=COLORS["o"], transparent=True, opacity=0.35)}
         self._parents = None
         self._ghost = None  # (key, ghost positions, track dicts, track widgets, trails)
         self._trails = []
@@ -164,14 +164,14 @@ class SkeletonView:
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 
-    def _trail(self, path, colour):
+    def _trail(self, path, color):
         geometry = three.BufferGeometry(attributes={
             "position": three.BufferAttribute(np.asarray(path, dtype=np.float32))})
-        return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+        return three.Line(geometry, three.LineBasicMaterial(color=color, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
              max_fps: float | None = 30.0, frame_camera: bool | None = None):
-        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
+        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in meters.
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, and the ghost's tracks and trails while the ghost
@@ -188,7 +188,7 @@ class SkeletonView:
             self._ghost = None
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
         widgets_x = [make_track(t) for t in description["tracks"]]
-        trails = [self._trail(positions[:, p], COLOURS["trail_x"]) for p in trail_points]
+        trails = [self._trail(positions[:, p], COLORS["trail_x"]) for p in trail_points]
         ghost_dicts, ghost_widgets, ghost_trails = [], [], []
         if ghost is not None:
             ghost = np.asarray(ghost, dtype=np.float64)
@@ -198,7 +198,7 @@ class SkeletonView:
                     or not np.array_equal(cached[1], ghost):
                 ghost_dicts = skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
                 cached = (key, ghost, ghost_dicts, [make_track(t) for t in ghost_dicts],
-                          [self._trail(ghost[:, p], COLOURS["trail_o"]) for p in trail_points])
+                          [self._trail(ghost[:, p], COLORS["trail_o"]) for p in trail_points])
                 self._ghost = cached
                 changed = True
             _, _, ghost_dicts, ghost_widgets, ghost_trails = cached
@@ -280,9 +280,9 @@ class MeshView:
     sent as the curve in the track and the factor in the target.
     """
 
-    def __init__(self, width: int = 400, height: int = 360, title: str = "", colour: str = COLOURS["mesh"]):
+    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"]):
         self.stage = Stage(width, height, title)
-        self.colour = colour
+        self.color = color
         self.meshes: dict = {}
         self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
@@ -290,7 +290,7 @@ class MeshView:
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
-        material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
+        material = three.MeshStandardMaterial(color=self.color, roughness=0.55, morphTargets=True,
                                               side="DoubleSide")
         meshes, self._targets, self.target_scales = {}, {}, {}
         for segment in segments:

@@ -70,9 +70,9 @@ class AugmentPanel(Panel):
         copies = self.copies_of(recording) if self.state.n_copies else np.zeros((0,) + original.shape)
         axis = self.axis.value
         ys = np.vstack([copies[:, :, axis], original[None, :, axis]])
-        colours = ["#adb5bd"] * copies.shape[0] + ["#1864ab"]
+        colors = ["#adb5bd"] * copies.shape[0] + ["#1864ab"]
         plots.set_lines(self.lines, np.arange(original.shape[0]), ys,
-                        labels=[f"copy {i + 1}" for i in range(copies.shape[0])] + ["original"], colors=colours)
+                        labels=[f"copy {i + 1}" for i in range(copies.shape[0])] + ["original"], colors=colors)
         with self.lines.hold_sync():
             self.lines.display_legend = False
             self.lines.opacities = [0.6] * copies.shape[0] + [1.0]

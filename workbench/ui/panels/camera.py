@@ -56,7 +56,7 @@ class CameraPanel(Panel):
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "m", ["before", "after"],
             colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
-        self.view = SkeletonView(460, 360, "Automatic camera (grey: before the ground constraint)")
+        self.view = SkeletonView(460, 360, "Automatic camera (gray: before the ground constraint)")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -114,11 +114,11 @@ class CameraPanel(Panel):
         placement = pipeline.place_camera(result, clip, group, distance_m=state.camera_distance,
                                           weighted=state.camera_weighted, side=state.camera_side)
         state.camera = placement
-        shown = placement.in_metres()
+        shown = placement.in_meters()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
         for name, view in self.classic.items():
-            p = views[name].in_metres()
+            p = views[name].in_meters()
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
         self.camera_note.value = f"<span style='font-size:15px'>Automatic camera: {placement.how}</span>"
         return placement

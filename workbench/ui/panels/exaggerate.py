@@ -57,13 +57,14 @@ def run_order(state) -> pipeline.Outcome:
     return pipeline.run(session_clip(state), order, state.method, ground=state.ground, camera=False)
 
 
-def negative_factor_note(negative) -> str:
-    """The status line's warning where the paper's F(t) < 0 ('' when it is not)."""
+def negative_factor_note(negative, method: str, magnitude: float) -> str:
+    """The status line's warning where F(t) < 0 ('' when it is not)."""
     if not negative:
         return ""
     spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in negative.spans_seconds)
+    remedy = pipeline.negative_factor_remedy(method, magnitude)
     return (f"F(t) falls below 0 over {spans} (lowest {negative.minimum:.2f}): the limb runs backwards "
-            f"along its path there. The smoothed variant keeps F between 2 - B and B.")
+            f"along its path there; {remedy}.")
 
 
 class ExaggeratePanel(Panel):
@@ -117,7 +118,7 @@ class ExaggeratePanel(Panel):
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
             colors=["#868e96", "#d9480f"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
         self.plot_note = widgets.HTML("", layout={"width": f"{PLOT_SIZE[0]}px"})
-        self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (grey)")
+        self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (gray)")
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
                                                        "order_duration", "method", "clip", "ground"])
         return [widgets.HBox([self.clip_choice, self.path, self.load_button]),
@@ -191,12 +192,12 @@ class ExaggeratePanel(Panel):
                    f"{state.order_duration:.2f} s ({state.method})"
                    + (f"; {len(fallbacks)} coordinates kept as they were ("
                       + ", ".join(sorted({str(f["reason"]) for f in fallbacks})) + ")" if fallbacks else ""))
-        warning = negative_factor_note(outcome.negative)
+        warning = negative_factor_note(outcome.negative, state.method, float(state.order_magnitude))
         if warning:
             self.say(f"{message}. Warning: {warning}", color="#c92a2a")
         else:
             self.say(message)
-        self.smooth_button.layout.display = None if warning else "none"
+        self.smooth_button.layout.display = None if warning and state.method == "paper" else "none"
         return result
 
     def draw(self, result, negative):

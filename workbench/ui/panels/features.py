@@ -25,7 +25,7 @@ class FeaturesPanel(Panel):
         self.gesture = widgets.Dropdown(description="gesture")
         self.time_figure, self.time_lines = plots.line_plot("PCA features over time", "frame", "feature",
                                                             ["PC1", "PC2", "PC3"], width=460, height=280)
-        self.scatter_figure, self.scatter = plots.scatter_plot("Frames in PCA space (colour = gesture)",
+        self.scatter_figure, self.scatter = plots.scatter_plot("Frames in PCA space (color = gesture)",
                                                                "PC1", "PC2", width=420, height=320)
         self.variance_figure, self.variance = plots.bar_plot("Explained variance", "fraction",
                                                              width=300, height=280)

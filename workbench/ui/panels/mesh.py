@@ -25,7 +25,7 @@ from workbench.pipeline import core as pipeline
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
-from workbench.ui.view3d import COLOURS, MeshView, make_track
+from workbench.ui.view3d import COLORS, MeshView, make_track
 
 
 def undeformed(result):
@@ -108,7 +108,7 @@ class MeshPanel(Panel):
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
         self.deformed_view = MeshView(460, 420, "Deformed (the result)")
-        self.rest_view = MeshView(460, 420, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        self.rest_view = MeshView(460, 420, "Undeformed (the original motion)", color=COLORS["rest"])
         self.character = None
         self._clip = None
         self._transforms = None

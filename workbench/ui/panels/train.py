@@ -1,11 +1,11 @@
 """Train: one Gaussian-mixture HMM per gesture, trained in a thread.
 
-The trained recogniser is saved beside the recordings (``recognizer.npz`` in
+The trained recognizer is saved beside the recordings (``recognizer.npz`` in
 ``state.recordings_dir``, no pickle) and read back when a new session opens that
 folder, so a kernel restart does not lose it either.
 
 Training runs in a background thread so the kernel keeps answering widget
-messages; the recogniser's ``on_iteration(label, iteration, loglik)`` moves the
+messages; the recognizer's ``on_iteration(label, iteration, loglik)`` moves the
 progress bar and grows each gesture's log-likelihood curve in place.
 """
 
@@ -38,7 +38,7 @@ def recognizer_options(state) -> dict:
 
 
 def adopt_config(state, name: str):
-    """Set the session's sliders to a recogniser config's values (``n_components``
+    """Set the session's sliders to a recognizer config's values (``n_components``
     None, every PCA component, is 0 on the slider), so that training with the
     sliders untouched trains exactly the named config."""
     config = recognizer_stage.CONFIGS[name]
@@ -53,7 +53,7 @@ def adopt_config(state, name: str):
 
 
 def confusion(recognizer, vocabulary) -> dict:
-    """Performed x recognised counts over ``vocabulary`` (label -> recordings), through
+    """Performed x recognized counts over ``vocabulary`` (label -> recordings), through
     ``workbench.recognition.evaluate.classification_report``."""
     from workbench.recognition.evaluate import classification_report
 
@@ -110,7 +110,7 @@ class TrainPanel(Panel):
             return
         recognizer = recognizer_stage.GestureRecognizer.load(path)
         self.state.recognizer = recognizer
-        self.say(f"Reloaded the recogniser saved in {path} ({len(recognizer.models)} gestures); "
+        self.say(f"Reloaded the recognizer saved in {path} ({len(recognizer.models)} gestures); "
                  "train again after new recordings.")
 
     def locked_reason(self):

@@ -1,4 +1,4 @@
-"""Recognise: a performed or replayed gesture -> every model's log-likelihood,
+"""Recognize: a performed or replayed gesture -> every model's log-likelihood,
 the winner (or "unknown"), and its magnitude and duration as the exaggeration order."""
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from workbench.ui.panels.base import Panel
 WINNER, OTHER = "#2b8a3e", "#74c0fc"
 
 
-class RecognisePanel(Panel):
-    key = "recognise"
-    title = "5. Recognise a gesture"
+class RecognizePanel(Panel):
+    key = "recognize"
+    title = "5. Recognize a gesture"
     explanation = ("The performed gesture is scored by every gesture's HMM (log-likelihood: higher is "
                    "more likely); the best wins unless it is implausible for all, then it is unknown.<br>"
                    "How far and how long the hand moved become the magnitude and the duration of the "
@@ -32,8 +32,8 @@ class RecognisePanel(Panel):
         self.seed = widgets.IntText(value=100, description="seed", layout={"width": "160px"})
         self.size = widgets.FloatSlider(value=1.0, min=0.3, max=2.0, step=0.05, description="size")
         self.test_choice = widgets.Dropdown(description="repetition")
-        self.go = widgets.Button(description="Recognise", icon="search", button_style="primary")
-        self.go.on_click(lambda _: self.run(self.recognise))
+        self.go = widgets.Button(description="Recognize", icon="search", button_style="primary")
+        self.go.on_click(lambda _: self.run(self.recognize))
         self.figure, self.bars = plots.bar_plot("Log-likelihood of each gesture", "log-likelihood",
                                                 width=560, height=300)
         self.verdict = widgets.HTML("")
@@ -46,7 +46,7 @@ class RecognisePanel(Panel):
                 widgets.HBox([self.figure, self.verdict])]
 
     def locked_reason(self):
-        return None if self.state.recognizer is not None else "train the recogniser first"
+        return None if self.state.recognizer is not None else "train the recognizer first"
 
     def _refresh(self):
         tests = [(f"{label} #{i + 1}", (label, i)) for label in sorted(self.state.test_vocabulary)
@@ -61,7 +61,7 @@ class RecognisePanel(Panel):
                                      "test": [self.test_choice]}.get(self.source.value, [])
 
     def performance(self):
-        """The Recording to recognise, from the selected source."""
+        """The Recording to recognize, from the selected source."""
         kind = self.source.value
         if kind == "simulated":
             return simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
@@ -75,7 +75,7 @@ class RecognisePanel(Panel):
             raise ValueError("nothing recorded yet")
         return self.state.recordings[-1]
 
-    def recognise(self, recording=None):
+    def recognize(self, recording=None):
         recording = self.performance() if recording is None else recording
         state = self.state
         prediction = state.recognizer.predict(recording)
@@ -99,7 +99,7 @@ class RecognisePanel(Panel):
         name = (f"<b style='color:{WINNER}'>{html.escape(winner)}</b>" if winner else
                 f"<b style='color:#c92a2a'>unknown</b> (closest: {html.escape(prediction.best_label)})")
         self.verdict.value = (
-            f"<div style='font-size:17px;line-height:1.6'>Recognised: {name}<br>"
+            f"<div style='font-size:17px;line-height:1.6'>Recognized: {name}<br>"
             f"magnitude B = {measurement.magnitude:.2f}<br>"
             f"hand moved {measurement.displacement_m:.2f} m<br>"
             f"duration {measurement.duration_s:.2f} s<br>"
