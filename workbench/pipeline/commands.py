@@ -5,6 +5,7 @@
         [--distance M] [--weighted] [--camera-side facing|paper] \\
         [--glb OUT.glb --expansion 2.0] [--json]
     workbench exaggerate CLIP.bvh --gesture REC.csv --model MODEL.json [--start 1] -o OUT.bvh
+    workbench exaggerate CLIPS/ --group ... -o OUT/ [--jobs N] [--scheduler ADDRESS] [--no-resume]
 
 The clip runs through the pipeline of ``workbench.pipeline.core``: forward
 kinematics -> body map -> exaggeration (the paper's velocity curves, their
@@ -37,7 +38,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "exaggerate", help="exaggerate a limb group of a BVH clip (paper sections 5-6)",
         description=__doc__.split("\n\n")[2])
-    p.add_argument("clip", help="the BVH clip")
+    p.add_argument("clip", help="the BVH clip, or a folder of clips (then -o is a folder)")
     p.add_argument("--group", choices=GROUP_NAMES, help="the limb group")
     p.add_argument("--magnitude", type=float, help="B, the maximum of F(t) (1 changes nothing)")
     p.add_argument("--start", type=float, default=0.0, help="start of the window, seconds (default 0)")
@@ -46,7 +47,7 @@ def register(subparsers) -> None:
                    help="paper: the paper's velocity curves (default); smooth: the variant with F = 1 at "
                         "both ends; caf: the Cartoon Animation Filter")
     p.add_argument("--no-ground", action="store_true", help="skip the ground constraint")
-    p.add_argument("-o", "--output", required=True, help="the exaggerated clip, BVH")
+    p.add_argument("-o", "--output", required=True, help="the exaggerated clip, BVH (a folder for a folder of clips)")
     p.add_argument("--camera", help="write the automatic camera as JSON here")
     p.add_argument("--distance", type=float,
                    help="camera to the center of view, meters (default: frame the whole character)")
@@ -62,6 +63,12 @@ def register(subparsers) -> None:
     p.add_argument("--vocabulary", help="folder with vocabulary.json mapping gestures to groups "
                                         "(default: the model's own map, then sample_data/gestures)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    batch = p.add_argument_group("a folder of clips")
+    batch.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    batch.add_argument("--scheduler", help="run on a Dask cluster at this address (the dask extra)")
+    batch.add_argument("--no-resume", action="store_true",
+                       help="redo clips already finished in the output folder (default: skip them)")
+    batch.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=_run)
 
 
@@ -142,6 +149,27 @@ def _print_text(summary, order, output, outcome) -> None:
               f"{[round(float(x), 3) for x in outcome.camera.target]} ({outcome.camera.how})")
 
 
+def _run_batch(args, order, info) -> int:
+    import sys
+
+    from workbench.pipeline.batch import BatchJob, run_batch, summary_table
+
+    unsupported = [flag for flag, value in (("--camera", args.camera), ("--glb", args.glb)) if value]
+    if unsupported:
+        raise ValueError(f"{', '.join(unsupported)}: with a folder of clips every clip's camera goes to "
+                         f"OUT/<clip>.camera.json; glTF export is for one clip")
+    job = BatchJob(order.group, order.magnitude, order.start, order.duration, method=args.method,
+                   ground=not args.no_ground, camera_distance=args.distance, weighted=args.weighted,
+                   camera_side=args.camera_side)
+    rows = run_batch(job, args.clip, args.output, jobs=args.jobs, scheduler=args.scheduler,
+                     resume=not args.no_resume, progress=None if (args.quiet or args.json) else sys.stderr)
+    if args.json:
+        print(json.dumps({"clips": rows, **({"from_gesture": info} if info else {})}, default=float))
+    else:
+        print(summary_table(rows))
+    return 1 if any(row["status"] == "failed" for row in rows) else 0
+
+
 def _run(args) -> int:
     from workbench.pipeline.core import make_order
 
@@ -161,6 +189,8 @@ def _run(args) -> int:
         raise ValueError(f"--expansion must be positive, got {args.expansion}")
     if args.distance is not None and not args.distance > 0:
         raise ValueError(f"--distance must be positive (meters), got {args.distance}")
+    if Path(args.clip).is_dir():
+        return _run_batch(args, order, info)
     outcome = exaggerate_file(args.clip, args.output, order, method=args.method, ground=not args.no_ground,
                               camera_path=args.camera, glb_path=args.glb, expansion=args.expansion,
                               camera_distance=args.distance, weighted=args.weighted,
