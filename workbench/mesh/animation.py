@@ -27,14 +27,17 @@ import numpy as np
 
 from workbench.mesh.deform import morph_targets
 
-__all__ = ["CharacterAnimation", "character_animation", "keyframes", "MORPH_TARGET_NAMES"]
+__all__ = ["CharacterAnimation", "character_animation", "keyframes", "MORPH_TARGET_NAMES", "DEFAULT_MAX_FPS"]
 
 #: the two morph targets of every segment, in order
 MORPH_TARGET_NAMES = ("length", "girth")
+#: keyframes per second sent to the browser (the display's rate; more only costs bytes)
+DEFAULT_MAX_FPS = 30.0
 
 
-def keyframes(n_frames: int, frame_time: float, max_fps: float | None = 30.0) -> np.ndarray:
-    """Frame indices kept as keyframes, shape (K,): every ``step``-th frame plus the last."""
+def keyframes(n_frames: int, frame_time: float, max_fps: float | None = DEFAULT_MAX_FPS) -> np.ndarray:
+    """Frame indices kept as keyframes, shape (K,): every ``step``-th frame (the step
+    giving about ``max_fps`` per second; every frame when None) plus the last."""
     if n_frames < 1:
         raise ValueError(f"an animation needs at least one frame, got {n_frames}")
     if not frame_time > 0:
@@ -78,7 +81,7 @@ class CharacterAnimation:
         return transforms, weights
 
 
-def character_animation(character, deformed, *, max_fps: float | None = 30.0,
+def character_animation(character, deformed, *, max_fps: float | None = DEFAULT_MAX_FPS,
                         scale: float | None = None) -> CharacterAnimation:
     """Arrays for keyframe tracks of a deformed character.
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.mesh.animation import keyframes
 from workbench.mesh.character import Character, build_character
 from workbench.mesh.deform import DEFAULT_EXPANSION, deform, morph_targets
 from workbench.motion.rotations import look_at_quaternion
@@ -222,8 +223,7 @@ def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXP
     deformed = deform(character, result, body_map, expansion)
     frames = None
     if max_fps is not None:
-        step = max(1, int(round(1.0 / (deformed.frame_time * max_fps))))
-        frames = np.unique(np.append(np.arange(0, deformed.n_frames, step), deformed.n_frames - 1))
+        frames = keyframes(deformed.n_frames, deformed.frame_time, max_fps)
     doc, data = glb_document(deformed, camera=camera, frames=frames)
     _write_glb(path, doc, data)
     return path

@@ -26,6 +26,7 @@ import json
 from pathlib import Path
 
 from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE
+from workbench.mesh.deform import DEFAULT_EXPANSION
 from workbench.motion.bodymap import GROUP_NAMES
 from workbench.pipeline.core import METHODS
 
@@ -57,7 +58,8 @@ def register(subparsers) -> None:
                    help="facing: the camera on the side the character faces (default); "
                         "paper: the paper's D = -S/|S| as the sum gives it")
     p.add_argument("--glb", help="write the deformed character as binary glTF here")
-    p.add_argument("--expansion", type=float, default=2.0, help="mesh expansion factor F (default 2.0)")
+    p.add_argument("--expansion", type=float, default=DEFAULT_EXPANSION,
+                   help=f"mesh expansion factor F (default {DEFAULT_EXPANSION:g})")
     p.add_argument("--gesture", help="a recorded gesture (CSV): recognized and measured for the order")
     p.add_argument("--model", help="the saved recognizer for --gesture (JSON or NPZ)")
     p.add_argument("--vocabulary", help="folder with vocabulary.json mapping gestures to groups "
@@ -106,7 +108,7 @@ def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, method: 
 
 
 def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_path=None, glb_path=None,
-                    expansion: float = 2.0, camera_distance=None, weighted=False,
+                    expansion: float = DEFAULT_EXPANSION, camera_distance=None, weighted=False,
                     camera_side=DEFAULT_CAMERA_SIDE):
     """Load ``clip``, run the pipeline, write ``output`` (and the camera, the glb) -> Outcome."""
     from workbench.pipeline.core import export_bvh, export_glb, load_clip, run

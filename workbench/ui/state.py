@@ -16,7 +16,7 @@ from __future__ import annotations
 from traitlets import Any, Bool, Dict, Float, HasTraits, Int, List, TraitError, Unicode, validate
 
 from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE
-from workbench.mesh.deform import EXPANSION_RANGE
+from workbench.mesh.deform import DEFAULT_EXPANSION, EXPANSION_RANGE
 from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
 from workbench.pipeline.core import METHODS
 from workbench.recognition.augment import NOISE_KINDS
@@ -89,7 +89,7 @@ class SessionState(HasTraits):
                       "the camera and the exports all use it.")
 
     # -- Mesh --------------------------------------------------------------------
-    expansion = Float(2.0, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
+    expansion = Float(DEFAULT_EXPANSION, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
 
     # -- Camera and export -------------------------------------------------------
     ground = Bool(True, help="Apply the ground constraint (no joint under the floor).")

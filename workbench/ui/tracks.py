@@ -26,6 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.checks import check_positions
+from workbench.mesh.animation import DEFAULT_MAX_FPS
+from workbench.mesh.animation import keyframes as keyframe_indices
 from workbench.motion.rotations import look_at_quaternion, shortest_arc_quaternions
 
 __all__ = [
@@ -34,20 +36,6 @@ __all__ = [
 ]
 
 _EPS = 1e-9
-
-
-def keyframe_indices(n_frames: int, frame_time: float, max_fps: float | None = 30.0) -> np.ndarray:
-    """Frame indices kept as keyframes: every frame, or a thinned set at about
-    ``max_fps`` that always keeps the first and the last frame. Shape (K,)."""
-    if n_frames < 1:
-        raise ValueError(f"a clip needs at least one frame, got {n_frames}")
-    if not frame_time > 0:
-        raise ValueError(f"frame_time must be positive, got {frame_time}")
-    step = 1 if max_fps is None else max(1, int(round(1.0 / (frame_time * max_fps))))
-    indices = np.arange(0, n_frames, step)
-    if indices[-1] != n_frames - 1:
-        indices = np.append(indices, n_frames - 1)
-    return indices
 
 
 def bone_pairs(parents) -> np.ndarray:
@@ -81,7 +69,7 @@ def _track(name: str, kind: str, times: np.ndarray, values: np.ndarray) -> dict:
 
 
 def skeleton_tracks(positions, frame_time: float, parents, *, prefix: str = "",
-                    max_fps: float | None = 30.0) -> dict:
+                    max_fps: float | None = DEFAULT_MAX_FPS) -> dict:
     """Keyframe tracks placing every joint sphere and bone of a skeleton.
 
     Parameters

@@ -16,6 +16,7 @@ import ipywidgets as widgets
 import numpy as np
 import pythreejs as three
 
+from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
@@ -170,7 +171,7 @@ class SkeletonView:
         return three.Line(geometry, three.LineBasicMaterial(color=color, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool | None = None):
+             max_fps: float | None = DEFAULT_MAX_FPS, frame_camera: bool | None = None):
         """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in meters.
 
         Only what changed goes to the browser: the nodes are kept while the

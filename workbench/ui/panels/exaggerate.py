@@ -72,7 +72,7 @@ class ExaggeratePanel(Panel):
     title = "6. Exaggerate a motion"
     explanation = ("Inside the order's window the selected limbs move faster along their own path: "
                    "the velocity is multiplied by F(t), which rises from 1 to the magnitude B. The paper's "
-                   "F keeps the distance travelled, so after its peak it falls below 1 (the limb slows "
+                   "F keeps where the limb is at the end of the window, so after its peak it falls below 1 (the limb slows "
                    "down) and, on long windows, below 0 (it runs backwards); the smoothed variant returns "
                    "to 1 at the end instead.<br>"
                    "Compare with the Cartoon Animation Filter, which adds an inverted, smoothed copy of "

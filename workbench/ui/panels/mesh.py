@@ -123,7 +123,7 @@ class MeshPanel(Panel):
     def _animation(self, result):
         deformed = pipeline.deform_character(self.character, result, session_clip(self.state),
                                              expansion=self.state.expansion)
-        return deformed, character_animation(self.character, deformed, max_fps=30.0)
+        return deformed, character_animation(self.character, deformed)
 
     def update(self):
         """A new (final) result: (re)build the character when the clip changed, send all tracks."""
