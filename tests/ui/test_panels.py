@@ -321,7 +321,7 @@ def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(ex
     np.testing.assert_allclose(spans, negative.spans_seconds)
     np.testing.assert_array_equal(panel.negative_marks.y, np.zeros_like(spans))
     assert panel.negative_marks.opacities == [0.85] * len(spans)
-    assert "Warning: F(t) falls below 0" in panel.status.value
+    assert "<b>Warning:</b> F(t) falls below 0" in panel.status.value
     assert panel.smooth_button.layout.display is None  # shown
     panel.smooth_button.click()
     assert state.method == "smooth" and panel.method.value == "smooth"

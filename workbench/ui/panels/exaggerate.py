@@ -112,7 +112,7 @@ class ExaggeratePanel(Panel):
         self.negative_marks = plots.span_marks(self.factor_lines, "F < 0")
         self.factor_figure.marks = [*self.factor_figure.marks, self.negative_marks]
         self.smooth_button = widgets.Button(description="Use the smoothed variant", icon="magic",
-                                            button_style="warning", layout={"display": "none"})
+                                            button_style="warning", layout={"display": "none", "width": "auto"})
         self.smooth_button.on_click(lambda _: setattr(self.state, "method", "smooth"))
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
@@ -193,10 +193,10 @@ class ExaggeratePanel(Panel):
                    + (f"; {len(fallbacks)} coordinates kept as they were ("
                       + ", ".join(sorted({str(f["reason"]) for f in fallbacks})) + ")" if fallbacks else ""))
         warning = negative_factor_note(outcome.negative, state.method, float(state.order_magnitude))
-        if warning:
-            self.say(f"{message}. Warning: {warning}", color="#c92a2a")
-        else:
-            self.say(message)
+        self.say(message)
+        if warning:  # the warning on its own line, in red
+            self.status.value += (f"<br><span style='font-size:15px;color:#c92a2a'><b>Warning:</b> "
+                                  f"{html.escape(warning)}</span>")
         self.smooth_button.layout.display = None if warning and state.method == "paper" else "none"
         return result
 
