@@ -16,6 +16,8 @@ cartoon-style motion generation of avatar"):
   the Cartoon Animation Filter for comparison.
 - ``workbench.mesh``: the 16-segment character and its deformation (5.2).
 - ``workbench.adaptation``: the ground constraint and the camera (section 6).
+- ``workbench.pipeline``: the stages chained (clip -> exaggeration -> ground ->
+  camera -> mesh -> exports) for ``workbench exaggerate`` and the app.
 - ``workbench.ui``: the JupyterLab panels; the only place that imports widgets.
 
 The numpy stages never import widget libraries, so ``import workbench`` stays
