@@ -112,7 +112,7 @@ class ExaggeratePanel(Panel):
         self.negative_marks = plots.span_marks(self.factor_lines, "F < 0")
         self.factor_figure.marks = [*self.factor_figure.marks, self.negative_marks]
         self.smooth_button = widgets.Button(description="Use the smoothed variant", icon="magic",
-                                            button_style="warning", layout={"display": "none", "width": "auto"})
+                                            button_style="warning", layout={"display": "none", "width": "260px"})
         self.smooth_button.on_click(lambda _: setattr(self.state, "method", "smooth"))
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
