@@ -85,9 +85,10 @@ def test_baum_welch_history_matches_hmmlearn(covariance_type):
     ours_history = np.array(ours.history_)
     ref_history = np.array(ref.monitor_.history)
     assert ours_history.shape == ref_history.shape == (n_iter,)
-    np.testing.assert_allclose(ours_history, ref_history, rtol=1e-6, atol=0)
-    np.testing.assert_allclose(ours.means_, ref.means_, rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(ours.transmat_, ref.transmat_, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(ours_history, ref_history, rtol=1e-8, atol=0)
+    np.testing.assert_allclose(ours.means_, ref.means_, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(ours.transmat_, ref.transmat_, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(ours.covars_, ref.covars_, rtol=1e-8, atol=1e-10)
 
 
 @pytest.mark.parametrize("centre", ["updated", "previous"])
@@ -226,3 +227,35 @@ def test_score_models_falls_back_to_log_space_on_far_outliers():
     expected = model.score_batch(outlier)
     assert np.isfinite(expected[0])
     np.testing.assert_allclose(score_models([model], outlier)[0], expected, rtol=1e-10)
+
+
+def test_scaled_and_log_space_recursions_agree(covariance_type, monkeypatch):
+    """Training through the scaled recursions equals training in log space
+    (the fallback), iteration by iteration."""
+    import workbench.recognition.hmm as hmm_module
+
+    X = _sequences(n=5, T=16, d=2, seed=4)
+    params = _initial(X, covariance_type)
+    scaled = GaussianMixtureHMM.from_parameters(**params, n_iter=4, tol=-np.inf).fit(X)
+    monkeypatch.setattr(hmm_module, "scaled_forward", lambda *args: None)
+    logged = GaussianMixtureHMM.from_parameters(**params, n_iter=4, tol=-np.inf).fit(X)
+    np.testing.assert_allclose(scaled.history_, logged.history_, rtol=1e-12)
+    for name, value in scaled.get_parameters().items():
+        np.testing.assert_allclose(value, logged.get_parameters()[name], rtol=1e-9, atol=1e-12)
+
+
+def test_forward_flavours_give_one_lattice():
+    from workbench.recognition import forward
+
+    rng = np.random.default_rng(5)
+    S, N, T = 4, 3, 9
+    transmat = rng.dirichlet(np.ones(S), size=S)
+    startprob = rng.dirichlet(np.ones(S))
+    log_b = rng.normal(scale=3.0, size=(N, T, S))
+    log_alpha = forward.log_forward(startprob, transmat, log_b)
+    alpha, scales, B, log_p = forward.scaled_forward(startprob, transmat, log_b)
+    np.testing.assert_allclose(log_p, forward.logsumexp(log_alpha[:, -1], axis=1), rtol=1e-12)
+    beta, _ = forward.scaled_backward(transmat, B, scales)
+    log_gamma = log_alpha + forward.log_backward(transmat, log_b)
+    gamma = np.exp(log_gamma - forward.logsumexp(log_gamma, axis=2)[..., None])
+    np.testing.assert_allclose((alpha * beta).transpose(1, 0, 2), gamma, rtol=1e-10, atol=1e-14)

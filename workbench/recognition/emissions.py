@@ -1,0 +1,174 @@
+"""Gaussian-mixture emissions of an HMM: densities, covariance floor, M-step.
+
+State i emits frame o with density b_i(o) = sum_m c_im N(o | mu_im, U_im)
+(the paper's equation 2). Everything here is about that mixture; the Markov
+chain (start, transitions, Forward and Backward) lives in
+:mod:`workbench.recognition.forward` and :mod:`workbench.recognition.hmm`.
+
+Shapes: S states, M components per state, d features, F frames; an optional
+leading K axis stacks K models of the same shape (a :class:`ModelBank`).
+weights (..., S, M), means (..., S, M, d), covars (..., S, M, d, d) for
+"full" or (..., S, M, d) for "diag".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["COVARIANCE_TYPES", "EmissionTerms", "emission_terms", "component_log_densities",
+           "mixture_log_likelihood", "floor_covariances", "MixtureStatistics", "update_mixtures"]
+
+COVARIANCE_TYPES = ("full", "diag")
+LOG_2PI = np.log(2.0 * np.pi)
+# Below this many (soft) frames a state or mixture component counts as
+# unvisited and keeps its previous parameters instead of dividing by ~0.
+MIN_OCCUPANCY = 1e-10
+
+
+@dataclass(frozen=True)
+class EmissionTerms:
+    """What every density evaluation needs, computed once per parameter set.
+
+    whitening : (..., S, M, d, d) = L^-1 with U = L L^T ("full"), or the
+        inverse standard deviations (..., S, M, d) ("diag").
+    whitened_means : (..., S, M, d), whitening applied to the means.
+    constants : (..., S, M), log c_im - (d log 2 pi + log det U_im) / 2.
+    """
+
+    full: bool
+    whitening: np.ndarray
+    whitened_means: np.ndarray
+    constants: np.ndarray
+
+
+def emission_terms(weights, means, covars, covariance_type: str) -> EmissionTerms:
+    """The per-component constants of a mixture (or of a stack of them)."""
+    d = means.shape[-1]
+    with np.errstate(divide="ignore"):
+        log_weights = np.log(weights)
+    if covariance_type == "full":
+        cholesky = np.linalg.cholesky(covars)
+        eye = np.broadcast_to(np.eye(d), cholesky.shape)
+        whitening = np.linalg.solve(cholesky, eye)
+        log_det = 2.0 * np.log(np.diagonal(cholesky, axis1=-2, axis2=-1)).sum(axis=-1)
+        whitened_means = np.einsum("...ij,...j->...i", whitening, means)
+    else:
+        whitening = 1.0 / np.sqrt(covars)
+        log_det = np.log(covars).sum(axis=-1)
+        whitened_means = whitening * means
+    constants = log_weights - 0.5 * (d * LOG_2PI + log_det)
+    return EmissionTerms(covariance_type == "full", whitening, whitened_means, constants)
+
+
+def component_log_densities(frames: np.ndarray, terms: EmissionTerms) -> np.ndarray:
+    """log(c_im N(o_f | mu_im, U_im)) of frames (F, d).
+
+    Returns shape (F, S, M) for one model, (K, F, S, M) for terms stacked
+    over K models.
+    """
+    lead = terms.constants.shape[:-2]                       # () or (K,)
+    S, M = terms.constants.shape[-2:]
+    d = frames.shape[1]
+    if terms.full:
+        # z = L^-1 o - L^-1 mu for every model, state and component in one
+        # matrix product: (F, d) @ (d, K*S*M*d).
+        flat = terms.whitening.reshape(-1, d)
+        projected = (frames @ flat.T).reshape((frames.shape[0],) + lead + (S, M, d))
+        projected -= terms.whitened_means
+    else:
+        projected = (frames.reshape((frames.shape[0],) + (1,) * len(lead) + (1, 1, d))
+                     * terms.whitening) - terms.whitened_means
+    mahalanobis = np.einsum("...i,...i->...", projected, projected)   # (F, [K,] S, M)
+    densities = terms.constants - 0.5 * mahalanobis
+    return np.moveaxis(densities, 0, len(lead)) if lead else densities
+
+
+def mixture_log_likelihood(components: np.ndarray) -> np.ndarray:
+    """log b_i(o) = log sum_m exp(components) over the last axis (M), with
+    the usual shift by the largest component."""
+    if components.shape[-1] == 1:
+        return components[..., 0].copy()
+    shift = components.max(axis=-1, keepdims=True)
+    shift = np.where(np.isfinite(shift), shift, 0.0)
+    with np.errstate(divide="ignore", under="ignore"):
+        total = np.log(np.exp(components - shift).sum(axis=-1)) + shift[..., 0]
+    return total
+
+
+def floor_covariances(covars: np.ndarray, min_covar: float, covariance_type: str) -> np.ndarray:
+    """Covariances with variances (diag) or eigenvalues (full) at least
+    ``min_covar``; matrices that already satisfy it are returned unchanged."""
+    if covariance_type == "diag":
+        return np.maximum(covars, min_covar)
+    covars = 0.5 * (covars + np.swapaxes(covars, -1, -2))
+    eigenvalues, eigenvectors = np.linalg.eigh(covars)
+    needs = (eigenvalues < min_covar).any(axis=-1)
+    if min_covar == 0.0 or not needs.any():
+        return covars
+    clamped = np.maximum(eigenvalues, min_covar)
+    rebuilt = np.einsum("...ij,...j,...kj->...ik", eigenvectors, clamped, eigenvectors)
+    return np.where(needs[..., None, None], rebuilt, covars)
+
+
+class MixtureStatistics:
+    """Sufficient statistics of the mixture M-step, summed over E-step batches.
+
+    ``add`` takes the frames (F, d), their log component densities
+    (F, S, M), the mixture log-likelihoods (F, S) and the state posteriors
+    gamma (F, S); the covariances are summed in :func:`update_mixtures`
+    once the new means are known.
+    """
+
+    def __init__(self, n_states: int, n_mix: int, n_features: int):
+        self.occupancy = np.zeros((n_states, n_mix))
+        self.first = np.zeros((n_states, n_mix, n_features))
+        self.batches: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def add(self, frames, components, log_b, gamma):
+        with np.errstate(under="ignore"):
+            # Responsibility of each component inside its state.
+            mix = np.exp(components - log_b[..., None])                # (F, S, M)
+        gamma_mix = gamma[..., None] * mix
+        self.occupancy += gamma_mix.sum(axis=0)
+        F, S, M = gamma_mix.shape
+        self.first += (gamma_mix.reshape(F, S * M).T @ frames).reshape(S, M, -1)
+        self.batches.append((gamma_mix, frames))
+
+
+def update_mixtures(stats: MixtureStatistics, weights, means, covars, *, covariance_type: str,
+                    min_covar: float, centre_on_previous: bool = False):
+    """The M-step for the mixtures: new (weights, means, covars).
+
+    Components (or whole states) that received no frames keep their previous
+    parameters. The covariances are centred on the new means (maximum
+    likelihood) or, with ``centre_on_previous``, on ``means`` (hmmlearn
+    0.3's GMMHMM), and floored at ``min_covar``.
+    """
+    occupancy = stats.occupancy
+    visited = occupancy > MIN_OCCUPANCY                                 # (S, M)
+    state_occupancy = occupancy.sum(axis=1)
+    state_visited = state_occupancy > MIN_OCCUPANCY
+    safe_state = np.where(state_visited, state_occupancy, 1.0)[:, None]
+    new_weights = np.where(state_visited[:, None], occupancy / safe_state, weights)
+    safe = np.where(visited, occupancy, 1.0)
+    new_means = np.where(visited[..., None], stats.first / safe[..., None], means)
+    centre = means if centre_on_previous else new_means
+    full = covariance_type == "full"
+    S, M, d = means.shape
+    second = np.zeros_like(covars)
+    for gamma_mix, frames in stats.batches:
+        centred = frames[:, None, None, :] - centre                     # (F, S, M, d)
+        weighted = centred * gamma_mix[..., None]
+        if full:
+            # One batched (d, F) @ (F, d) product per state and component.
+            left = weighted.reshape(-1, S * M, d).transpose(1, 2, 0)
+            right = centred.reshape(-1, S * M, d).transpose(1, 0, 2)
+            second += (left @ right).reshape(S, M, d, d)
+        else:
+            second += np.einsum("fsmi,fsmi->smi", weighted, centred)
+    new_covars = second / (safe[..., None, None] if full else safe[..., None])
+    keep = visited[..., None, None] if full else visited[..., None]
+    new_covars = floor_covariances(np.where(keep, new_covars, covars), min_covar, covariance_type)
+    return new_weights, new_means, new_covars
