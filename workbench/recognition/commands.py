@@ -6,7 +6,7 @@
     workbench evaluate uwave --path DIR [--json]
     workbench evaluate snr-sweep [--source simulated|ucr-wiimote --path P --axis X] [--json]
     workbench evaluate sample [--path DIR] [--json]
-    workbench bench [--json]
+    workbench bench [--iterations 20] [--runs 5] [--case single|vocabulary|all] [--threads 1] [--json]
 """
 
 from __future__ import annotations
@@ -71,12 +71,21 @@ def register(subparsers) -> None:
 
     bench = subparsers.add_parser(
         "bench", help="time the HMM against hmmlearn and the recogniser end to end",
-        description="Our Baum-Welch against hmmlearn's GMMHMM on the same data in this process "
-                    "(10 gestures x 50 sequences x 40 frames x 3 features, 3 states x 3 "
-                    "mixtures, same iterations and initial parameters), then a full vocabulary's "
-                    "training time and the time to recognise one gesture.")
-    bench.add_argument("--iterations", type=int, default=3,
-                       help="Baum-Welch iterations for both (default 3: hmmlearn is slow)")
+        description="Our Baum-Welch against hmmlearn's GMMHMM (implementations 'log' and "
+                    "'scaling') on the same data in this process: one model (50 sequences x 40 "
+                    "frames x 3 features, 3 states x 3 full-covariance mixtures) and a 10-gesture "
+                    "vocabulary of them, same iterations and initial parameters, medians of "
+                    "interleaved runs; then a full vocabulary's training time and the time to "
+                    "recognise one gesture.")
+    bench.add_argument("--iterations", type=int, default=20,
+                       help="Baum-Welch iterations for every implementation (default 20)")
+    bench.add_argument("--runs", type=int, default=5,
+                       help="interleaved runs per implementation; medians are reported (default 5)")
+    bench.add_argument("--case", choices=("single", "vocabulary", "all"), default="all",
+                       help="which Baum-Welch case to time (default all)")
+    bench.add_argument("--threads", type=int, default=1,
+                       help="BLAS threads during the measurement, 0 = the libraries' default "
+                            "(default 1)")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(handler=_bench)
 
@@ -94,19 +103,31 @@ def _missing_dataset(parser) -> int:
 
 def _print(report: dict, as_json: bool, lines) -> None:
     if as_json:
-        print(json.dumps(report, indent=1, default=_json_default))
+        print(json.dumps(_finite(report), indent=1, allow_nan=False))
     else:
         for line in lines:
             print(line)
 
 
-def _json_default(value):
+def _finite(value):
+    """The report as plain JSON values: numpy scalars and arrays converted,
+    NaN and infinities as null (strict JSON has no such numbers)."""
+    import math
+
     import numpy as np
 
-    if isinstance(value, np.generic):
-        return value.item()
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(key): _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    if value is None or isinstance(value, (str, int, bool)):
+        return value
     raise TypeError(f"cannot write {type(value).__name__} as JSON")
 
 
@@ -178,12 +199,19 @@ def _evaluate(args) -> int:
 
 
 def _bench(args) -> int:
-    from workbench.recognition.benchmark import run_benchmark
+    from workbench.recognition.benchmark import CASES, run_benchmark
 
-    report = run_benchmark(n_iter=args.iterations)
-    lines = [f"Baum-Welch, {report['shape']}: ours {report['ours_s']:.3f} s, "
-             f"hmmlearn {report['hmmlearn_s']:.3f} s, ratio {report['ratio']:.1f}x",
-             f"full vocabulary training ({report['vocabulary']}): {report['train_vocabulary_s']:.3f} s",
-             f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms"]
+    cases = tuple(CASES) if args.case == "all" else (args.case,)
+    report = run_benchmark(n_iter=args.iterations, runs=args.runs, cases=cases,
+                           threads=args.threads or None)
+    lines = [f"Baum-Welch, {report['iterations']} iterations, median of {report['runs']} "
+             f"interleaved runs, BLAS threads {report['blas_threads']}:"]
+    for name, case in report["cases"].items():
+        lines.append(f"  {name} ({case['shape']}): ours {case['ours_s']:.3f} s, "
+                     f"hmmlearn log {case['hmmlearn_log_s']:.3f} s ({case['ratio_log']:.1f}x), "
+                     f"scaling {case['hmmlearn_scaling_s']:.3f} s ({case['ratio_scaling']:.1f}x)")
+    lines += [f"full vocabulary training ({report['vocabulary']}): "
+              f"{report['train_vocabulary_s']:.3f} s",
+              f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms"]
     _print(report, args.json, lines)
     return 0

@@ -85,16 +85,27 @@ def component_log_densities(frames: np.ndarray, terms: EmissionTerms) -> np.ndar
     return np.moveaxis(densities, 0, len(lead)) if lead else densities
 
 
-def mixture_log_likelihood(components: np.ndarray) -> np.ndarray:
+def mixture_log_likelihood(components: np.ndarray, *, responsibilities: bool = False):
     """log b_i(o) = log sum_m exp(components) over the last axis (M), with
-    the usual shift by the largest component."""
+    the usual shift by the largest component.
+
+    With ``responsibilities`` also returns P(component m | state i, o), the
+    same shape as ``components``, from the same exponentials.
+    """
     if components.shape[-1] == 1:
-        return components[..., 0].copy()
+        log_b = components[..., 0].copy()
+        return (log_b, np.ones_like(components)) if responsibilities else log_b
     shift = components.max(axis=-1, keepdims=True)
     shift = np.where(np.isfinite(shift), shift, 0.0)
     with np.errstate(divide="ignore", under="ignore"):
-        total = np.log(np.exp(components - shift).sum(axis=-1)) + shift[..., 0]
-    return total
+        shifted = np.exp(components - shift)
+        total = shifted.sum(axis=-1, keepdims=True)
+        log_b = np.log(total[..., 0]) + shift[..., 0]
+    if not responsibilities:
+        return log_b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        shares = np.where(total > 0, shifted / np.where(total > 0, total, 1.0), 1.0 / shifted.shape[-1])
+    return log_b, shares
 
 
 def floor_covariances(covars: np.ndarray, min_covar: float, covariance_type: str) -> np.ndarray:
@@ -115,26 +126,36 @@ def floor_covariances(covars: np.ndarray, min_covar: float, covariance_type: str
 class MixtureStatistics:
     """Sufficient statistics of the mixture M-step, summed over E-step batches.
 
-    ``add`` takes the frames (F, d), their log component densities
-    (F, S, M), the mixture log-likelihoods (F, S) and the state posteriors
-    gamma (F, S); the covariances are summed in :func:`update_mixtures`
-    once the new means are known.
+    Moments are taken about a reference point (the first batch's mean frame),
+    so that the covariances computed from them lose no precision to a large
+    common offset of the frames. ``add`` takes frames (F, d), the component
+    responsibilities inside each state (F, S, M) and the state posteriors
+    gamma (F, S).
     """
 
-    def __init__(self, n_states: int, n_mix: int, n_features: int):
-        self.occupancy = np.zeros((n_states, n_mix))
-        self.first = np.zeros((n_states, n_mix, n_features))
-        self.batches: list[tuple[np.ndarray, np.ndarray]] = []
+    def __init__(self, n_states: int, n_mix: int, n_features: int, covariance_type: str):
+        self.full = covariance_type == "full"
+        S, M, d = n_states, n_mix, n_features
+        self.reference = None
+        self.occupancy = np.zeros((S, M))
+        self.first = np.zeros((S, M, d))
+        self.second = np.zeros((S, M, d, d) if self.full else (S, M, d))
 
-    def add(self, frames, components, log_b, gamma):
-        with np.errstate(under="ignore"):
-            # Responsibility of each component inside its state.
-            mix = np.exp(components - log_b[..., None])                # (F, S, M)
-        gamma_mix = gamma[..., None] * mix
-        self.occupancy += gamma_mix.sum(axis=0)
-        F, S, M = gamma_mix.shape
-        self.first += (gamma_mix.reshape(F, S * M).T @ frames).reshape(S, M, -1)
-        self.batches.append((gamma_mix, frames))
+    def add(self, frames, responsibilities, gamma):
+        if self.reference is None:
+            self.reference = frames.mean(axis=0)
+        F, S, M = responsibilities.shape
+        d = frames.shape[1]
+        weights = (gamma[..., None] * responsibilities).reshape(F, S * M)   # (F, S*M)
+        centred = frames - self.reference
+        if self.full:
+            products = (centred[:, :, None] * centred[:, None, :]).reshape(F, d * d)
+        else:
+            products = centred * centred
+        # Three matrix products over the frames: the whole E-step's sums.
+        self.occupancy += weights.sum(axis=0).reshape(S, M)
+        self.first += (weights.T @ centred).reshape(S, M, d)
+        self.second += (weights.T @ products).reshape(self.second.shape)
 
 
 def update_mixtures(stats: MixtureStatistics, weights, means, covars, *, covariance_type: str,
@@ -153,22 +174,17 @@ def update_mixtures(stats: MixtureStatistics, weights, means, covars, *, covaria
     safe_state = np.where(state_visited, state_occupancy, 1.0)[:, None]
     new_weights = np.where(state_visited[:, None], occupancy / safe_state, weights)
     safe = np.where(visited, occupancy, 1.0)
-    new_means = np.where(visited[..., None], stats.first / safe[..., None], means)
-    centre = means if centre_on_previous else new_means
+    mean_offset = stats.first / safe[..., None]                         # new mean - reference
+    new_means = np.where(visited[..., None], stats.reference + mean_offset, means)
+    # sum_f g (x - c)(x - c)^T / occ with c the centre, all about the reference.
+    c = (means - stats.reference) if centre_on_previous else mean_offset
     full = covariance_type == "full"
-    S, M, d = means.shape
-    second = np.zeros_like(covars)
-    for gamma_mix, frames in stats.batches:
-        centred = frames[:, None, None, :] - centre                     # (F, S, M, d)
-        weighted = centred * gamma_mix[..., None]
-        if full:
-            # One batched (d, F) @ (F, d) product per state and component.
-            left = weighted.reshape(-1, S * M, d).transpose(1, 2, 0)
-            right = centred.reshape(-1, S * M, d).transpose(1, 0, 2)
-            second += (left @ right).reshape(S, M, d, d)
-        else:
-            second += np.einsum("fsmi,fsmi->smi", weighted, centred)
-    new_covars = second / (safe[..., None, None] if full else safe[..., None])
+    if full:
+        outer = lambda a, b: a[..., :, None] * b[..., None, :]  # noqa: E731
+        new_covars = (stats.second / safe[..., None, None] - outer(c, mean_offset)
+                      - outer(mean_offset, c) + outer(c, c))
+    else:
+        new_covars = stats.second / safe[..., None] - 2.0 * c * mean_offset + c * c
     keep = visited[..., None, None] if full else visited[..., None]
     new_covars = floor_covariances(np.where(keep, new_covars, covars), min_covar, covariance_type)
     return new_weights, new_means, new_covars

@@ -90,14 +90,16 @@ def scaled_forward(startprob, transmat, log_b):
     T = B.shape[0]
     alpha = np.empty_like(B)
     scales = np.empty(B.shape[:-1] + (1,))
+    # np.add.reduce rather than np.sum: the loop runs T times on small arrays,
+    # where np.sum's Python wrapper costs more than the sum.
     with np.errstate(under="ignore", divide="ignore", invalid="ignore", over="ignore"):
         np.multiply(startprob[..., None, :], B[0], out=alpha[0])
-        np.sum(alpha[0], axis=-1, keepdims=True, out=scales[0])
+        np.add.reduce(alpha[0], axis=-1, keepdims=True, out=scales[0])
         np.divide(alpha[0], scales[0], out=alpha[0])
         for t in range(1, T):
             np.matmul(alpha[t - 1], transmat, out=alpha[t])
             np.multiply(alpha[t], B[t], out=alpha[t])
-            np.sum(alpha[t], axis=-1, keepdims=True, out=scales[t])
+            np.add.reduce(alpha[t], axis=-1, keepdims=True, out=scales[t])
             np.divide(alpha[t], scales[t], out=alpha[t])
     # One underflowed scale spoils every later step: check them all once.
     if not (np.all(scales >= _MIN_SCALE) and np.all(np.isfinite(scales))):

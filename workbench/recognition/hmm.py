@@ -177,15 +177,18 @@ class GaussianMixtureHMM:
         return int(self.means_.shape[-1])
 
     # ------------------------------------------------------------- emissions
-    def _frame_log_likelihood(self, batch):
-        """log b_i(o_t) for batch (N, T, d): returns (N, T, S) and the
-        component log densities (N*T, S, M)."""
+    def _frame_log_likelihood(self, batch, *, responsibilities: bool = False):
+        """log b_i(o_t) (N, T, S) for batch (N, T, d); with ``responsibilities``
+        also each component's share inside its state (N*T, S, M)."""
         N, T, d = batch.shape
         if d != self.n_features:
             raise ValueError(f"sequences have {d} features, the model has {self.n_features}")
         terms = emission_terms(self.weights_, self.means_, self.covars_, self.covariance_type)
         components = component_log_densities(batch.reshape(N * T, d), terms)
-        return mixture_log_likelihood(components).reshape(N, T, self.n_states), components
+        if not responsibilities:
+            return mixture_log_likelihood(components).reshape(N, T, self.n_states)
+        log_b, shares = mixture_log_likelihood(components, responsibilities=True)
+        return log_b.reshape(N, T, self.n_states), shares
 
     # ---------------------------------------------------------------- scoring
     def score_batch(self, X) -> np.ndarray:
@@ -202,7 +205,7 @@ class GaussianMixtureHMM:
         """
         self._check_parameters()
         if isinstance(X, np.ndarray) and X.ndim == 3:
-            log_b, _ = self._frame_log_likelihood(as_batches(X)[0])
+            log_b = self._frame_log_likelihood(as_batches(X)[0])
             return forward_scores(self.startprob_, self.transmat_, log_b)
         sequences = [X] if isinstance(X, np.ndarray) and X.ndim == 2 else list(X)
         return np.array([self.score_batch(as_batches([seq])[0])[0] for seq in sequences])
@@ -224,13 +227,13 @@ class GaussianMixtureHMM:
             ``logsumexp(lattice[-1])`` is :meth:`score`.
         """
         self._check_parameters()
-        log_b, _ = self._frame_log_likelihood(as_batches([sequence])[0])
+        log_b = self._frame_log_likelihood(as_batches([sequence])[0])
         return log_forward(self.startprob_, self.transmat_, log_b)[0]
 
     def posteriors(self, sequence) -> np.ndarray:
         """State posteriors gamma_t(i) = P(q_t = i | O, lambda), shape (T, S)."""
         self._check_parameters()
-        log_b, _ = self._frame_log_likelihood(as_batches([sequence])[0])
+        log_b = self._frame_log_likelihood(as_batches([sequence])[0])
         log_gamma = (log_forward(self.startprob_, self.transmat_, log_b)
                      + log_backward(self.transmat_, log_b))
         return np.exp(log_gamma - logsumexp(log_gamma, axis=2)[..., None])[0]
@@ -245,7 +248,7 @@ class GaussianMixtureHMM:
         states : array of int, shape (T,)
         """
         self._check_parameters()
-        log_b, _ = self._frame_log_likelihood(as_batches([sequence])[0])
+        log_b = self._frame_log_likelihood(as_batches([sequence])[0])
         log_b = log_b[0]
         T, S = log_b.shape
         with np.errstate(divide="ignore"):
@@ -319,17 +322,16 @@ class GaussianMixtureHMM:
         S = self.n_states
         start = np.zeros(S)
         trans = np.zeros((S, S))
-        mixtures = MixtureStatistics(S, self.n_mix, self.n_features)
+        mixtures = MixtureStatistics(S, self.n_mix, self.n_features, self.covariance_type)
         total = 0.0
         for batch in batches:
             N, T, d = batch.shape
-            log_b, components = self._frame_log_likelihood(batch)
+            log_b, shares = self._frame_log_likelihood(batch, responsibilities=True)
             gamma, batch_trans, log_p = self._chain_posteriors(log_b)
             total += float(log_p.sum())
             start += gamma[:, 0].sum(axis=0)
             trans += batch_trans
-            mixtures.add(batch.reshape(N * T, d), components, log_b.reshape(N * T, S),
-                         gamma.reshape(N * T, S))
+            mixtures.add(batch.reshape(N * T, d), shares, gamma.reshape(N * T, S))
         return start, trans, mixtures, total
 
     def _mstep(self, start, trans, mixtures):
