@@ -60,8 +60,6 @@ naming the file.
 
 from __future__ import annotations
 
-import json
-import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,12 +69,12 @@ import numpy as np
 from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
 from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
+from workbench.recognition.model_files import (FORMAT_NAME, FORMAT_VERSION, ModelFileError,
+                                               read_model_file, write_model_file)
 
 __all__ = ["GestureRecognizer", "Prediction", "CONFIGS", "FORMAT_NAME", "FORMAT_VERSION",
            "UNKNOWN", "gesture_array"]
 
-FORMAT_NAME = "workbench-gesture-recognizer"
-FORMAT_VERSION = 1
 UNKNOWN = "unknown"
 
 CONFIGS: dict[str, dict] = {
@@ -111,6 +109,15 @@ def gesture_array(item) -> np.ndarray:
     if array.ndim != 2:
         raise ValueError(f"a gesture must be a Recording or an (n, d) array, got shape {array.shape}")
     return array
+
+
+def is_motionless(gesture: np.ndarray) -> bool:
+    """Whether a gesture (n, d) does not move at all: every axis constant to
+    within 1e-6 of its size (the remote's resolution is about 1e-2 g)."""
+    if gesture.shape[0] < 2:
+        return True
+    spread = np.ptp(gesture, axis=0)
+    return bool(np.all(spread <= 1e-6 * (1.0 + np.abs(gesture).max(axis=0))))
 
 
 @dataclass(frozen=True)
@@ -380,16 +387,19 @@ class GestureRecognizer:
             self.thresholds_[label] = threshold
 
     def predict_many(self, gestures) -> list[Prediction]:
-        """:meth:`predict` for several gestures at once (one batch per template)."""
+        """:meth:`predict` for several gestures at once (one batch per template).
+        A gesture without any movement is never accepted."""
+        gestures = [gesture_array(g) for g in gestures]
         scores = self.score_many(gestures)
         T = float(self.settings["n_frames"])
         predictions = []
-        for row in scores:
+        for row, gesture in zip(scores, gestures):
             order = np.argsort(-row, kind="stable")
             best = self.labels_[int(order[0])]
             per_frame = float(row[order[0]] / T)
             threshold = float(self.thresholds_[best])
-            accepted = bool(np.isfinite(per_frame) and per_frame >= threshold)
+            accepted = bool(np.isfinite(per_frame) and per_frame >= threshold
+                            and not is_motionless(gesture))
             predictions.append(Prediction(
                 label=best if accepted else UNKNOWN,
                 log_likelihoods={label: float(value) for label, value in zip(self.labels_, row)},
@@ -421,136 +431,43 @@ class GestureRecognizer:
         }
 
     def save(self, path) -> Path:
-        """Write the trained recogniser: ``.json`` -> JSON, otherwise NPZ."""
-        path = Path(path)
-        state = self._state()
-        if path.suffix.lower() == ".json":
-            path.write_text(json.dumps(_to_json(state), indent=1) + "\n", encoding="utf-8")
-            return path
-        arrays: dict[str, np.ndarray] = {}
-        header = _extract_arrays(state, arrays)
-        arrays["header"] = np.array(json.dumps(header))
-        if path.suffix.lower() != ".npz":
-            path = path.with_name(path.name + ".npz")  # what np.savez would do anyway
-        with path.open("wb") as handle:
-            np.savez_compressed(handle, **arrays)
-        return path
+        """Write the trained recogniser, atomically: ``.json`` -> JSON, otherwise NPZ
+        (see :mod:`workbench.recognition.model_files`)."""
+        return write_model_file(path, self._state())
 
     @classmethod
     def load(cls, path) -> "GestureRecognizer":
-        """Read a file written by :meth:`save` (JSON or NPZ)."""
+        """Read a file written by :meth:`save` (JSON or NPZ); every field is
+        checked, and a bad file raises ValueError naming the file and field."""
         path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"{path}: no such recognizer file")
-        try:
-            if path.suffix.lower() == ".json":
-                state = _from_json(json.loads(path.read_text(encoding="utf-8")))
-            else:
-                with np.load(path, allow_pickle=False) as data:
-                    if "header" not in data.files:
-                        raise ValueError("no 'header' entry")
-                    header = json.loads(str(data["header"]))
-                    state = _insert_arrays(header, {name: data[name] for name in data.files})
-        except (json.JSONDecodeError, zipfile.BadZipFile, UnicodeDecodeError, EOFError) as error:
-            raise ValueError(f"{path}: not a readable recognizer file ({error})") from None
-        except ValueError as error:
-            raise ValueError(f"{path}: damaged recognizer file ({error})") from None
-        return cls._from_state(state, path)
+        return cls._from_state(read_model_file(path), path)
 
     @classmethod
     def _from_state(cls, state, path) -> "GestureRecognizer":
-        if not isinstance(state, dict) or state.get("format") != FORMAT_NAME:
-            raise ValueError(f"{path}: not a {FORMAT_NAME} file")
-        version = state.get("version")
-        if version != FORMAT_VERSION:
-            raise ValueError(f"{path}: recognizer file format version {version!r}; this workbench "
-                             f"reads version {FORMAT_VERSION} (train and save the model again)")
+        """A recogniser from a state that :func:`read_model_file` validated."""
         try:
             settings = state["settings"]
+            if state["config"] not in CONFIGS:
+                raise ValueError(f"config: unknown configuration {state['config'][:40]!r}")
             recognizer = cls(config=state["config"], random_state=int(state["random_state"]),
                              **{k: v for k, v in settings.items() if k in CONFIGS[state["config"]]})
             recognizer.settings = dict(settings)
-            recognizer.labels_ = [str(label) for label in state["labels"]]
-            recognizer.groups = {str(k): str(v) for k, v in state["groups"].items()}
-            recognizer.thresholds_ = {str(k): float(v) for k, v in state["thresholds"].items()}
+            recognizer.labels_ = list(state["labels"])
+            recognizer.groups = dict(state["groups"])
+            recognizer.thresholds_ = {k: float(v) for k, v in state["thresholds"].items()}
             recognizer.pipeline = FeaturePipeline.from_state(state["pipeline"])
             recognizer.templates_, recognizer.template_sources_ = {}, {}
             recognizer.template_histories_ = {}
             for label in recognizer.labels_:
                 entries = state["templates"][label]
-                if not entries:
-                    raise ValueError(f"gesture {label!r} has no model")
                 recognizer.templates_[label] = [
                     GaussianMixtureHMM.from_parameters(
-                        **entry["parameters"], n_iter=int(settings["n_iter"]),
+                        **entry["parameters"], n_iter=int(settings.get("n_iter") or 1),
                         topology=entry["topology"], min_covar=float(entry["min_covar"]))
                     for entry in entries]
                 recognizer.template_sources_[label] = [list(e["members"]) for e in entries]
                 recognizer.template_histories_[label] = [list(e["history"]) for e in entries]
-                if label not in recognizer.thresholds_:
-                    raise ValueError(f"no rejection threshold for gesture {label!r}")
-                widths = {m.n_features for m in recognizer.templates_[label]}
-                if widths != {recognizer.pipeline.n_components_}:
-                    raise ValueError(f"gesture {label!r}: models have {sorted(widths)} features, "
-                                     f"the pipeline gives {recognizer.pipeline.n_components_}")
-        except (KeyError, TypeError, IndexError) as error:
-            raise ValueError(f"{path}: damaged recognizer file (missing or bad field {error})") from None
-        except ValueError as error:
-            raise ValueError(f"{path}: damaged recognizer file ({error})") from None
+        except (KeyError, TypeError, ValueError) as error:
+            message = str(error).splitlines()[0][:200] if str(error) else type(error).__name__
+            raise ModelFileError(f"{path}: {message}") from None
         return recognizer
-
-
-# ------------------------------------------------------------- file helpers
-def _to_json(value):
-    """Arrays -> {"__array__": nested list, "dtype": ...}; the rest unchanged."""
-    if isinstance(value, np.ndarray):
-        return {"__array__": value.tolist(), "dtype": str(value.dtype), "shape": list(value.shape)}
-    if isinstance(value, dict):
-        return {str(k): _to_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_to_json(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def _from_json(value):
-    if isinstance(value, dict):
-        if "__array__" in value:
-            if value.get("dtype") not in ("float64", "int64"):
-                raise ValueError(f"unsupported array type {value.get('dtype')!r}")
-            array = np.asarray(value["__array__"], dtype=value["dtype"])
-            return array.reshape(value.get("shape", array.shape))
-        return {k: _from_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_from_json(v) for v in value]
-    return value
-
-
-def _extract_arrays(value, arrays: dict):
-    """The state with every array moved into ``arrays`` (NPZ entries) and
-    replaced by {"__npz__": entry name}."""
-    if isinstance(value, np.ndarray):
-        name = f"a{len(arrays)}"
-        arrays[name] = value
-        return {"__npz__": name}
-    if isinstance(value, dict):
-        return {str(k): _extract_arrays(v, arrays) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_extract_arrays(v, arrays) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def _insert_arrays(value, arrays: dict):
-    if isinstance(value, dict):
-        if "__npz__" in value:
-            name = value["__npz__"]
-            if name not in arrays:
-                raise ValueError(f"missing array entry {name!r}")
-            return np.asarray(arrays[name])
-        return {k: _insert_arrays(v, arrays) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_insert_arrays(v, arrays) for v in value]
-    return value
