@@ -224,8 +224,12 @@ def _resolve_arrays(tree, path, budget, resolve):
             if "__array__" in value or "__npz__" in value:
                 container[key] = resolve(value, where or "file", budget)
                 continue
+            keyed = where in ("templates", "thresholds", "groups")   # keys are labels
             for name in value:
-                stack.append((value, name, f"{where}.{name}" if where else name, depth + 1))
+                plain = isinstance(name, str) and name.isidentifier() and len(name) <= 40
+                inner = (f"{where}[{_short(name)}]" if keyed or not plain else
+                         f"{where}.{name}" if where else name)
+                stack.append((value, name, inner, depth + 1))
         elif isinstance(value, list):
             for index in range(len(value)):
                 stack.append((value, index, f"{where}[{index}]", depth + 1))
@@ -413,6 +417,8 @@ def _validate(state, path) -> dict:
     check.integer(state["random_state"], "random_state", low=-2**63, high=2**63 - 1)
     settings = check.dict(state["settings"], "settings")
     for key, value in settings.items():
+        if not (isinstance(key, str) and key.isidentifier() and len(key) <= 64):
+            check.fail(f"settings[{_short(key)}]", "not a setting name")
         if not (value is None or type(value) in (bool, int, str)
                 or (type(value) is float and math.isfinite(value))):
             check.fail(f"settings.{key}", f"must be a finite number, text, true/false or null, "
