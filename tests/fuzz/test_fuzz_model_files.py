@@ -294,22 +294,22 @@ SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=False,
                                            HealthCheck.large_base_example])
 
 
+def _load_written(worker, originals, name, content: bytes):
+    path = originals["folder"] / name
+    path.write_bytes(content)
+    _assert_clear(worker.load(path), path)
+
+
 @SETTINGS
 @given(data=st.data())
 def test_hostile_json_model_files(worker, originals, data):
-    content = data.draw(hostile_json(originals["json"]))
-    path = originals["folder"] / "case.json"
-    path.write_bytes(content)
-    _assert_clear(worker.load(path), path)
+    _load_written(worker, originals, "case.json", data.draw(hostile_json(originals["json"])))
 
 
 @SETTINGS
 @given(data=st.data())
 def test_hostile_npz_model_files(worker, originals, data):
-    content = data.draw(hostile_npz(originals["npz"]))
-    path = originals["folder"] / "case.npz"
-    path.write_bytes(content)
-    _assert_clear(worker.load(path), path)
+    _load_written(worker, originals, "case.npz", data.draw(hostile_npz(originals["npz"])))
 
 
 @SETTINGS
@@ -319,6 +319,4 @@ def test_hostile_keys_stay_out_of_the_message_lines(worker, originals, key, valu
     tree = json.loads(originals["json"][0])
     section = tree[["settings", "groups", "pipeline"][len(key) % 3]]
     section[key] = value
-    path = originals["folder"] / "keys.json"
-    path.write_text(_dumps(tree))
-    _assert_clear(worker.load(path), path)
+    _load_written(worker, originals, "keys.json", _dumps(tree).encode())
