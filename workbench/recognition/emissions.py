@@ -70,17 +70,22 @@ def component_log_densities(frames: np.ndarray, terms: EmissionTerms) -> np.ndar
     """
     lead = terms.constants.shape[:-2]                       # () or (K,)
     S, M = terms.constants.shape[-2:]
-    d = frames.shape[1]
+    F, d = frames.shape
     if terms.full:
         # z = L^-1 o - L^-1 mu for every model, state and component in one
         # matrix product: (F, d) @ (d, K*S*M*d).
         flat = terms.whitening.reshape(-1, d)
-        projected = (frames @ flat.T).reshape((frames.shape[0],) + lead + (S, M, d))
+        projected = (frames @ flat.T).reshape((F,) + lead + (S, M, d))
         projected -= terms.whitened_means
+        mahalanobis = np.einsum("...i,...i->...", projected, projected)   # (F, [K,] S, M)
     else:
-        projected = (frames.reshape((frames.shape[0],) + (1,) * len(lead) + (1, 1, d))
-                     * terms.whitening) - terms.whitened_means
-    mahalanobis = np.einsum("...i,...i->...", projected, projected)   # (F, [K,] S, M)
+        # sum_i p_i (x_i - mu_i)^2 = x^2 . p - 2 x . (p mu) + mu^2 . p with
+        # p = 1 / variance: two matrix products instead of an (F, K, S, M, d) array.
+        precision = (terms.whitening ** 2).reshape(-1, d)                   # (K*S*M, d)
+        weighted_means = (terms.whitening * terms.whitened_means).reshape(-1, d)
+        mean_terms = (terms.whitened_means ** 2).sum(axis=-1).reshape(-1)
+        flat = (frames * frames) @ precision.T - 2.0 * (frames @ weighted_means.T) + mean_terms
+        mahalanobis = np.maximum(flat, 0.0).reshape((F,) + lead + (S, M))
     densities = terms.constants - 0.5 * mahalanobis
     return np.moveaxis(densities, 0, len(lead)) if lead else densities
 
