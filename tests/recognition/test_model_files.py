@@ -246,3 +246,12 @@ def test_limits_are_documented():
     section = text[text.index("## Model files"):]
     for name in LIMITS:
         assert f"`{name}`" in section, name
+
+
+def test_settings_must_be_complete_and_agree_with_the_pipeline(saved, tmp_path):
+    state = _state(saved)
+    del state["settings"]["n_frames"]
+    _refused(_write(tmp_path, "bad.json", state), "settings: missing field 'n_frames'")
+    state = _state(saved)
+    state["settings"]["n_frames"] = state["pipeline"]["n_frames"] + 1
+    _refused(_write(tmp_path, "bad.json", state), "settings.n_frames")

@@ -449,6 +449,11 @@ class GestureRecognizer:
             settings = state["settings"]
             if state["config"] not in CONFIGS:
                 raise ValueError(f"config: unknown configuration {state['config'][:40]!r}")
+            missing = sorted(set(CONFIGS[state["config"]]) - set(settings))
+            if missing:
+                raise ValueError(f"settings: missing field {missing[0]!r}")
+            if settings["n_frames"] != state["pipeline"]["n_frames"]:
+                raise ValueError("settings.n_frames: differs from pipeline.n_frames")
             recognizer = cls(config=state["config"], random_state=int(state["random_state"]),
                              **{k: v for k, v in settings.items() if k in CONFIGS[state["config"]]})
             recognizer.settings = dict(settings)
