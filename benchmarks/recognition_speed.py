@@ -1,11 +1,11 @@
-"""Speed of recognition (issue 4 §7): our Baum-Welch against hmmlearn's GMMHMM
-on the same data in one process (10 gestures x 50 sequences x 40 frames x 3
-features, 3 states x 3 full mixtures, same iterations, same initial
-parameters), the training time of a 10-gesture vocabulary (target < 0.5 s) and
-the time to recognise one gesture (target < 2 ms).
+"""Speed of recognition: our Baum-Welch against hmmlearn's GMMHMM ("log" and
+"scaling") on the same data in one process, for one model (50 sequences x 40
+frames x 3 features, 3 states x 3 full mixtures) and a 10-gesture vocabulary of
+them, medians of interleaved runs; the training time of a 10-gesture vocabulary
+(target < 0.5 s) and the time to recognise one gesture (target < 2 ms).
 
-Run:  .venv/bin/python benchmarks/recognition_speed.py [--iterations 3]
-Same numbers as `workbench bench --json`. Exits 1 when the ratio is below 20.
+Run:  .venv/bin/python benchmarks/recognition_speed.py [--iterations 20] [--runs 5]
+Same numbers as `workbench bench --json`. Exits 1 when a ratio is below 20.
 """
 
 from __future__ import annotations
@@ -22,11 +22,14 @@ from workbench.recognition.benchmark import run_benchmark  # noqa: E402
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--iterations", type=int, default=20)
+    parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
-    report = run_benchmark(n_iter=args.iterations)
+    report = run_benchmark(n_iter=args.iterations, runs=args.runs)
     print(json.dumps(report, indent=1))
-    return 0 if report["ratio"] >= 20 else 1
+    ratios = [case[key] for case in report["cases"].values()
+              for key in ("ratio_log", "ratio_scaling")]
+    return 0 if min(ratios) >= 20 else 1
 
 
 if __name__ == "__main__":
