@@ -31,6 +31,7 @@ dependencies:
   - nbformat>=5.9
   - pillow>=10
   - hmmlearn>=0.3.2,<0.4
+  - threadpoolctl>=3.1
   - pyyaml>=6
   - packaging>=23
   - setuptools>=77
