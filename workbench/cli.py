@@ -52,6 +52,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        # Ctrl-C at any moment, start-up included (the imports take a while):
+        # no traceback, the shell's usual status.
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     # Commands that hand options on to another program (``lab`` to JupyterLab)
     # set ``passthrough``; for every other command an unknown option is an error.

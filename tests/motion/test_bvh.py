@@ -207,7 +207,7 @@ def test_nan_offset_and_other_header_errors():
         parse_bvh(text.replace("OFFSET 0.000000 95.000000", "OFFSET nan 95.000000", 1))
     with pytest.raises(BVHError, match=r"'Frames:' needs a whole number"):
         parse_bvh(text.replace("Frames: 3", "Frames: three"))
-    with pytest.raises(BVHError, match=r"'Frame Time:' must be positive"):
+    with pytest.raises(BVHError, match=r"'Frame Time:' must be between"):
         parse_bvh(text.replace("Frame Time: 0.033333", "Frame Time: 0"))
     with pytest.raises(BVHError, match=r"more frame lines"):
         parse_bvh(text.replace("Frames: 3", "Frames: 2"))

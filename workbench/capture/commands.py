@@ -1,6 +1,6 @@
 """``workbench record`` and ``workbench measure``: capture a gesture, size it up.
 
-    workbench record --source wiimote [PATH] --label NAME -o FILE
+    workbench record --source wiimote [PATH] --label NAME -o FILE [--force]
     workbench record --source joycon [PATH] --label NAME -o FILE
     workbench record --source replay FILE --label NAME -o FILE
     workbench record --source simulated GESTURE [--seed N --speed S --size S --tilt DEG] -o FILE
@@ -29,6 +29,8 @@ def register(subparsers) -> None:
                              "simulated GESTURE")
     record.add_argument("--label", help="the gesture's name (default: the source's)")
     record.add_argument("-o", "--output", required=True, help="recording file to write (.csv)")
+    record.add_argument("--force", action="store_true",
+                        help="replace the output file if it exists (default: refuse)")
     record.add_argument("--seed", type=int, default=0, help="simulated: the performance's seed")
     record.add_argument("--speed", type=float, default=1.0, help="simulated: speed factor")
     record.add_argument("--size", type=float, default=1.0, help="simulated: size factor")
@@ -80,6 +82,12 @@ def _record(args) -> int:
     from workbench.capture.io import save_recording
     from workbench.capture.wiimote import RemoteDisconnected
 
+    from workbench.storage import check_label, check_output
+
+    # Everything that can be refused is refused before the capture starts.
+    check_output(args.output, overwrite=args.force, what="recording")
+    if args.label is not None:
+        check_label(args.label, "--label")
     source = _make_source(args)
     live = args.source[0] in ("wiimote", "joycon")
     try:
@@ -91,11 +99,11 @@ def _record(args) -> int:
     except RemoteDisconnected as error:
         if error.recording is None:
             raise
-        save_recording(error.recording, args.output)
+        save_recording(error.recording, args.output, overwrite=args.force)
         raise RemoteDisconnected(f"{error}; the {error.recording.n_samples} samples recorded "
                                  f"before it were saved to {args.output}",
                                  error.recording) from None
-    path = save_recording(recording, args.output)
+    path = save_recording(recording, args.output, overwrite=args.force)
     first, stop = recording.press_window()
     origin = (recording.calibration or {}).get("origin", "none")
     print(f"wrote {path}: {recording.n_samples} samples ({recording.duration:.2f} s, "

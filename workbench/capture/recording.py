@@ -56,7 +56,8 @@ class Recording:
     buttons : array, shape (n,), optional
         Button bit mask per sample; zeros when the source has no buttons.
     label : str or None
-        The gesture's name, for example ``"swipe_right"``.
+        The gesture's name, for example ``"swipe_right"``; it follows the label
+        rule of ``workbench.storage.check_label`` (it becomes part of file names).
     source : str
         ``"wiimote"``, ``"joycon"``, ``"replay"``, ``"simulated"``, ``"drawing"`` or
         ``"dataset"``.
@@ -91,6 +92,10 @@ class Recording:
                    else np.asarray(self.buttons, dtype=np.int64).reshape(-1))
         if buttons.shape != t.shape:
             raise ValueError(f"buttons must have shape ({t.shape[0]},), got {buttons.shape}")
+        if self.label is not None:
+            from workbench.storage import check_label
+
+            check_label(self.label)
         for name, value in (("t", t), ("accel", accel), ("buttons", buttons)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.capture.recording import Recording
+from workbench.storage import check_label
 
 
 class _Source:
@@ -149,6 +150,8 @@ class ReplaySource(_Source):
     def __init__(self, path_or_recording, *, realtime: bool = True, speed: float = 1.0,
                  label: str | None = None):
         super().__init__()
+        if label is not None:
+            check_label(label)
         if speed <= 0:
             raise ValueError("speed must be positive")
         if isinstance(path_or_recording, Recording):
@@ -189,7 +192,7 @@ class SimulatedSource(_Source):
         self.stream = simulate_stream(gesture, seed=seed, speed=speed, size=size,
                                       tilt_deg=tilt_deg,
                                       noise_g=DEFAULT_NOISE_G if noise_g is None else noise_g)
-        self.label = gesture if label is None else label
+        self.label = gesture if label is None else check_label(label)
         self.realtime = realtime
         self.faults = faults
         self.remote = None
@@ -239,7 +242,7 @@ class WiimoteSource(_Source):
         super().__init__()
         self.path = path
         self.backend = backend
-        self.label = label
+        self.label = None if label is None else check_label(label)
         self.recorder_options = {"pre_roll_s": pre_roll_s, "post_roll_s": post_roll_s,
                                  "max_wait_s": max_wait_s}
         self.driver_options = driver_options

@@ -131,8 +131,11 @@ def window_frames(n_frames: int, frame_time: float, start: float, duration: floa
     if not (np.isfinite(start) and np.isfinite(duration)) or duration <= 0:
         raise ValueError(f"the window needs a finite start and a positive duration, got "
                          f"start={start}, duration={duration}")
-    first = max(0, int(round(start / frame_time)))
-    last = min(n_frames - 1, int(round((start + duration) / frame_time)))
+    # Clipped as floats first: a huge start or duration (1e308) overflows to
+    # infinity, which no integer holds.
+    with np.errstate(over="ignore"):
+        first = int(round(float(np.clip(start / frame_time, 0, n_frames))))
+        last = int(round(float(np.clip((start + duration) / frame_time, -1, n_frames - 1))))
     if last - first + 1 < 3:
         raise ValueError(f"the window [{start:g} s, {start + duration:g} s] holds {max(0, last - first + 1)} "
                          f"frame(s) of a {n_frames * frame_time:g} s clip ({n_frames} frames); "

@@ -1,6 +1,6 @@
 """Reading and writing BVH files as they are found in the wild.
 
-What the reader accepts (see also ../shared/notes/bvh.md):
+What the reader accepts:
 
 - any order of the six channel names on any joint, in degrees and file units;
 - position channels on any joint: they REPLACE the joint's OFFSET as its
@@ -13,6 +13,13 @@ A malformed file raises :class:`BVHError` (a ``ValueError``) whose message names
 the file and the line: a truncated motion section, a frame with the wrong number
 of values, an unknown channel, a value that is not a finite number.
 
+Limits (``docs/limits.md``): MAX_FILE_BYTES per file, MAX_POINTS joints and End
+Sites (read without recursion, so a deep chain is fine), names of at most
+MAX_NAME_LENGTH characters, at most 6 channels per joint, frames x points at
+most MAX_FRAME_POINTS, numbers within MAX_ABS_VALUE, a frame time within
+FRAME_TIME_RANGE. ``Frames:`` is checked against the length of the text before
+the values are allocated.
+
 Units: BVH files do not say what their unit is. ``load_bvh`` measures the
 height of the character (largest extent of the posed skeleton over a few
 frames) and picks the nearest common unit (metre, centimetre, millimetre,
@@ -23,11 +30,13 @@ metres per file unit, so every threshold elsewhere can be given in metres.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 
 from workbench.motion.skeleton import CHANNEL_NAMES, Motion, Skeleton
+from workbench.storage import atomic_write, excerpt, read_limited
 
 __all__ = ["BVHError", "load_bvh", "save_bvh", "parse_bvh", "format_bvh", "detect_unit_scale",
            "motion_with_positions", "save_exaggerated_bvh"]
@@ -46,46 +55,105 @@ KNOWN_UNITS = {
 
 _CHANNEL_LOOKUP = {name.lower(): name for name in CHANNEL_NAMES}
 
+# Limits (docs/limits.md). Character rigs have tens of joints (CMU 38 points,
+# Bandai Namco 27, a rig with fingers about 150), clips minutes of frames.
+MAX_FILE_BYTES = 64 * 1024 * 1024
+MAX_POINTS = 1024                      # joints and End Sites
+MAX_NAME_LENGTH = 256                  # characters of a joint name
+MAX_HIERARCHY_TOKENS = 40 * MAX_POINTS  # words of the HIERARCHY section
+MAX_FRAME_POINTS = 4_000_000           # frames x points: bounds forward kinematics' arrays
+MAX_ABS_VALUE = 1e7                    # |OFFSET| and |channel value|, file units or degrees
+FRAME_TIME_RANGE = (1e-5, 10.0)        # seconds per frame
+
 
 class BVHError(ValueError):
     """A BVH file that cannot be read; the message names the file and line."""
 
 
-class _Tokens:
-    """The hierarchy section as a stream of (token, line number)."""
+class _Lines:
+    """The lines of a text with their numbers, produced one at a time (a file
+    of millions of short lines is never held as a list). ``\r\n`` and ``\r``
+    line ends are both understood."""
 
-    def __init__(self, lines: list[str], source: str):
+    def __init__(self, text: str):
+        if "\r" in text:
+            text = text.replace("\r\n", "\n").replace("\r", "\n")
+        self.text = text
+        self.position = 0  # offset of the next line in ``text``
+        self.number = 0    # number of the line last returned
+
+    def next(self) -> str | None:
+        text = self.text
+        if self.position >= len(text):
+            return None
+        end = text.find("\n", self.position)
+        if end < 0:
+            end = len(text)
+        line = text[self.position:end]
+        self.position = end + 1
+        self.number += 1
+        return line
+
+    def remaining(self) -> int:
+        return max(0, len(self.text) - self.position)
+
+
+_TOKEN = re.compile(r"[{}]|[^\s{}]+")
+
+
+class _Tokens:
+    """The HIERARCHY section as a stream of (token, line number), read lazily up
+    to the line starting with MOTION; at most MAX_HIERARCHY_TOKENS tokens."""
+
+    def __init__(self, lines: _Lines, source: str):
+        self.lines = lines
         self.source = source
-        self.items: list[tuple[str, int]] = []
-        self.motion_line = None  # index into lines of the MOTION keyword
-        for number, line in enumerate(lines, start=1):
-            words = line.replace("{", " { ").replace("}", " } ").split()
-            if words and words[0].upper() == "MOTION":
-                self.motion_line = number
-                break
-            self.items.extend((word, number) for word in words)
-        self.position = 0
+        self.motion_line = None  # number of the line holding the MOTION keyword
+        self._words = iter(())
+        self._line = 0
+        self._peeked = None
+        self.count = 0
+        self.last_line = 1
 
     def error(self, message: str, line: int | None = None) -> BVHError:
-        if line is None:
-            line = self.items[min(self.position, len(self.items) - 1)][1] if self.items else 1
-        return BVHError(f"{self.source}, line {line}: {message}")
+        return BVHError(f"{self.source}, line {self.last_line if line is None else line}: {message}")
+
+    def _read(self) -> tuple[str, int] | None:
+        while True:
+            for match in self._words:
+                return match.group(), self._line
+            if self.motion_line is not None:
+                return None
+            line = self.lines.next()
+            if line is None:
+                return None
+            stripped = line.lstrip()
+            if stripped[:6].upper() == "MOTION" and stripped[6:7] in ("", " ", "\t"):
+                self.motion_line = self.lines.number
+                return None
+            self._words, self._line = _TOKEN.finditer(line), self.lines.number
 
     def peek(self) -> str | None:
-        return self.items[self.position][0] if self.position < len(self.items) else None
+        if self._peeked is None:
+            self._peeked = self._read() or ("", 0)
+        return self._peeked[0] or None
 
     def next(self, what: str) -> tuple[str, int]:
-        if self.position >= len(self.items):
-            last = self.items[-1][1] if self.items else 1
-            raise self.error(f"file ends inside the HIERARCHY section while expecting {what}", last)
-        item = self.items[self.position]
-        self.position += 1
+        item = self._peeked if self._peeked is not None else self._read()
+        self._peeked = None
+        if item is None or not item[0]:
+            raise self.error(f"file ends inside the HIERARCHY section while expecting {what}")
+        self.count += 1
+        if self.count > MAX_HIERARCHY_TOKENS:
+            raise self.error(f"the HIERARCHY section is longer than {MAX_HIERARCHY_TOKENS} words",
+                             item[1])
+        self.last_line = item[1]
         return item
 
     def expect(self, word: str) -> int:
         token, line = self.next(repr(word))
         if token.upper() != word.upper():
-            raise self.error(f"expected {word!r}, found {token!r}", line)
+            raise self.error(f"expected {word!r}, found {excerpt(token)}", line)
         return line
 
     def number(self, what: str) -> float:
@@ -93,62 +161,35 @@ class _Tokens:
         try:
             value = float(token)
         except ValueError:
-            raise self.error(f"expected a number for {what}, found {token!r}", line) from None
+            raise self.error(f"expected a number for {what}, found {excerpt(token)}", line) from None
         if not math.isfinite(value):
-            raise self.error(f"{what} is not a finite number ({token!r})", line)
+            raise self.error(f"{what} is not a finite number ({excerpt(token)})", line)
+        if abs(value) > MAX_ABS_VALUE:
+            raise self.error(f"{what} is {value:g}, beyond the limit of {MAX_ABS_VALUE:g}", line)
         return value
 
 
-def _parse_hierarchy(tokens: _Tokens):
+def _parse_hierarchy(tokens: _Tokens) -> Skeleton:
+    """The joint hierarchy, read without recursion (a chain thousands of joints
+    deep is as easy as a flat one) and in linear time."""
     names: list[str] = []
+    known: set[str] = set()
     parents: list[int] = []
     offsets: list[tuple[float, float, float]] = []
     channels: list[tuple[str, ...]] = []
     end_sites: list[bool] = []
+    end_counts: dict[int, int] = {}
 
-    def parse_body(index: int, is_end: bool):
-        tokens.expect("{")
-        while True:
-            token, line = tokens.next("'}' or a joint keyword")
-            keyword = token.upper()
-            if keyword == "}":
-                return
-            if keyword == "OFFSET":
-                offsets[index] = tuple(tokens.number(f"OFFSET of {names[index]!r}") for _ in range(3))
-            elif keyword == "CHANNELS":
-                if is_end:
-                    raise tokens.error(f"End Site of {names[parents[index]]!r} cannot have CHANNELS", line)
-                count_token, count_line = tokens.next("the number of channels")
-                if not count_token.isdigit():
-                    raise tokens.error(f"expected the number of channels, found {count_token!r}", count_line)
-                found = []
-                for _ in range(int(count_token)):
-                    name, name_line = tokens.next("a channel name")
-                    canonical = _CHANNEL_LOOKUP.get(name.lower())
-                    if canonical is None:
-                        raise tokens.error(
-                            f"unknown channel {name!r} on joint {names[index]!r} "
-                            f"(expected one of {', '.join(CHANNEL_NAMES)})", name_line)
-                    found.append(canonical)
-                if len(set(found)) != len(found):
-                    raise tokens.error(f"repeated channel on joint {names[index]!r}", line)
-                channels[index] = tuple(found)
-            elif keyword == "JOINT":
-                child_name, _ = tokens.next("a joint name")
-                child = add_point(child_name, index, False)
-                parse_body(child, False)
-            elif keyword == "END":
-                tokens.expect("Site")
-                end_name = f"{names[index]}_end"
-                suffix = 2
-                while end_name in names:  # a joint with two End Sites
-                    end_name, suffix = f"{names[index]}_end{suffix}", suffix + 1
-                child = add_point(end_name, index, True)
-                parse_body(child, True)
-            else:
-                raise tokens.error(f"unexpected {token!r} in the HIERARCHY section", line)
-
-    def add_point(name: str, parent: int, is_end: bool) -> int:
+    def add_point(name: str, parent: int, is_end: bool, line: int) -> int:
+        if len(names) >= MAX_POINTS:
+            raise tokens.error(f"more than {MAX_POINTS} joints and End Sites; a character "
+                               f"skeleton has at most {MAX_POINTS}", line)
+        if len(name) > MAX_NAME_LENGTH:
+            raise tokens.error(f"joint name {excerpt(name)} is longer than {MAX_NAME_LENGTH} "
+                               "characters", line)
+        if name in known:
+            raise tokens.error(f"joint name {excerpt(name)} appears twice", line)
+        known.add(name)
         names.append(name)
         parents.append(parent)
         offsets.append((0.0, 0.0, 0.0))
@@ -156,19 +197,71 @@ def _parse_hierarchy(tokens: _Tokens):
         end_sites.append(is_end)
         return len(names) - 1
 
+    def end_site_name(parent: int) -> str:
+        # "<parent>_end", then "_end2", "_end3" for a joint with several End Sites.
+        suffix = end_counts.get(parent, 1)
+        name = f"{names[parent]}_end" if suffix == 1 else f"{names[parent]}_end{suffix}"
+        while name in known:
+            suffix += 1
+            name = f"{names[parent]}_end{suffix}"
+        end_counts[parent] = suffix + 1
+        return name
+
     tokens.expect("HIERARCHY")
     token, line = tokens.next("ROOT")
     if token.upper() != "ROOT":
-        raise tokens.error(f"expected ROOT, found {token!r}", line)
-    root_name, _ = tokens.next("the root's name")
-    parse_body(add_point(root_name, -1, False), False)
+        raise tokens.error(f"expected ROOT, found {excerpt(token)}", line)
+    root_name, line = tokens.next("the root's name")
+    stack = [add_point(root_name, -1, False, line)]
+    tokens.expect("{")
+    while stack:
+        index = stack[-1]
+        is_end = end_sites[index]
+        token, line = tokens.next("'}' or a joint keyword")
+        keyword = token.upper()
+        if keyword == "}":
+            stack.pop()
+        elif keyword == "OFFSET":
+            offsets[index] = tuple(tokens.number(f"OFFSET of {excerpt(names[index])}")
+                                   for _ in range(3))
+        elif keyword == "CHANNELS":
+            if is_end:
+                raise tokens.error(f"End Site of {excerpt(names[parents[index]])} cannot have "
+                                   "CHANNELS", line)
+            count_token, count_line = tokens.next("the number of channels")
+            if not (count_token.isdigit() and int(count_token) <= len(CHANNEL_NAMES)):
+                raise tokens.error(f"expected the number of channels (0 to {len(CHANNEL_NAMES)}), "
+                                   f"found {excerpt(count_token)}", count_line)
+            found = []
+            for _ in range(int(count_token)):
+                name, name_line = tokens.next("a channel name")
+                canonical = _CHANNEL_LOOKUP.get(name.lower())
+                if canonical is None:
+                    raise tokens.error(
+                        f"unknown channel {excerpt(name)} on joint {excerpt(names[index])} "
+                        f"(expected one of {', '.join(CHANNEL_NAMES)})", name_line)
+                found.append(canonical)
+            if len(set(found)) != len(found):
+                raise tokens.error(f"repeated channel on joint {excerpt(names[index])}", line)
+            channels[index] = tuple(found)
+        elif keyword in ("JOINT", "END"):
+            if is_end:
+                raise tokens.error(f"End Site of {excerpt(names[parents[index]])} cannot have "
+                                   "children", line)
+            if keyword == "JOINT":
+                child_name, name_line = tokens.next("a joint name")
+                child = add_point(child_name, index, False, name_line)
+            else:
+                tokens.expect("Site")
+                child = add_point(end_site_name(index), index, True, line)
+            tokens.expect("{")
+            stack.append(child)
+        else:
+            raise tokens.error(f"unexpected {excerpt(token)} in the HIERARCHY section", line)
     if tokens.peek() is not None:
         token, line = tokens.next("MOTION")
-        raise tokens.error(f"unexpected {token!r} after the root joint (a second ROOT is not supported)", line)
-    if len(set(names)) != len(names):
-        seen = set()
-        duplicate = next(n for n in names if n in seen or seen.add(n))
-        raise tokens.error(f"joint name {duplicate!r} appears twice")
+        raise tokens.error(f"unexpected {excerpt(token)} after the root joint (a second ROOT is "
+                           "not supported)", line)
     return Skeleton(
         names=tuple(names),
         parents=np.asarray(parents, dtype=np.int64),
@@ -181,8 +274,37 @@ def _parse_hierarchy(tokens: _Tokens):
 def _header_value(line: str, key: str, source: str, number: int) -> str:
     head, _, rest = line.partition(":")
     if " ".join(head.split()).lower() != key.lower():
-        raise BVHError(f"{source}, line {number}: expected '{key}:', found {line.strip()!r}")
+        raise BVHError(f"{source}, line {number}: expected '{key}:', found {excerpt(line.strip())}")
     return rest.strip()
+
+
+def _next_content(lines: _Lines) -> str | None:
+    """The next line that holds something (None at the end of the text)."""
+    while True:
+        line = lines.next()
+        if line is None or line.strip():
+            return line
+
+
+def _parse_row(words: list[str], source: str, number: int) -> list[float]:
+    try:
+        row = [float(word) for word in words]
+    except ValueError:
+        bad = next(word for word in words if not _is_float(word))
+        raise BVHError(f"{source}, line {number}: {excerpt(bad)} is not a number") from None
+    if not all(abs(value) <= MAX_ABS_VALUE for value in row):  # NaN fails too
+        column = next(i for i, value in enumerate(row) if not abs(value) <= MAX_ABS_VALUE)
+        raise BVHError(f"{source}, line {number}: value {column + 1} ({excerpt(words[column])}) "
+                       f"is not a finite number within {MAX_ABS_VALUE:g}")
+    return row
+
+
+def _is_float(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
 
 def parse_bvh(text: str, source: str = "<string>", unit_scale: float | None = None) -> Motion:
@@ -195,59 +317,74 @@ def parse_bvh(text: str, source: str = "<string>", unit_scale: float | None = No
         Used in error messages and stored as ``Motion.source``.
     unit_scale : float, optional
         Metres per file unit; detected from the skeleton's height when None.
+
+    Every size the file declares (``Frames:``, the channels) is checked against
+    the limits of ``docs/limits.md`` and against what the text can hold before
+    the values are allocated.
     """
-    lines = text.splitlines()
+    if len(text) > MAX_FILE_BYTES:
+        raise BVHError(f"{source}: longer than {MAX_FILE_BYTES} characters (the limit for a BVH "
+                       "file)")
+    lines = _Lines(text)
     tokens = _Tokens(lines, source)
     skeleton = _parse_hierarchy(tokens)
     if tokens.motion_line is None:
-        raise BVHError(f"{source}, line {len(lines)}: no MOTION section")
-    # The lines after MOTION that hold something, with their numbers.
-    rest = [(n, line) for n, line in enumerate(lines[tokens.motion_line:], start=tokens.motion_line + 1)
-            if line.strip()]
-    if len(rest) < 2:
-        raise BVHError(f"{source}, line {tokens.motion_line}: MOTION section lacks 'Frames:' and 'Frame Time:'")
-    (frames_no, frames_line), (time_no, time_line) = rest[0], rest[1]
+        raise BVHError(f"{source}, line {max(lines.number, 1)}: no MOTION section")
+    n_channels = sum(len(c) for c in skeleton.channels)
+    if n_channels == 0:
+        raise BVHError(f"{source}, line {tokens.motion_line}: the hierarchy declares no channels, "
+                       "so there is no motion")
+    frames_line = _next_content(lines)
+    frames_no = lines.number
+    time_line = _next_content(lines) if frames_line is not None else None
+    time_no = lines.number
+    if frames_line is None or time_line is None:
+        raise BVHError(f"{source}, line {tokens.motion_line}: MOTION section lacks 'Frames:' and "
+                       "'Frame Time:'")
     frames_text = _header_value(frames_line, "Frames", source, frames_no)
-    if not frames_text.isdigit():
-        raise BVHError(f"{source}, line {frames_no}: 'Frames:' needs a whole number, found {frames_text!r}")
+    if not (frames_text.isdigit() and len(frames_text) <= 12):
+        raise BVHError(f"{source}, line {frames_no}: 'Frames:' needs a whole number, found "
+                       f"{excerpt(frames_text)}")
     n_frames = int(frames_text)
+    if n_frames == 0:
+        raise BVHError(f"{source}, line {frames_no}: 'Frames: 0': a clip needs at least one frame")
     time_text = _header_value(time_line, "Frame Time", source, time_no)
     try:
         frame_time = float(time_text)
     except ValueError:
-        raise BVHError(f"{source}, line {time_no}: 'Frame Time:' needs a number, found {time_text!r}") from None
-    if not (math.isfinite(frame_time) and frame_time > 0):
-        raise BVHError(f"{source}, line {time_no}: 'Frame Time:' must be positive, found {time_text!r}")
-
-    n_channels = sum(len(c) for c in skeleton.channels)
-    frame_lines = rest[2:]
-    if len(frame_lines) < n_frames:
-        last = frame_lines[-1][0] if frame_lines else time_no
-        raise BVHError(f"{source}, line {last}: motion is truncated: 'Frames: {n_frames}' "
-                       f"but only {len(frame_lines)} frame lines")
-    if len(frame_lines) > n_frames:
-        raise BVHError(f"{source}, line {frame_lines[n_frames][0]}: more frame lines than "
-                       f"'Frames: {n_frames}' announces")
-    rows = [line.split() for _, line in frame_lines]
-    for (number, _), row in zip(frame_lines, rows):
-        if len(row) != n_channels:
-            raise BVHError(f"{source}, line {number}: frame has {len(row)} values, "
+        raise BVHError(f"{source}, line {time_no}: 'Frame Time:' needs a number, found "
+                       f"{excerpt(time_text)}") from None
+    low, high = FRAME_TIME_RANGE
+    if not (math.isfinite(frame_time) and low <= frame_time <= high):
+        raise BVHError(f"{source}, line {time_no}: 'Frame Time:' must be between {low:g} and "
+                       f"{high:g} s, found {excerpt(time_text)}")
+    # Declared sizes against the limits and against the text left, before allocating:
+    # a frame line holds n_channels numbers, each at least one character and a separator.
+    if n_frames * skeleton.n_points > MAX_FRAME_POINTS:
+        raise BVHError(f"{source}, line {frames_no}: {n_frames} frames of {skeleton.n_points} "
+                       f"points exceed the limit of {MAX_FRAME_POINTS} frame-points "
+                       "(frames x joints)")
+    if n_frames * 2 * n_channels > lines.remaining() + 1:
+        raise BVHError(f"{source}, line {frames_no}: 'Frames: {n_frames}' of {n_channels} "
+                       f"channels needs at least {n_frames * 2 * n_channels} characters, the "
+                       f"file has {lines.remaining()} after 'Frame Time:': the motion is "
+                       "truncated")
+    values = np.empty((n_frames, n_channels))
+    for frame in range(n_frames):
+        line = _next_content(lines)
+        if line is None:
+            raise BVHError(f"{source}, line {lines.number}: motion is truncated: 'Frames: "
+                           f"{n_frames}' but only {frame} frame lines")
+        words = line.split(None, n_channels)
+        if len(words) != n_channels:
+            # Counted lazily: a runaway line is not split into a list.
+            found = sum(1 for _ in re.finditer(r"\S+", line))
+            raise BVHError(f"{source}, line {lines.number}: frame has {found} values, "
                            f"the hierarchy declares {n_channels} channels")
-    try:
-        values = np.array(rows, dtype=np.float64).reshape(n_frames, n_channels)
-    except ValueError:
-        for (number, _), row in zip(frame_lines, rows):
-            for word in row:
-                try:
-                    float(word)
-                except ValueError:
-                    raise BVHError(f"{source}, line {number}: {word!r} is not a number") from None
-        raise
-    bad = ~np.isfinite(values)
-    if bad.any():
-        frame, column = np.argwhere(bad)[0]
-        raise BVHError(f"{source}, line {frame_lines[frame][0]}: value {column + 1} "
-                       f"({rows[frame][column]!r}) is not a finite number")
+        values[frame] = _parse_row(words, source, lines.number)
+    if _next_content(lines) is not None:
+        raise BVHError(f"{source}, line {lines.number}: more frame lines than "
+                       f"'Frames: {n_frames}' announces")
     metadata = {}
     if unit_scale is None:
         unit_scale, unit_name, height = detect_unit_scale(skeleton, values)
@@ -290,10 +427,13 @@ def load_bvh(path, unit_scale: float | None = None) -> Motion:
     """Read a BVH file. Raises BVHError (a ValueError) naming the file and line."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        data = read_limited(path, MAX_FILE_BYTES, "BVH file")
     except IsADirectoryError:
         raise BVHError(f"{path}: is a directory, not a BVH file") from None
-    return parse_bvh(text, source=str(path), unit_scale=unit_scale)
+    except ValueError as error:
+        raise BVHError(str(error)) from None
+    return parse_bvh(data.decode("utf-8", errors="replace"), source=str(path),
+                     unit_scale=unit_scale)
 
 
 def _format_numbers(array: np.ndarray) -> list[str]:
@@ -310,26 +450,29 @@ def format_bvh(motion: Motion) -> str:
         if parent >= 0:
             children[parent].append(index)
     out = ["HIERARCHY"]
-
-    def write(index: int, depth: int):
+    roots = np.flatnonzero(parents < 0)
+    if len(roots) != 1:
+        raise ValueError(f"a BVH file needs exactly one root, this skeleton has {len(roots)}")
+    # Depth first without recursion: an entry is a point to open, or the
+    # closing brace of one (negative: ~index) once its children are written.
+    stack = [(int(roots[0]), 0)]
+    while stack:
+        index, depth = stack.pop()
+        if index < 0:
+            out.append("\t" * depth + "}")
+            continue
         pad = "\t" * depth
         offset = " ".join(f"{v:.12g}" for v in skeleton.offsets[index])
         if skeleton.is_end_site[index]:
             out.extend([f"{pad}End Site", f"{pad}{{", f"{pad}\tOFFSET {offset}", f"{pad}}}"])
-            return
+            continue
         keyword = "ROOT" if parents[index] < 0 else "JOINT"
         out.extend([f"{pad}{keyword} {skeleton.names[index]}", f"{pad}{{", f"{pad}\tOFFSET {offset}"])
         chans = skeleton.channels[index]
         if chans:
             out.append(f"{pad}\tCHANNELS {len(chans)} {' '.join(chans)}")
-        for child in children[index]:
-            write(child, depth + 1)
-        out.append(f"{pad}}}")
-
-    roots = np.flatnonzero(parents < 0)
-    if len(roots) != 1:
-        raise ValueError(f"a BVH file needs exactly one root, this skeleton has {len(roots)}")
-    write(int(roots[0]), 0)
+        stack.append((~index, depth))
+        stack.extend((child, depth + 1) for child in reversed(children[index]))
     out.append("MOTION")
     out.append(f"Frames: {motion.n_frames}")
     out.append(f"Frame Time: {motion.frame_time:.10g}")
@@ -338,10 +481,10 @@ def format_bvh(motion: Motion) -> str:
 
 
 def save_bvh(motion: Motion, path) -> Path:
-    """Write ``motion`` as a BVH file; returns the path."""
+    """Write ``motion`` as a BVH file, atomically (``workbench.storage.atomic_write``);
+    returns the path."""
     path = Path(path)
-    path.write_text(format_bvh(motion), encoding="utf-8", newline="\n")
-    return path
+    return atomic_write(path, format_bvh(motion), what="BVH file")
 
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")

@@ -92,11 +92,13 @@ def local_rotations(skeleton: Skeleton, values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=np.float64)
     n_frames = values.shape[0]
     out = np.broadcast_to(np.eye(3), (n_frames, skeleton.n_points, 3, 3)).copy()
+    start = 0  # the first column of the joint's channels, accumulated: linear in J
     for index, chans in enumerate(skeleton.channels):
         columns = channel_columns_for(chans)
         rotation = None
+        first, start = start, start + len(chans)
         for name, offset in columns:
-            step = axis_rotation(name[0], values[:, _start_column(skeleton, index) + offset])
+            step = axis_rotation(name[0], values[:, first + offset])
             rotation = step if rotation is None else rotation @ step
         if rotation is not None:
             out[:, index] = rotation
@@ -106,10 +108,6 @@ def local_rotations(skeleton: Skeleton, values: np.ndarray) -> np.ndarray:
 def channel_columns_for(chans: tuple) -> list[tuple[str, int]]:
     """The rotation channels of one joint with their position in its channel list."""
     return [(name, i) for i, name in enumerate(chans) if name.endswith("rotation")]
-
-
-def _start_column(skeleton: Skeleton, index: int) -> int:
-    return sum(len(c) for c in skeleton.channels[:index])
 
 
 def forward_kinematics_values(skeleton: Skeleton, values: np.ndarray,
