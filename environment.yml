@@ -17,6 +17,7 @@ dependencies:
   - bqplot>=0.12.40,<0.14
   - traitlets>=5.9,<6
   - ipycanvas>=0.14,<0.15
+  - platformdirs>=4,<5
   - pip:
       # The Cython binding of hidapi (modules `hid` and `hidraw`) is on PyPI only.
       - hidapi>=0.14,<0.16

@@ -103,7 +103,7 @@ class CameraPlacement:
 
     def to_json(self, indent: int | None = 2) -> str:
         """JSON text: position, target, up, direction, fov_deg, distance, unit_scale, how."""
-        return json.dumps(self.to_dict(), indent=indent)
+        return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<camera>") -> "CameraPlacement":

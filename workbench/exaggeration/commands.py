@@ -90,7 +90,7 @@ def exaggerate_motion(motion, order, *, method: str = "paper", ground: bool = Tr
     import numpy as np
 
     from workbench.exaggeration.caf import cartoon_filter
-    from workbench.exaggeration.velocity import exaggerate, segment_stretch
+    from workbench.exaggeration.velocity import MAGNITUDE_LIMIT, exaggerate, segment_stretch
     from workbench.motion.bodymap import body_map as find_body_map
     from workbench.motion.bvh import motion_with_positions
     from workbench.motion.kinematics import forward_kinematics_full
@@ -100,9 +100,16 @@ def exaggerate_motion(motion, order, *, method: str = "paper", ground: bool = Tr
     if method == "paper":
         result = exaggerate(positions, motion.frame_time, bmap, order)
     elif method == "caf":
+        if not abs(order.magnitude) <= MAGNITUDE_LIMIT:
+            raise ValueError(f"the magnitude must be within +-{MAGNITUDE_LIMIT:g}, got "
+                             f"{order.magnitude!r}")
         result = cartoon_filter(positions, motion.frame_time, bmap, order, amplitude=order.magnitude - 1.0)
     else:
         raise ValueError(f"unknown method {method!r}; expected 'paper' or 'caf'")
+    if not np.all(np.isfinite(result.positions)):
+        # A huge magnitude on a large clip overflows: refused, never written as inf.
+        raise ValueError(f"{motion.source}: the exaggeration overflows (magnitude "
+                         f"{order.magnitude:g}); give a smaller magnitude")
     summary = {
         "clip": motion.source, "rig": bmap.how, "group": order.group, "magnitude": order.magnitude,
         "start_s": order.start, "duration_s": order.duration,
@@ -188,7 +195,12 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
                     glb_path=None, expansion: float = 2.0) -> Outcome:
     """Load ``clip``, run :func:`exaggerate_motion`, write ``output`` (and the camera, the glb)."""
     from workbench.motion.bvh import load_bvh, save_bvh
+    from workbench.storage import atomic_write, check_output
 
+    # Every output is checked before the work starts (no device node, FIFO or folder).
+    for path, what in ((output, "BVH file"), (camera_path, "camera file"), (glb_path, "glTF file")):
+        if path is not None:
+            check_output(path, what=what)
     motion = load_bvh(clip)
     outcome = exaggerate_motion(motion, order, method=method, ground=ground)
     save_bvh(outcome.exported, output)
@@ -196,7 +208,7 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
     if camera_path is not None:
         if outcome.camera is None:
             raise ValueError("--camera needs workbench.adaptation.camera, which this installation does not have yet")
-        Path(camera_path).write_text(outcome.camera.to_json() + "\n", encoding="utf-8")
+        atomic_write(camera_path, outcome.camera.to_json() + "\n", what="camera file")
         outcome.summary["camera_file"] = str(camera_path)
     if glb_path is not None:
         gltf = _optional("workbench.mesh.gltf")
@@ -229,7 +241,8 @@ def _run(args) -> int:
                               camera_path=args.camera, glb_path=args.glb, expansion=args.expansion)
     summary = {**outcome.summary, **({"from_gesture": info} if info else {})}
     if args.json:
-        print(json.dumps(summary, default=float))
+        # No NaN or Infinity in the output: a value that overflowed is an error, not JSON.
+        print(json.dumps(summary, default=float, allow_nan=False))
     else:
         stretch = summary["largest_stretch"]
         print(f"{summary['clip']}: {order.group} x{order.magnitude:g} over "

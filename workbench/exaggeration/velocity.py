@@ -123,6 +123,11 @@ class ExaggerationResult:
         return np.arange(self.positions.shape[0]) * self.frame_time
 
 
+# Far beyond any cartoon (the measured gestures give 1 to 5): a larger B only
+# overflows the positions.
+MAGNITUDE_LIMIT = 100.0
+
+
 def window_frames(n_frames: int, frame_time: float, start: float, duration: float) -> tuple[int, int]:
     """The frames (first, stop) of the window [start, start + duration], clipped to the clip.
 
@@ -220,8 +225,9 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
     if not np.all(np.isfinite(original)):
         raise ValueError("positions contain NaN or infinite values")
     B = float(order.magnitude)
-    if not (np.isfinite(B) and B > 0):
-        raise ValueError(f"the magnitude must be a positive number, got {order.magnitude!r}")
+    if not (np.isfinite(B) and 0 < B <= MAGNITUDE_LIMIT):
+        raise ValueError(f"the magnitude must be a positive number up to {MAGNITUDE_LIMIT:g}, "
+                         f"got {order.magnitude!r}")
     group = _group(body_map, order.group)
     n_frames, n_points, _ = original.shape
     first, stop = window_frames(n_frames, frame_time, order.start, order.duration)

@@ -210,7 +210,9 @@ def _write_glb(path: Path, doc: dict, data: bytes) -> None:
     text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
     text += b" " * ((-len(text)) % 4)
     total = 12 + 8 + len(text) + 8 + len(data)
-    with open(path, "wb") as out:
+    from workbench.storage import atomic_output
+
+    with atomic_output(path, what="glTF file") as out:
         out.write(struct.pack("<III", GLB_MAGIC, 2, total))
         out.write(struct.pack("<II", len(text), _JSON))
         out.write(text)

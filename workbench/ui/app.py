@@ -17,7 +17,8 @@ from workbench.ui.panels.exaggerate import ExaggeratePanel
 from workbench.ui.panels.features import FeaturesPanel
 from workbench.ui.panels.mesh import MeshPanel
 from workbench.ui.panels.recognise import RecognisePanel
-from workbench.ui.panels.record import RecordPanel, default_recordings_dir
+from workbench.storage import default_recordings_dir
+from workbench.ui.panels.record import RecordPanel
 from workbench.ui.panels.train import TrainPanel
 from workbench.ui.state import SessionState
 
@@ -41,10 +42,11 @@ class Workbench:
         Share a session (a new one by default).
     recordings_dir : path, optional
         Where recordings (and the trained recogniser) are saved the moment they end;
-        default ``$WORKBENCH_RECORDINGS``, else
-        ``~/.local/share/cartoon-motion-workbench/recordings`` (``$XDG_DATA_HOME`` instead
-        of ``~/.local/share`` when set): they persist across kernel restarts and stay
-        out of the directory the notebook runs in.
+        default ``$WORKBENCH_RECORDINGS``, else ``recordings`` in the user's data folder
+        (``workbench.storage.default_recordings_dir``, through platformdirs): they
+        persist across kernel restarts and stay out of the directory the notebook runs
+        in. A file there that cannot be read does not stop the app: it is renamed
+        ``*.damaged`` and the step's status line names it.
     sample_data : path, optional
         The bundled gestures and clips (default: this checkout's ``sample_data``).
     realtime : bool

@@ -188,6 +188,6 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
             + "\n".join(scripts) + "\n</head>\n<body>\n"
             + f'<script type="application/vnd.jupyter.widget-state+json">\n{state}\n</script>\n'
             + view_tags + "\n</body>\n</html>\n")
-    path = Path(path)
-    path.write_text(page, encoding="utf-8")
-    return path
+    from workbench.storage import atomic_write
+
+    return atomic_write(Path(path), page, what="HTML page")

@@ -2,7 +2,7 @@
 front, side and top views, and the files (BVH, glTF, a standalone HTML page).
 
 Exports go by default to ``exports/`` beside the recordings folder (so, by
-default, in the user's data folder, see ``record.default_recordings_dir``), not
+default, in the user's data folder, see ``workbench.storage.default_recordings_dir``), not
 into the directory the notebook runs in."""
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
+from workbench.storage import default_recordings_dir
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.panels.exaggerate import trail_points
-from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (300, 240)

@@ -9,10 +9,13 @@ button is clicked again. On the drawing pad, pen down to pen up is the gesture.
 Every recording is written to ``state.recordings_dir`` the moment it ends
 (``workbench.capture.io.save_recording``) and that folder is read back when the
 panel starts, so a kernel restart loses nothing. Without a folder given, that is
-``default_recordings_dir()``: ``$WORKBENCH_RECORDINGS`` when set, else the user's
-data folder (``$XDG_DATA_HOME`` or ``~/.local/share``, then
-``cartoon-motion-workbench/recordings``), never the current directory, so a
-workbench opened from a checkout's notebooks/ writes nothing into the git tree. The live plot shows ax, ay, az
+``workbench.storage.default_recordings_dir()``: ``$WORKBENCH_RECORDINGS`` when
+set, else the user's data folder (platformdirs), never the current directory, so
+a workbench opened from a checkout's notebooks/ writes nothing into the git
+tree. File names come from ``storage.new_recording_path`` (the label checked,
+the file inside the folder, never replacing another); a file in the folder
+that cannot be read is renamed ``*.damaged`` and named in the status line. The
+live plot shows ax, ay, az
 while samples arrive (updated in place, at most every ``LIVE_EVERY`` samples).
 """
 
@@ -28,28 +31,16 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
+from workbench import storage
 from workbench.motion.bodymap import GROUP_NAMES
+from workbench.storage import RECORDINGS_ENV, default_recordings_dir  # noqa: F401 - re-exported
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 
 SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
            "drawing": "Drawing pad (mouse or pen)"}
 LIVE_EVERY = 5
-RECORDINGS_ENV = "WORKBENCH_RECORDINGS"
-DATA_FOLDER = "cartoon-motion-workbench"
 PAD_SIZE = (420, 300)
-
-
-def default_recordings_dir() -> Path:
-    """Where recordings go when no folder is given: ``$WORKBENCH_RECORDINGS``, else
-    ``$XDG_DATA_HOME/cartoon-motion-workbench/recordings`` (``~/.local/share`` when
-    XDG_DATA_HOME is unset or empty)."""
-    override = os.environ.get(RECORDINGS_ENV, "").strip()
-    if override:
-        return Path(override).expanduser().resolve()
-    data = os.environ.get("XDG_DATA_HOME", "").strip()
-    base = Path(data).expanduser() if data else Path.home() / ".local" / "share"
-    return (base / DATA_FOLDER / "recordings").resolve()
 
 
 def _find_remotes() -> list:
@@ -260,13 +251,12 @@ class RecordPanel(Panel):
         label = self.label.value.strip() or recording.label
         if not label:
             raise ValueError("give the gesture a label before recording")
-        recording = recording.with_label(label)
+        recording = recording.with_label(storage.check_label(label))
         io = stage("workbench.capture.io")
         folder = Path(self.state.recordings_dir)
         folder.mkdir(parents=True, exist_ok=True)
-        stamp = time.strftime("%Y%m%d-%H%M%S")
-        path = folder / f"{label}-{stamp}-{len(self.state.recordings):03d}.csv"
-        io.save_recording(recording, path)
+        path = storage.new_recording_path(folder, label, len(self.state.recordings))
+        io.save_recording(recording, path, overwrite=False)
         self.state.add_recording(recording)
         plots.set_lines(self.live_lines, recording.t, recording.accel.T)
         self.say(f"Saved {recording.n_samples} samples ({recording.duration:.2f} s) as {path.name}")
@@ -314,9 +304,16 @@ class RecordPanel(Panel):
         for label in sorted(vocabulary):
             for recording in vocabulary[label]:
                 self.state.add_recording(recording)
-        problems = "; ".join(f"{p.path.name}: {p.message}" for p in vocabulary.problems)
+        # A file that cannot be read is kept, renamed aside, so the next start is clean.
+        problems = []
+        for problem in vocabulary.problems:
+            moved = storage.set_aside(problem.path)
+            kept = f" (kept as {moved.name})" if moved is not None else ""
+            problems.append(f"{problem.path.name}{kept}: {problem.message}")
+        self.damaged_files = problems
         self.say(f"Reloaded {sum(map(len, vocabulary.values()))} recordings from {folder}"
-                 + (f" (skipped: {problems})" if problems else ""))
+                 + (f"; could not read {'; '.join(problems)}" if problems else ""),
+                 "#e67700" if problems else "#2b8a3e")
 
     def load_bundled(self):
         """Add sample_data/gestures (train split) and its test split for the confusion matrix."""
@@ -328,11 +325,9 @@ class RecordPanel(Panel):
         test = io.load_vocabulary(folder, split="test")
         state = self.state
         with state.hold_trait_notifications():
-            vocabulary = dict(state.vocabulary)
-            for label, recordings in train.items():
-                vocabulary[label] = [*vocabulary.get(label, []), *recordings]
+            vocabulary = storage.merge_vocabularies(state.vocabulary, train)
             state.vocabulary = vocabulary
-            state.test_vocabulary = {**state.test_vocabulary, **dict(test)}
+            state.test_vocabulary = storage.merge_vocabularies(state.test_vocabulary, test)
             groups = {label: group for label, group in train.groups.items() if group in GROUP_NAMES}
             state.limb_groups = {**{label: "right_arm" for label in vocabulary}, **state.limb_groups, **groups}
         self.say(f"Added {sum(map(len, train.values()))} training and {sum(map(len, test.values()))} "

@@ -17,6 +17,7 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
+from workbench.storage import excerpt, set_aside
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel, stage
 
@@ -108,7 +109,16 @@ class TrainPanel(Panel):
         path = self.saved_path()
         if path is None or not path.exists() or self.state.recognizer is not None:
             return
-        recognizer = stage("workbench.recognition.recognizer").GestureRecognizer.load(path)
+        try:
+            recognizer = stage("workbench.recognition.recognizer").GestureRecognizer.load(path)
+        except Exception as error:  # noqa: BLE001 - a damaged file must not stop the app
+            # Whatever is wrong with the saved file, the workbench starts: the file
+            # is kept aside (renamed) and the status line says which one it was.
+            moved = set_aside(path)
+            kept = f"; kept as {moved.name}" if moved is not None else ""
+            self.say(f"Could not read the saved recogniser {path} ({type(error).__name__}: "
+                     f"{excerpt(str(error), 200)}){kept}. Train again.", "#e67700")
+            return
         self.state.recognizer = recognizer
         self.say(f"Reloaded the recogniser saved in {path} ({len(recognizer.models)} gestures); "
                  "train again after new recordings.")
