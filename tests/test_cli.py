@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -113,3 +114,94 @@ def test_lab_command_serves_the_notebooks(tmp_path):
             server.wait(timeout=20)
         except subprocess.TimeoutExpired:
             server.kill()
+
+
+# ---------------------------------------------------------------------------
+# Hostile arguments: each a one-line error, never a traceback
+
+
+def _run_main(capsys, argv):
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _replay_file(tmp_path):
+    from workbench.capture.io import save_recording
+    from workbench.capture.simulated import simulate_gesture
+
+    return save_recording(simulate_gesture("circle", seed=1), tmp_path / "circle.csv")
+
+
+def test_record_refuses_bad_labels_and_outputs_before_capturing(tmp_path, capsys):
+    source = str(_replay_file(tmp_path))
+    out = tmp_path / "out"
+    for label in ("", "../../x", "/abs", "x" * 5000):
+        code, _, err = _run_main(capsys, ["record", "--source", "replay", source, "--label", label,
+                                          "-o", str(out / "a.csv")])
+        assert code == 1 and err.count("\n") == 1 and "label" in err, err
+    assert not out.exists() and not (tmp_path.parent / "x").exists()
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target in (fifo, "/dev/null", tmp_path):
+        # A live remote would be opened next: the output is refused first, so no
+        # remote is needed for this error.
+        code, _, err = _run_main(capsys, ["record", "--source", "wiimote", "-o", str(target)])
+        assert code == 1 and ("not a regular file" in err or "directory" in err), err
+    assert os.path.exists("/dev/null") and not Path("/dev/null").is_file()
+
+
+def test_record_overwrites_only_with_force_and_keeps_the_umask_mode(tmp_path, capsys):
+    import stat
+
+    source = str(_replay_file(tmp_path))
+    target = tmp_path / ("n" * 245 + ".csv")  # a 249-character name works
+    old = os.umask(0o022)
+    try:
+        assert main(["record", "--source", "replay", source, "-o", str(target)]) == 0
+        assert stat.S_IMODE(target.stat().st_mode) == 0o644
+        before = target.read_bytes()
+        code, _, err = _run_main(capsys, ["record", "--source", "replay", source, "--label", "other",
+                                          "-o", str(target)])
+        assert code == 1 and "--force" in err and target.read_bytes() == before
+        assert main(["record", "--source", "replay", source, "--label", "other", "-o", str(target),
+                     "--force"]) == 0
+        assert b'"label": "other"' in target.read_bytes()
+        assert stat.S_IMODE(target.stat().st_mode) == 0o644
+    finally:
+        os.umask(old)
+
+
+def test_exaggerate_with_overflowing_window_or_magnitude(tmp_path, capsys):
+    from conftest import SAMPLE_DATA
+
+    clip = str(SAMPLE_DATA / "clips" / "walk.bvh")
+    out = str(tmp_path / "out.bvh")
+    for extra in (["--magnitude", "3", "--start", "1e308", "--duration", "1e308"],
+                  ["--magnitude", "3", "--start", "0", "--duration", "1e308"],
+                  ["--magnitude", "1e308", "--start", "0", "--duration", "1"],
+                  ["--magnitude", "1e308", "--start", "0", "--duration", "1", "--filter", "caf"]):
+        code, stdout, err = _run_main(capsys, ["exaggerate", clip, "--group", "right_arm", *extra,
+                                               "-o", out, "--json"])
+        assert "Infinity" not in stdout and "Traceback" not in err
+        if code == 0:  # a window reaching past the clip is clipped to it
+            assert json.loads(stdout)["frames_changed"] >= 0
+        else:
+            assert code == 1 and "error:" in err
+
+
+def test_ctrl_c_during_start_up_gives_no_traceback(tmp_path):
+    import signal
+    import time
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    for delay in (0.15, 0.4, 0.8):
+        process = subprocess.Popen(
+            [sys.executable, "-m", "workbench", "record", "--source", "simulated", "circle",
+             "--realtime", "-o", str(tmp_path / f"c{delay}.csv")],
+            stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+        assert b"Traceback" not in err, err.decode()[-2000:]
+        assert process.returncode in (130, -signal.SIGINT), process.returncode

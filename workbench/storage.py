@@ -205,7 +205,9 @@ def read_limited(path, limit: int, what: str = "file") -> bytes:
     ``limit + 1`` bytes, so a file growing meanwhile cannot exceed it.
     """
     path = Path(path)
-    with open(path, "rb") as stream:
+    # O_NONBLOCK: opening a FIFO does not wait for a writer (it is refused below).
+    handle = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    with os.fdopen(handle, "rb") as stream:
         info = os.fstat(stream.fileno())
         if stat.S_ISDIR(info.st_mode):
             raise IsADirectoryError(f"{path}: is a directory, not a {what}")
