@@ -9,7 +9,7 @@ import itertools
 import json
 
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, event, given, settings
 from hypothesis import strategies as st
 
 from fuzz.cli_worker import CliWorker, check_outcome, examples, snapshot
@@ -18,6 +18,8 @@ from fuzz.cli_worker import CliWorker, check_outcome, examples, snapshot
 FUZZ_SETTINGS = dict(deadline=None, database=None, suppress_health_check=list(HealthCheck),
                      phases=[Phase.explicit, Phase.generate])
 _counter = itertools.count()
+# A failing example holds whole files: hypothesis warns that its repr is long.
+pytestmark = pytest.mark.filterwarnings("ignore::hypothesis.errors.HypothesisWarning")
 
 
 @pytest.fixture(scope="module")
@@ -47,11 +49,11 @@ json_values = st.recursive(json_scalars, lambda inner: st.one_of(
 @st.composite
 def headers(draw):
     header = {"format": 1, "label": "circle", "rate": 100.0, "source": "simulated"}
-    for key in draw(st.lists(st.sampled_from(["format", "label", "rate", "source", "device",
-                                              "calibration", "metadata"]), max_size=4)):
+    keys = st.sampled_from(["format", "label", "rate", "source", "device", "calibration", "metadata"])
+    for key in draw(st.one_of(st.just([]), st.lists(keys, max_size=4))):
         header[key] = draw(json_values)
     text = json.dumps(header)
-    kind = draw(st.sampled_from(["plain", "deep", "broken", "huge", "none"]))
+    kind = draw(st.sampled_from(["plain", "plain", "plain", "deep", "broken", "huge", "none"]))
     if kind == "deep":
         depth = draw(st.integers(30, 30_000))
         text = '{"metadata": ' + "[" * depth + "]" * depth + "}"
@@ -67,10 +69,10 @@ def recording_texts(draw):
     """(text, line) of a recording file, ``line`` the 1-based line a targeted
     corruption sits on (None when the damage has no single line)."""
     header = draw(headers())
-    n = draw(st.integers(0, 80))
+    n = draw(st.one_of(st.integers(10, 80), st.integers(0, 12)))
     lines = ([header] if header is not None else []) + ["t,ax,ay,az,buttons"] + good_rows(n)
     target = None
-    for _ in range(draw(st.integers(0, 3))):
+    for _ in range(draw(st.sampled_from([0, 0, 1, 2, 3]))):
         kind = draw(st.sampled_from(["field", "columns", "row", "duplicate", "time", "insert"]))
         data_lines = range(2 if header is not None else 1, len(lines))
         if kind == "columns":
@@ -99,7 +101,7 @@ def recording_texts(draw):
         elif kind == "insert":
             lines.insert(draw(st.integers(0, len(lines))), draw(hostile_text).replace("\n", " "))
     text = "\n".join(lines) + "\n"
-    if draw(st.booleans()) and draw(st.booleans()):
+    if draw(st.integers(0, 5)) == 0:
         text = text[:draw(st.integers(0, len(text)))]  # truncated anywhere
     return text, target
 
@@ -129,13 +131,14 @@ def _run_both(worker, tmp_path, text, line=None, label=None):
     path.write_bytes(text.encode("utf-8", errors="surrogatepass"))
     before = snapshot(tmp_path)
     outcome = worker.run(["measure", str(path), "--json"], root / "cwd")
+    event(f"exit {outcome.code}")  # --hypothesis-show-statistics: how many succeed
     check_outcome(outcome, names=[path], root=tmp_path, before=before, allowed=root / "out",
                   line=line)
     if outcome.code == 0:
         json.loads(outcome.stdout, parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
     argv = ["record", "--source", "replay", str(path), "-o", str(root / "out" / "copy.csv")]
     if label is not None:
-        argv += ["--label", label]
+        argv.append(f"--label={label}")
     outcome = worker.run(argv, root / "cwd")
     check_outcome(outcome, names=[path, "--label"], root=tmp_path, before=before,
                   allowed=root / "out", line=line)

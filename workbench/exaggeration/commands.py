@@ -202,7 +202,11 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
         if path is not None:
             check_output(path, what=what)
     motion = load_bvh(clip)
-    outcome = exaggerate_motion(motion, order, method=method, ground=ground)
+    try:
+        outcome = exaggerate_motion(motion, order, method=method, ground=ground)
+    except ValueError as error:  # a rig or an order that does not suit: say which clip
+        message = str(error)
+        raise ValueError(message if message.startswith(str(clip)) else f"{clip}: {message}") from None
     save_bvh(outcome.exported, output)
     outcome.summary["output"] = str(output)
     if camera_path is not None:
