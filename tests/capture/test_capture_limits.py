@@ -186,3 +186,15 @@ def test_a_folder_name_that_is_no_label_is_reported(tmp_path):
     write(folder / "bad name ", ["t,ax,ay,az", *rows()], "one.csv")
     with pytest.raises(RecordingFormatError, match="folder name"):
         load_vocabulary(folder)
+
+
+def test_a_link_out_of_a_folder_without_manifest_is_not_followed(tmp_path):
+    outside = write(tmp_path, ["root:x:0:0", *rows()], "secret.csv")
+    folder = tmp_path / "vocab" / "circle"
+    folder.mkdir(parents=True)
+    write(folder, ["t,ax,ay,az", *rows()], "one.csv")
+    (folder / "link.csv").symlink_to(outside)
+    with pytest.raises(RecordingFormatError, match="leads outside") as caught:
+        load_vocabulary(folder.parent)
+    assert "root:x" not in str(caught.value)
+    assert len(load_vocabulary(folder.parent, errors="report")["circle"]) == 1

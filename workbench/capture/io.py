@@ -503,6 +503,8 @@ def load_vocabulary(folder, *, split: str | None = None, errors: str = "raise") 
     files: dict = {}
     for path in paths:
         try:
+            if not storage.inside_folder(folder, path):  # a symbolic link leading out
+                raise RecordingFormatError(path, None, "leads outside the vocabulary folder")
             recording = load_recording(path)
             label = recording.label
             if label is None:
