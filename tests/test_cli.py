@@ -195,13 +195,21 @@ def test_ctrl_c_during_start_up_gives_no_traceback(tmp_path):
     import time
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    for delay in (0.15, 0.4, 0.8):
+    # "ready" once the interpreter itself is up (an interrupt inside Python's own
+    # start-up, before any of our code, is not ours to handle); then `python -m
+    # workbench` as usual, interrupted while it imports, parses and starts.
+    starter = ("import sys, runpy, workbench; sys.stderr.write('ready\\n'); sys.stderr.flush(); "
+               "sys.argv = ['workbench'] + sys.argv[1:]; "
+               "runpy.run_module('workbench', run_name='__main__', alter_sys=True)")
+    for delay in (0.1, 0.3, 0.6):
         process = subprocess.Popen(
-            [sys.executable, "-m", "workbench", "record", "--source", "simulated", "circle",
+            [sys.executable, "-c", starter, "record", "--source", "simulated", "circle",
              "--realtime", "-o", str(tmp_path / f"c{delay}.csv")],
             stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+        assert process.stderr.readline() == b"ready\n"
         time.sleep(delay)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
         assert b"Traceback" not in err, err.decode()[-2000:]
-        assert process.returncode in (130, -signal.SIGINT), process.returncode
+        assert process.returncode == 130, (process.returncode, err.decode()[-2000:])
+        assert not (tmp_path / f"c{delay}.csv").exists()

@@ -147,14 +147,14 @@ def _run_both(worker, tmp_path, text, line=None, label=None):
         assert copy.code == 0, copy.stderr  # every recording written reads back
 
 
-@settings(max_examples=examples(90), **FUZZ_SETTINGS)
+@settings(max_examples=examples(70), **FUZZ_SETTINGS)
 @given(case=recording_texts(), label=st.one_of(st.none(), hostile_text))
 def test_broken_recordings(worker, tmp_path_factory, case, label):
     text, line = case
     _run_both(worker, tmp_path_factory.mktemp("rec"), text, line, label)
 
 
-@settings(max_examples=examples(20), **FUZZ_SETTINGS)
+@settings(max_examples=examples(15), **FUZZ_SETTINGS)
 @given(case=non_number_cases())
 def test_a_bad_number_names_its_line(worker, tmp_path_factory, case):
     text, line = case

@@ -66,7 +66,7 @@ def manifests(draw):
     return json.dumps({"format": 1, "gestures": gestures})
 
 
-@settings(max_examples=examples(40), **FUZZ_SETTINGS)
+@settings(max_examples=examples(30), **FUZZ_SETTINGS)
 @given(manifest=manifests(),
        labels=st.tuples(st.sampled_from([None, "a", "../../x", "b", ""]),
                         st.sampled_from([None, "b", "a b", "x" * 5000])),

@@ -61,7 +61,7 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_POINTS = 1024                      # joints and End Sites
 MAX_NAME_LENGTH = 256                  # characters of a joint name
 MAX_HIERARCHY_TOKENS = 40 * MAX_POINTS  # words of the HIERARCHY section
-MAX_FRAME_POINTS = 4_000_000           # frames x points: bounds forward kinematics' arrays
+MAX_FRAME_POINTS = 1_500_000           # frames x points: the pipeline needs ~500 bytes each
 MAX_ABS_VALUE = 1e7                    # |OFFSET| and |channel value|, file units or degrees
 FRAME_TIME_RANGE = (1e-5, 10.0)        # seconds per frame
 

@@ -114,6 +114,9 @@ def _train(args) -> int:
     from workbench.capture.io import load_vocabulary
     from workbench.recognition.recognizer import GestureRecognizer
 
+    from workbench.storage import check_output
+
+    check_output(args.output, what="model file")  # before the training, not after
     split = None if args.split == "all" else args.split
     vocabulary = load_vocabulary(args.vocabulary, split=split)
     if not vocabulary:
