@@ -155,7 +155,7 @@ def exaggerate_motion(motion, order, *, method: str = "paper", ground: bool = Tr
 def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, smooth: bool = False,
                        vocabulary=None):
     """(ExaggerationOrder, info dict) from a recorded gesture and a saved recogniser."""
-    from workbench.capture.io import load_manifest, load_recording
+    from workbench.capture.io import load_manifest, load_recording, manifest_groups
     from workbench.exaggeration.velocity import ExaggerationOrder
     from workbench.motion.bodymap import GROUP_NAMES
 
@@ -177,9 +177,7 @@ def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, smooth: 
     if label not in groups:
         folder = Path(vocabulary) if vocabulary else Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
         manifest = load_manifest(folder) if folder.exists() else None
-        if manifest:
-            groups.update({k: v.get("group") for k, v in manifest.get("gestures", {}).items()
-                           if isinstance(v, dict) and v.get("group")})
+        groups.update(manifest_groups(manifest))
     group = label if label in GROUP_NAMES else groups.get(label)
     if group not in GROUP_NAMES:
         raise ValueError(f"{gesture_path}: gesture {label!r} is not mapped to a limb group "
