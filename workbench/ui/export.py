@@ -21,6 +21,7 @@ script inlined from this installation:
 from __future__ import annotations
 
 import base64
+import html
 import json
 import re
 import sys
@@ -184,7 +185,7 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
     view_tags = "\n".join(
         '<script type="application/vnd.jupyter.widget-view+json">\n'
         + json.dumps(spec).replace("</", "<\\/") + "\n</script>" for spec in data["view_specs"])
-    page = (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"UTF-8\">\n<title>{title}</title>\n"
+    page = (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"UTF-8\">\n<title>{html.escape(title)}</title>\n"
             + "\n".join(scripts) + "\n</head>\n<body>\n"
             + f'<script type="application/vnd.jupyter.widget-state+json">\n{state}\n</script>\n'
             + view_tags + "\n</body>\n</html>\n")

@@ -7,6 +7,7 @@ into the directory the notebook runs in."""
 
 from __future__ import annotations
 
+import html
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -156,7 +157,7 @@ class CameraPanel(Panel):
         else:
             raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
         state.exports = [*state.exports, str(path)]
-        self.export_list.value = "<br>".join(f"<code>{p}</code>" for p in state.exports)
+        self.export_list.value = "<br>".join(f"<code>{html.escape(p)}</code>" for p in state.exports)
         self.say(f"Wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
         return path
 
