@@ -213,3 +213,19 @@ def test_ctrl_c_during_start_up_gives_no_traceback(tmp_path):
         assert b"Traceback" not in err, err.decode()[-2000:]
         assert process.returncode == 130, (process.returncode, err.decode()[-2000:])
         assert not (tmp_path / f"c{delay}.csv").exists()
+
+
+def test_record_without_output_goes_to_the_apps_recordings_folder(tmp_path, monkeypatch, capsys):
+    folder = tmp_path / "recordings"
+    monkeypatch.setenv("WORKBENCH_RECORDINGS", str(folder))
+    source = str(_replay_file(tmp_path))
+    assert main(["record", "--source", "replay", source, "--label", "wave"]) == 0
+    assert main(["record", "--source", "replay", source, "--label", "wave"]) == 0
+    saved = sorted(folder.glob("wave-*.csv"))
+    assert len(saved) == 2 and all(p.parent == folder.resolve() for p in saved)
+    assert main(["record", "--source", "simulated", "push"]) == 0  # the gesture names it
+    assert len(list(folder.glob("push-*.csv"))) == 1
+    from workbench.capture.io import load_vocabulary
+
+    assert sorted(load_vocabulary(folder)) == ["push", "wave"]  # what the app reloads
+    capsys.readouterr()

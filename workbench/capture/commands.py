@@ -1,6 +1,6 @@
 """``workbench record`` and ``workbench measure``: capture a gesture, size it up.
 
-    workbench record --source wiimote [PATH] --label NAME -o FILE [--force]
+    workbench record --source wiimote [PATH] --label NAME [-o FILE [--force]]
     workbench record --source joycon [PATH] --label NAME -o FILE
     workbench record --source replay FILE --label NAME -o FILE
     workbench record --source simulated GESTURE [--seed N --speed S --size S --tilt DEG] -o FILE
@@ -28,7 +28,10 @@ def register(subparsers) -> None:
                         help="wiimote [HIDRAW_PATH] | joycon [HIDRAW_PATH] | replay FILE | "
                              "simulated GESTURE")
     record.add_argument("--label", help="the gesture's name (default: the source's)")
-    record.add_argument("-o", "--output", required=True, help="recording file to write (.csv)")
+    record.add_argument("-o", "--output",
+                        help="recording file to write (.csv); default: a new file in the "
+                             "recordings folder the workbench app reads ($WORKBENCH_RECORDINGS "
+                             "or the user's data folder), named after the label")
     record.add_argument("--force", action="store_true",
                         help="replace the output file if it exists (default: refuse)")
     record.add_argument("--seed", type=int, default=0, help="simulated: the performance's seed")
@@ -82,14 +85,24 @@ def _record(args) -> int:
     from workbench.capture.io import save_recording
     from workbench.capture.wiimote import RemoteDisconnected
 
-    from workbench.storage import check_label, check_output
+    from workbench import storage
 
     # Everything that can be refused is refused before the capture starts.
-    check_output(args.output, overwrite=args.force, what="recording")
     if args.label is not None:
-        check_label(args.label, "--label")
+        storage.check_label(args.label, "--label")
+    if args.output is not None:
+        storage.check_output(args.output, overwrite=args.force, what="recording")
     source = _make_source(args)
     live = args.source[0] in ("wiimote", "joycon")
+    if args.output is None:
+        # The app's recordings folder, under the app's file names (never replacing one).
+        label = args.label or getattr(source, "label", None) or getattr(
+            getattr(source, "recording", None), "label", None)
+        if not label:
+            raise ValueError("give --label (the file is named after it) or -o FILE")
+        folder = storage.default_recordings_dir()
+        args.output = storage.new_recording_path(folder, label)
+        storage.check_output(args.output, overwrite=False, what="recording")
     try:
         source.start(_progress() if live else None)
         if live:
