@@ -53,3 +53,13 @@ def test_a_label_typed_in_the_record_step_stays_inside_the_folder(tmp_path):
     assert saved.parent == folder.resolve() and saved.name.startswith("wave-")
     record.run(record.keep, _recording(None))  # same second, same index: a new name, no overwrite
     assert len(list(folder.glob("wave-*.csv"))) == 2
+
+
+def test_a_bad_label_is_refused_before_the_capture_starts(tmp_path):
+    bench = Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
+    record = bench.panel("record")
+    record.source.value = "simulated"
+    record.label.value = "x" * 5000
+    with pytest.raises(ValueError, match="at most 64"):
+        record.run(record.start)
+    assert record.capture_thread is None  # nothing was recorded, so nothing is lost

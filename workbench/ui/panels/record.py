@@ -182,6 +182,9 @@ class RecordPanel(Panel):
     def start(self):
         """Start listening to the selected source (the button going down); a
         thread waits for the release of B and keeps the recording."""
+        label = self.label.value.strip()
+        if label:  # refused before the capture, not after it (the take would be lost)
+            storage.check_label(label)
         self._live_t, self._live_a = [], []
         plots.set_lines(self.live_lines, [], np.zeros((3, 0)))
         source = self._make_source()
