@@ -59,13 +59,11 @@ def test_lab_passes_unknown_options_to_jupyterlab_and_keeps_localhost():
     assert not any("token=" in part for part in command), "the lab command must keep the token"
 
 
-def test_every_command_module_is_importable_or_absent():
-    import importlib.util
+def test_every_command_module_registers():
+    import importlib
 
     for name in COMMAND_MODULES:
-        if importlib.util.find_spec(name) is not None:
-            module = importlib.import_module(name)
-            assert callable(module.register), name
+        assert callable(importlib.import_module(name).register), name
 
 
 @pytest.mark.timeout(120)
@@ -180,7 +178,7 @@ def test_exaggerate_with_overflowing_window_or_magnitude(tmp_path, capsys):
     for extra in (["--magnitude", "3", "--start", "1e308", "--duration", "1e308"],
                   ["--magnitude", "3", "--start", "0", "--duration", "1e308"],
                   ["--magnitude", "1e308", "--start", "0", "--duration", "1"],
-                  ["--magnitude", "1e308", "--start", "0", "--duration", "1", "--filter", "caf"]):
+                  ["--magnitude", "1e308", "--start", "0", "--duration", "1", "--method", "caf"]):
         code, stdout, err = _run_main(capsys, ["exaggerate", clip, "--group", "right_arm", *extra,
                                                "-o", out, "--json"])
         assert "Infinity" not in stdout and "Traceback" not in err

@@ -39,7 +39,7 @@ import contextlib, io, json, os, resource, signal, sys, traceback
 resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
 import numpy  # noqa: F401 - imported once, before the cases
 import workbench.cli, workbench.capture.io, workbench.motion.bvh  # noqa: E401
-import workbench.exaggeration.commands, workbench.recognition.recognizer  # noqa: E401
+import workbench.pipeline.commands, workbench.recognition.recognizer  # noqa: E401
 
 class TimeLimit(BaseException):
     pass

@@ -146,7 +146,7 @@ def bvh_texts(draw):
            st.sampled_from(["2", "0.5", "1e308", "-3", "nan"]),
            st.sampled_from(["0", "0.2", "1e308", "-1e308"]),
            st.sampled_from(["1", "0.05", "1e308"]))),
-       extra=st.sampled_from([[], ["--no-ground"], ["--filter", "caf"], ["--smooth"]]),
+       extra=st.sampled_from([[], ["--no-ground"], ["--method", "caf"], ["--method", "smooth"]]),
        camera=st.booleans())
 def test_broken_bvh_files(worker, tmp_path_factory, text, group, order, extra, camera):
     magnitude, start, duration = order

@@ -1,4 +1,4 @@
-"""Recognise: a performed or replayed gesture -> every model's log-likelihood,
+"""Recognize: a performed or replayed gesture -> every model's log-likelihood,
 the winner (or "unknown"), and its magnitude and duration as the exaggeration order."""
 
 from __future__ import annotations
@@ -9,33 +9,31 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.capture import measure
+from workbench.capture import simulated
+from workbench.ui.panels.base import Panel
 
 WINNER, OTHER = "#2b8a3e", "#74c0fc"
 
 
-class RecognisePanel(Panel):
-    key = "recognise"
-    title = "5. Recognise a gesture"
+class RecognizePanel(Panel):
+    key = "recognize"
+    title = "5. Recognize a gesture"
     explanation = ("The performed gesture is scored by every gesture's HMM (log-likelihood: higher is "
                    "more likely); the best wins unless it is implausible for all, then it is unknown.<br>"
                    "How far and how long the hand moved become the magnitude and the duration of the "
                    "exaggeration order.")
-    requires = ("workbench.recognition.recognizer", "workbench.capture.measure")
 
     def build(self):
-        self.simulated = stage("workbench.capture.simulated")
-        options = [("a test repetition", "test"), ("the last recording", "last")]
-        if self.simulated is not None:
-            options.insert(0, ("the simulated remote", "simulated"))
+        options = [("the simulated remote", "simulated"), ("a test repetition", "test"),
+                   ("the last recording", "last")]
         self.source = widgets.Dropdown(options=options, description="perform with")
-        self.gesture = widgets.Dropdown(options=list(getattr(self.simulated, "GESTURES", ())) or ["-"],
-                                        description="gesture")
+        self.gesture = widgets.Dropdown(options=list(simulated.GESTURES), description="gesture")
         self.seed = widgets.IntText(value=100, description="seed", layout={"width": "160px"})
         self.size = widgets.FloatSlider(value=1.0, min=0.3, max=2.0, step=0.05, description="size")
         self.test_choice = widgets.Dropdown(description="repetition")
-        self.go = widgets.Button(description="Recognise", icon="search", button_style="primary")
-        self.go.on_click(lambda _: self.run(self.recognise))
+        self.go = widgets.Button(description="Recognize", icon="search", button_style="primary")
+        self.go.on_click(lambda _: self.run(self.recognize))
         self.figure, self.bars = plots.bar_plot("Log-likelihood of each gesture", "log-likelihood",
                                                 width=560, height=300)
         self.verdict = widgets.HTML("")
@@ -48,7 +46,7 @@ class RecognisePanel(Panel):
                 widgets.HBox([self.figure, self.verdict])]
 
     def locked_reason(self):
-        return None if self.state.recognizer is not None else "train the recogniser first"
+        return None if self.state.recognizer is not None else "train the recognizer first"
 
     def _refresh(self):
         tests = [(f"{label} #{i + 1}", (label, i)) for label in sorted(self.state.test_vocabulary)
@@ -63,10 +61,10 @@ class RecognisePanel(Panel):
                                      "test": [self.test_choice]}.get(self.source.value, [])
 
     def performance(self):
-        """The Recording to recognise, from the selected source."""
+        """The Recording to recognize, from the selected source."""
         kind = self.source.value
         if kind == "simulated":
-            return self.simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
+            return simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
                                                    size=float(self.size.value))
         if kind == "test":
             if self.test_choice.value is None:
@@ -77,11 +75,11 @@ class RecognisePanel(Panel):
             raise ValueError("nothing recorded yet")
         return self.state.recordings[-1]
 
-    def recognise(self, recording=None):
+    def recognize(self, recording=None):
         recording = self.performance() if recording is None else recording
         state = self.state
         prediction = state.recognizer.predict(recording)
-        measurement = stage("workbench.capture.measure").measure(recording)
+        measurement = measure.measure(recording)
         labels = sorted(prediction.log_likelihoods)
         values = np.array([prediction.log_likelihoods[label] for label in labels], dtype=np.float64)
         with self.bars.hold_sync():
@@ -101,7 +99,7 @@ class RecognisePanel(Panel):
         name = (f"<b style='color:{WINNER}'>{html.escape(winner)}</b>" if winner else
                 f"<b style='color:#c92a2a'>unknown</b> (closest: {html.escape(prediction.best_label)})")
         self.verdict.value = (
-            f"<div style='font-size:17px;line-height:1.6'>Recognised: {name}<br>"
+            f"<div style='font-size:17px;line-height:1.6'>Recognized: {name}<br>"
             f"magnitude B = {measurement.magnitude:.2f}<br>"
             f"hand moved {measurement.displacement_m:.2f} m<br>"
             f"duration {measurement.duration_s:.2f} s<br>"
