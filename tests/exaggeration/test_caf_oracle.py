@@ -1,0 +1,147 @@
+"""The Cartoon Animation Filter pinned on analytic signals.
+
+For x(t) = sin(w t) the filter x - A sigma^2 (x conv G''_sigma) is exactly
+sin(w t) (1 + A (sigma w)^2 exp(-(sigma w)^2 / 2)), and with the width
+sigma = sqrt(2) / w the gain is 1 + 2 A / e. The expected values below come from
+those closed forms and from numbers worked out by hand, never from the
+implementation's own sigma.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.exaggeration.caf import _taper, cartoon_filter, dominant_frequency
+from workbench.exaggeration.velocity import ExaggerationOrder
+from workbench.motion.bodymap import BodyMap, LimbGroup
+
+DT = 0.01            # 100 frames per second
+ROOT_SPEED = 0.5     # the group's root drifts along x: the filter must work relative to it
+
+
+def arm(frequency: float, n_frames: int, amplitude: float = 1.0):
+    """A root moving at constant speed and one point swinging sin(2 pi f t) around it."""
+    t = np.arange(n_frames) * DT
+    positions = np.zeros((n_frames, 2, 3))
+    positions[:, 0, 0] = ROOT_SPEED * t
+    positions[:, 0, 1] = 1.0
+    positions[:, 1] = positions[:, 0]
+    positions[:, 1, 0] += amplitude * np.sin(2 * np.pi * frequency * t)
+    positions[:, 1, 2] = 0.3
+    group = LimbGroup("left_arm", 0, 1, (0, 1), (), ((0, 1),))
+    return t, positions, BodyMap(segments={}, groups={"left_arm": group})
+
+
+def test_width_is_sqrt2_over_omega_and_the_gain_is_1_plus_2a_over_e():
+    # A 1 Hz swing, window 1 s .. 4 s (300 frames: 1 Hz is an exact FFT bin), the
+    # clip running 1 s past both ends so no padding enters the window.
+    t, positions, bmap = arm(1.0, 500)
+    order = ExaggerationOrder("left_arm", 3.0, 1.0, 2.99)
+    for amplitude in (1.0, 0.5, 2.0):
+        result = cartoon_filter(positions, DT, bmap, order, amplitude=amplitude)
+        assert result.window == (100, 400)
+        assert result.details["frequency"] == pytest.approx(1.0, abs=1e-12)
+        assert result.details["sigma"] == pytest.approx(np.sqrt(2) / (2 * np.pi), rel=1e-9)
+        assert result.details["amplitude"] == amplitude
+        gain = 1 + 2 * amplitude / np.e
+        middle = slice(200, 300)       # where the taper is 1
+        swing = result.positions[middle, 1, 0] - result.positions[middle, 0, 0]
+        np.testing.assert_allclose(swing, gain * np.sin(2 * np.pi * t[middle]), atol=2e-3)
+        # The root does not move, nor (up to the truncated kernel's sum, 1e-3 of the
+        # offset) do the other two coordinates.
+        np.testing.assert_array_equal(result.positions[:, 0], positions[:, 0])
+        np.testing.assert_allclose(result.positions[:, 1, 1:], positions[:, 1, 1:],
+                                   rtol=1e-3 * amplitude)
+        # Velocities relative to the root: 2 pi cos(2 pi t), times the gain inside
+        # (central differences of a sinusoid: times sin(w dt) / (w dt)).
+        w_dt = 2 * np.pi * DT
+        expected_v = 2 * np.pi * np.cos(2 * np.pi * t[middle]) * np.sin(w_dt) / w_dt
+        np.testing.assert_allclose(result.velocities_original[middle, 1, 0], expected_v, atol=1e-9)
+        np.testing.assert_allclose(result.velocities_exaggerated[middle, 1, 0], gain * expected_v,
+                                   atol=2e-2)
+        np.testing.assert_allclose(result.velocities_original[:, 0], 0.0, atol=1e-12)
+        np.testing.assert_allclose(result.velocities_original[:, 1, 1:], 0.0, atol=1e-12)
+
+
+def test_taper_ramps_over_twice_sigma():
+    t, positions, bmap = arm(1.0, 500)
+    result = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 1.0, 2.99))
+    # sigma = 22.5 frames: the ramps are round(2 sigma) = 45 frames long.
+    fade = result.fade
+    assert fade[:100].max() == 0.0 and fade[400:].max() == 0.0
+    assert fade[100] == 0.0 and fade[399] == 0.0
+    assert fade[144] < 1.0 and fade[145] == 1.0 and fade[354] == 1.0 and fade[355] < 1.0
+    # Smoothstep: half way up the ramp it is exactly one half.
+    assert fade[100 + 22] == pytest.approx(3 * (22 / 45) ** 2 - 2 * (22 / 45) ** 3)
+    np.testing.assert_array_equal(result.factor, np.ones_like(positions))
+    assert result.frame_time == DT and result.method == "caf" and result.fallbacks == []
+    assert result.order.group == "left_arm"
+    assert result.details["points"].tolist() == [1]
+    np.testing.assert_array_equal(result.original, positions)
+
+
+def test_short_window_ramp_is_a_quarter_of_it():
+    # 40 frames at 2.5 Hz (an exact bin): sigma = sqrt(2) / (2 pi 2.5 0.01) = 9.003
+    # frames, below the n / 4 = 10 clamp; 2 sigma = 18 > 10, so the ramps are 10 frames.
+    t, positions, bmap = arm(2.5, 200)
+    result = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.8, 0.39))
+    assert result.window == (80, 120)
+    assert result.details["sigma"] == pytest.approx(np.sqrt(2) / (2 * np.pi * 2.5), rel=1e-9)
+    fade = result.fade
+    assert fade[89] < 1.0 and fade[90] == 1.0 and fade[109] == 1.0 and fade[110] < 1.0
+
+
+def test_width_at_least_one_frame():
+    # 25 Hz at 100 frames per second (an exact bin of the 2 s window): sqrt(2) / omega
+    # = 0.9 frames, raised to one frame. (The other clamp, n / 4 frames, cannot bind:
+    # the lowest frequency the window resolves gives sqrt(2) n / (2 pi) = 0.225 n.)
+    t, positions, bmap = arm(25.0, 400)
+    result = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 1.0, 1.99))
+    assert result.window == (100, 300)
+    assert result.details["frequency"] == pytest.approx(25.0)
+    assert result.details["sigma"] == pytest.approx(DT)
+
+
+def test_taper_values_worked_out_by_hand():
+    # smoothstep s^2 (3 - 2 s) of min(r, n - 1 - r) / ramp, ramp 4, n 12.
+    expected = [0, 0.15625, 0.5, 0.84375, 1, 1, 1, 1, 0.84375, 0.5, 0.15625, 0]
+    np.testing.assert_allclose(_taper(12, 4), expected, atol=1e-15)
+    np.testing.assert_array_equal(_taper(5, 0), np.ones(5))
+    np.testing.assert_allclose(_taper(5, 1), [0, 1, 1, 1, 0])
+
+
+def test_dominant_frequency_on_exact_bins():
+    t = np.arange(200) * DT
+    # 3 Hz, with a larger but slower trend and offset that the detrending removes.
+    x = np.stack([np.sin(2 * np.pi * 3.0 * t) + 5 * t + 2, 0.2 * np.cos(2 * np.pi * 7.0 * t)], axis=1)
+    assert dominant_frequency(x, DT) == 3.0
+    assert dominant_frequency(x[:, 1:], DT) == 7.0
+    assert dominant_frequency(x, 2 * DT) == 1.5
+    assert dominant_frequency(5 * t[:, None] + 1, DT) == 0.0      # a pure trend: nothing swings
+    assert dominant_frequency(x[:3], DT) == 0.0                    # too short to tell
+
+
+def test_still_group_is_reported_and_unchanged():
+    t, positions, bmap = arm(1.0, 300, amplitude=0.0)
+    result = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.5, 1.5))
+    assert result.fallbacks == [{"point": 0, "axis": "xyz", "reason": "still"}]
+    np.testing.assert_array_equal(result.positions, positions)
+    assert result.details["sigma"] == 0.0 and result.fade.max() == 0.0
+
+
+@pytest.mark.parametrize("bad, words", [
+    (np.zeros((10, 2)), r"shape \(F, P, 3\), got \(10, 2\)"),
+    (np.zeros((10, 2, 2)), r"shape \(F, P, 3\)"),
+])
+def test_bad_positions_say_what(bad, words):
+    _, _, bmap = arm(1.0, 10)
+    with pytest.raises(ValueError, match=words):
+        cartoon_filter(bad, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.0, 0.05))
+
+
+def test_non_finite_amplitude_is_refused():
+    _, positions, bmap = arm(1.0, 50)
+    with pytest.raises(ValueError, match="amplitude must be finite, got nan"):
+        cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.0, 0.3),
+                       amplitude=float("nan"))

@@ -1,0 +1,190 @@
+"""Mutation testing of the core stages with mutmut, one module at a time.
+
+    python tools/mutation.py                 # every module below, in order
+    python tools/mutation.py caf deform      # just these
+    python tools/mutation.py --list          # the modules and their tests
+
+For each module, mutmut (3.x) mutates only that file and runs only the fast
+tests of that stage (the ones listed below), from a copy of the project in
+build/mutation/<module>/mutants. The kill rate per module is printed and
+written, with every surviving mutant's diff, to build/mutation/report.md;
+survivors that cannot change behaviour are listed in docs/mutation.md.
+
+mutmut reads its configuration from the pyproject.toml of the folder it runs
+in, so each module gets a folder of its own holding links to the package and
+the tests and a pyproject.toml made from the project's, with a [tool.mutmut]
+table naming that module and its tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD = ROOT / "build" / "mutation"
+REPORT = BUILD / "report.md"
+TARGET_KILL_RATE = 0.85
+
+# name -> (files to mutate, fnmatch patterns relative to the project root; the fast tests)
+MODULES = {
+    "protocol": (["workbench/capture/protocol.py"],
+                 ["tests/capture/test_capture_protocol.py",
+                  "tests/capture/test_capture_report_bytes.py",
+                  "tests/capture/test_capture_wiimote.py"]),
+    "measure": (["workbench/capture/measure.py"],
+                ["tests/capture/test_capture_measure.py",
+                 "tests/capture/test_capture_simulated.py"]),
+    "hmm": (["workbench/recognition/hmm*"],
+            ["tests/recognition/test_hmm.py"]),
+    "recognizer": (["workbench/recognition/recognizer.py"],
+                   ["tests/recognition/test_recognizer.py"]),
+    "velocity": (["workbench/exaggeration/velocity.py"],
+                 ["tests/exaggeration/test_velocity.py"]),
+    "caf": (["workbench/exaggeration/caf.py"],
+            ["tests/exaggeration/test_caf.py"]),
+    "deform": (["workbench/mesh/deform.py"],
+               ["tests/mesh/test_deform.py"]),
+    "ground": (["workbench/adaptation/ground.py"],
+               ["tests/adaptation/test_ground_constraint.py"]),
+    "camera": (["workbench/adaptation/camera.py"],
+               ["tests/adaptation/test_auto_camera.py"]),
+    "kinematics": (["workbench/motion/kinematics.py"],
+                   ["tests/motion/test_kinematics.py", "tests/motion/test_bvh.py"]),
+    "bvh": (["workbench/motion/bvh.py"],
+            ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py"]),
+}
+
+STATUS_KILLED = {"killed", "timeout"}
+
+
+def mutmut_config(files, tests) -> str:
+    tests = [t for t in tests if (ROOT / t).exists()]
+    lines = ["", "[tool.mutmut]",
+             'source_paths = ["workbench"]',
+             f"only_mutate = {json.dumps(files)}",
+             f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
+             # No cache shared with the real runs; the shared data is not beside the copy.
+             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data"]',
+             "use_git_change_detection = false",
+             ""]
+    return "\n".join(lines)
+
+
+def prepare(name: str) -> Path:
+    files, tests = MODULES[name]
+    folder = BUILD / name
+    folder.mkdir(parents=True, exist_ok=True)
+    for entry in ("workbench", "tests", "sample_data"):
+        link = folder / entry
+        if not link.is_symlink():
+            link.symlink_to(ROOT / entry, target_is_directory=True)
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    pyproject = re.sub(r"(?ms)^\[tool\.mutmut\].*?(?=^\[|\Z)", "", pyproject)
+    (folder / "pyproject.toml").write_text(pyproject + mutmut_config(files, tests))
+    return folder
+
+
+def mutmut(folder: Path, *args, capture=False, log=None) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    command = ["nice", "-n", "10", sys.executable, "-m", "mutmut", *args]
+    if log is not None:
+        with open(log, "w") as out:
+            return subprocess.run(command, cwd=folder, env=env, text=True, stdout=out,
+                                  stderr=subprocess.STDOUT, check=False)
+    return subprocess.run(command, cwd=folder, env=env, text=True,
+                          capture_output=capture, check=False)
+
+
+def results(folder: Path) -> dict[str, str]:
+    """mutant name -> status, from ``mutmut results --all true``."""
+    out = mutmut(folder, "results", "--all", "true", capture=True).stdout
+    found = {}
+    for line in out.splitlines():
+        match = re.match(r"\s*(\S+__mutmut_\d+):\s*(\S.*)$", line)
+        if match:
+            found[match.group(1)] = match.group(2).strip()
+    return found
+
+
+def run_module(name: str, children: int) -> dict:
+    folder = prepare(name)
+    started = time.monotonic()
+    # mutmut keeps its results in the copy: a second run only re-runs the mutants
+    # whose function or tests changed.
+    run = mutmut(folder, "run", "--max-children", str(children), log=folder / "run.log")
+    if run.returncode != 0:
+        raise SystemExit(f"mutmut failed on {name}: see {folder / 'run.log'}")
+    statuses = results(folder)
+    survivors = sorted(m for m, s in statuses.items() if s not in STATUS_KILLED)
+    diffs = {m: mutmut(folder, "show", m, capture=True).stdout for m in survivors}
+    counted = {m: s for m, s in statuses.items() if s != "no tests"}
+    killed = sum(s in STATUS_KILLED for s in statuses.values())
+    summary = {"module": name, "files": MODULES[name][0], "mutants": len(statuses),
+               "killed": killed, "survived": len(survivors),
+               "no_tests": sum(s == "no tests" for s in statuses.values()),
+               "kill_rate": killed / len(statuses) if statuses else float("nan"),
+               "seconds": round(time.monotonic() - started), "survivors": diffs,
+               "statuses": sorted(set(counted.values()))}
+    (BUILD / f"{name}.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
+def write_report():
+    rows, details = [], []
+    for name in MODULES:
+        path = BUILD / f"{name}.json"
+        if not path.exists():
+            continue
+        s = json.loads(path.read_text())
+        rows.append(f"| {name} | {s['mutants']} | {s['killed']} | {s['survived']} | "
+                    f"{100 * s['kill_rate']:.1f} % |")
+        for mutant, diff in s["survivors"].items():
+            details.append(f"### {mutant}\n\n```diff\n{diff.strip()}\n```\n")
+    text = ("# Surviving mutants\n\n| module | mutants | killed | survived | kill rate |\n"
+            "| --- | ---: | ---: | ---: | ---: |\n" + "\n".join(rows) + "\n\n"
+            + "\n".join(details))
+    REPORT.write_text(text)
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", help=f"any of {', '.join(MODULES)}")
+    parser.add_argument("--list", action="store_true")
+    parser.add_argument("--children", type=int, default=2, help="mutants run at once")
+    parser.add_argument("--report-only", action="store_true",
+                        help="rewrite the report from the last runs")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name, (files, tests) in MODULES.items():
+            print(f"{name:11s} {' '.join(files)}  <-  {' '.join(tests)}")
+        return 0
+    unknown = [m for m in args.modules if m not in MODULES]
+    if unknown:
+        parser.error(f"unknown module(s) {', '.join(unknown)}; choose from {', '.join(MODULES)}")
+    BUILD.mkdir(parents=True, exist_ok=True)
+    below = []
+    if not args.report_only:
+        for name in args.modules or list(MODULES):
+            s = run_module(name, args.children)
+            print(f"{name:11s} {s['killed']:4d}/{s['mutants']:<4d} killed "
+                  f"{100 * s['kill_rate']:5.1f} %  ({s['survived']} survived, {s['seconds']} s)",
+                  flush=True)
+            if not s["kill_rate"] >= TARGET_KILL_RATE:
+                below.append(name)
+    rows = write_report()
+    print("\n".join(rows))
+    print(f"survivors: {REPORT}")
+    return 1 if below else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
