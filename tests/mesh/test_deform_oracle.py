@@ -1,0 +1,142 @@
+"""Equations 8 and 9 on one segment whose every vertex was worked out by hand.
+
+The character is built field by field (not by ``build_character``): one bone
+from joint 2 at (0, 10, 0) down to joint 3 at (0, 0, 0), hips along +x so the
+body frame is the identity, a rest rotation that is the identity (the local -y
+axis is the bone), and four vertices with simple normals. The expected
+positions below are written out from the paper's formulas:
+
+    proximal half:  v_xz += N_xz * MS * (L / L0) * fade * ms_unit
+    distal half:    the same, and v_y -= L - L_rest
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.mesh.character import Character, SegmentMesh
+from workbench.mesh.deform import deform, hierarchy_index, mesh_scale, morph_targets
+from workbench.motion.bodymap import BodyMap, LimbGroup
+
+from .helpers import FakeResult, Order
+
+VERTICES = np.array([
+    [0.0, 0.0, 0.0],      # proximal pole, N = +y
+    [1.0, -2.0, 0.0],     # A: proximal half (N_y = 0), N = +x
+    [0.0, -8.0, 1.0],     # B: distal half, N = (0, -0.6, 0.8)
+    [0.0, -10.0, 0.0],    # distal pole, N = -y
+])
+NORMALS = np.array([[0, 1, 0], [1, 0, 0], [0, -0.6, 0.8], [0, -1, 0]], dtype=float)
+MAGNITUDE = 3.0
+MS_UNIT = 0.1
+
+
+def one_bone():
+    mesh = SegmentMesh("bone", VERTICES, NORMALS, np.array([[0, 1, 2], [1, 3, 2]], np.uint32),
+                       rest_length=10.0, width=2.0, height=2.0)
+    character = Character(
+        segments=(mesh,), proximal=np.array([2]), distal=np.array([3]), parents=None,
+        rest_rotations=np.eye(3)[None], hips=(0, 1), rest_body=np.eye(3), height=10.0,
+        unit_scale=1.0, extend_from=np.array([-1]), extend_ratio=np.array([0.0]))
+    group = LimbGroup("left_arm", 2, 3, (2, 3), ("bone",), ((2, 3),))
+    return character, BodyMap(segments={}, groups={"left_arm": group})
+
+
+def pose(distal):
+    """Hips at (0, 0, 0) and (1, 0, 0), the bone from (0, 10, 0) to ``distal``."""
+    return np.array([[0, 0, 0], [1, 0, 0], [0, 10, 0], distal], dtype=float)
+
+
+def deformed(expansion=2.0):
+    character, bmap = one_bone()
+    # frame 0: the rest pose, no fade
+    # frame 1: straight down, original length 12, exaggerated 15 (L / L0 = 1.25), fade 1
+    # frame 2: along +x, original length 8, exaggerated 12 (L / L0 = 1.5), fade 0.5
+    original = np.stack([pose((0, 0, 0)), pose((0, -2, 0)), pose((8, 10, 0))])
+    positions = np.stack([pose((0, 0, 0)), pose((0, -5, 0)), pose((12, 10, 0))])
+    result = FakeResult(original, positions, 1 / 30, Order("left_arm", MAGNITUDE), (0, 3),
+                        np.array([0.0, 1.0, 0.5]))
+    return character, deform(character, result, bmap, expansion, ms_unit=MS_UNIT)
+
+
+def test_ratio_and_growth_by_hand():
+    _, d = deformed()
+    np.testing.assert_allclose(d.lengths[:, 0], [10, 15, 12])
+    np.testing.assert_allclose(d.original_lengths[:, 0], [10, 12, 8])
+    np.testing.assert_allclose(d.ratio[:, 0], [1.0, 1.25, 1.5])
+    # MS = magnitude + 0 * F for the group's root limb; growth = fade * MS * L / L0.
+    assert d.hierarchy.tolist() == [0] and d.mesh_scale.tolist() == [MAGNITUDE]
+    np.testing.assert_allclose(d.growth[:, 0], [0.0, 3.75, 2.25])
+    np.testing.assert_allclose(d.stretch[:, 0], [0.0, 5.0, 2.0])
+    assert d.ms_unit == MS_UNIT and d.magnitude == MAGNITUDE and d.group == "left_arm"
+
+
+def test_local_vertices_by_hand():
+    _, d = deformed()
+    local = d.local_vertices()[:, 0]
+    np.testing.assert_allclose(local[0], VERTICES, atol=1e-12)      # fade 0, rest length
+    # frame 1: growth 3.75 MS * 0.1 = 0.375 along N_xz; the distal half 5 further down.
+    np.testing.assert_allclose(local[1], [[0, 0, 0], [1.375, -2, 0], [0, -13, 1.3], [0, -15, 0]],
+                               atol=1e-12)
+    # frame 2: growth 2.25 * 0.1 = 0.225; the distal half 2 further.
+    np.testing.assert_allclose(local[2], [[0, 0, 0], [1.225, -2, 0], [0, -10, 1.18], [0, -12, 0]],
+                               atol=1e-12)
+
+
+def test_world_vertices_by_hand():
+    _, d = deformed()
+    world = d.world_vertices()[:, 0]
+    np.testing.assert_allclose(world[1], [[0, 10, 0], [1.375, 8, 0], [0, -3, 1.3], [0, -5, 0]],
+                               atol=1e-12)
+    # frame 2: the bone swung from -y to +x, a quarter turn about +z: local x -> world y,
+    # local -y -> world x, z stays; then moved to the proximal joint (0, 10, 0).
+    np.testing.assert_allclose(world[2], [[0, 10, 0], [2, 11.225, 0], [10, 10, 1.18], [12, 10, 0]],
+                               atol=1e-12)
+    np.testing.assert_allclose(d.rotations[2, 0], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    np.testing.assert_allclose(d.translations[:, 0], [[0, 10, 0]] * 3)
+    transforms = d.transforms[2, 0]
+    np.testing.assert_allclose(transforms @ [0, -1, 0, 1], [1, 10, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(d.quaternions()[2, 0], [0, 0, np.sqrt(0.5), np.sqrt(0.5)],
+                               atol=1e-12)
+
+
+def test_morph_targets_by_hand():
+    character, d = deformed()
+    morphs = morph_targets(character, d)
+    # Length target: the distal half moved by one rest length (10) along -y.
+    np.testing.assert_allclose(morphs.length[0], [[0, 0, 0], [0, 0, 0], [0, -10, 0], [0, -10, 0]])
+    # Girth target: one MS unit along N_xz.
+    np.testing.assert_allclose(morphs.girth[0], [[0, 0, 0], [0.1, 0, 0], [0, 0, 0.08], [0, 0, 0]])
+    # Weights: (L - L_rest) / L_rest and fade * MS * L / L0.
+    np.testing.assert_allclose(morphs.weights[:, 0], [[0, 0], [0.5, 3.75], [0.2, 2.25]])
+    np.testing.assert_allclose(morphs.reconstruct(character.vertices)[:, 0],
+                               d.local_vertices()[:, 0], atol=1e-12)
+
+
+def test_mesh_scale_by_hand():
+    # A three-segment arm: i = 0, 1, 2 -> MS = B, B + F, B + 2F; outside the group 0.
+    np.testing.assert_allclose(mesh_scale(np.array([0, 1, 2, -1]), 3.0, 2.0), [3, 5, 7, 0])
+    np.testing.assert_allclose(mesh_scale(np.array([0, 1, 2]), 1.5, 1.2), [1.5, 2.7, 3.9])
+    np.testing.assert_allclose(mesh_scale(np.array([2]), 3.0, 0.0), [3.0])
+    with pytest.raises(ValueError, match="finite number >= 0, got -1"):
+        mesh_scale(np.array([0]), 3.0, -1.0)
+    with pytest.raises(ValueError, match="got nan"):
+        mesh_scale(np.array([0]), 3.0, float("nan"))
+
+
+def test_hierarchy_index_of_a_chain_without_parents():
+    character, bmap = one_bone()
+    assert hierarchy_index(character, bmap, "left_arm").tolist() == [0]
+    with pytest.raises(ValueError, match="unknown limb group 'tail'"):
+        hierarchy_index(character, bmap, "tail")
+    bad = BodyMap(segments={}, groups={"left_arm": LimbGroup("left_arm", 2, 3, (2, 3),
+                                                             ("bone", "wing"), ((2, 3),))})
+    with pytest.raises(ValueError, match=r"unknown segment\(s\) \['wing'\]"):
+        hierarchy_index(character, bad, "left_arm")
+
+
+def test_expansion_does_not_touch_the_root_limb():
+    _, d = deformed(expansion=3.0)
+    np.testing.assert_allclose(d.growth[:, 0], [0.0, 3.75, 2.25])
+    assert d.expansion == 3.0
