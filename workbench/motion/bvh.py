@@ -302,16 +302,23 @@ def _format_numbers(array: np.ndarray) -> list[str]:
 
 
 def format_bvh(motion: Motion) -> str:
-    """The text of a BVH file for ``motion`` (End Sites written as End Site)."""
+    """The text of a BVH file for ``motion`` (End Sites written as End Site).
+
+    The file lists the joints depth first and each frame's channels in that same
+    order, whatever the order of the skeleton's points (parents first is enough).
+    """
     skeleton = motion.skeleton
     parents = np.asarray(skeleton.parents)
     children = [[] for _ in range(skeleton.n_points)]
     for index, parent in enumerate(parents):
         if parent >= 0:
             children[parent].append(index)
+    starts = np.cumsum([0] + [len(c) for c in skeleton.channels])
+    columns: list[int] = []   # the values' columns in the order the file lists the channels
     out = ["HIERARCHY"]
 
     def write(index: int, depth: int):
+        columns.extend(range(starts[index], starts[index + 1]))
         pad = "\t" * depth
         offset = " ".join(f"{v:.12g}" for v in skeleton.offsets[index])
         if skeleton.is_end_site[index]:
@@ -333,7 +340,7 @@ def format_bvh(motion: Motion) -> str:
     out.append("MOTION")
     out.append(f"Frames: {motion.n_frames}")
     out.append(f"Frame Time: {motion.frame_time:.10g}")
-    out.extend(_format_numbers(motion.values))
+    out.extend(_format_numbers(np.asarray(motion.values)[:, columns]))
     return "\n".join(out) + "\n"
 
 
