@@ -63,5 +63,5 @@ def test_design_card_packages_are_runtime_dependencies():
 
 def test_test_extra_has_the_oracles_and_runners():
     extra = {Requirement(s).name.lower() for s in _pyproject()["project"]["optional-dependencies"]["test"]}
-    assert {"pytest", "nbval", "playwright", "hypothesis", "hmmlearn"} <= extra
+    assert {"pytest", "nbval", "playwright", "hypothesis", "hmmlearn", "bvhio", "mutmut"} <= extra
     assert _pyproject()["project"]["scripts"]["workbench"] == "workbench.cli:main"
