@@ -25,8 +25,14 @@ def test_record_simulated_then_measure(tmp_path, capsys):
     assert main(["measure", str(out), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["label"] == "circle" and data["file"] == str(out)
-    assert 0.25 < data["displacement_m"] < 0.6 and 1.0 < data["duration_s"] < 2.0
-    assert 1.0 < data["magnitude"] < 5.0
+    # A circle of 20 cm radius: its size is the diameter, 0.4 m (within the simulated
+    # hand's variation), and B = 1 + 4 (1 - 2^(-d / 0.6 m)), about 2.5 for it.
+    assert data["displacement_m"] == pytest.approx(0.4, rel=0.15)
+    assert data["magnitude"] == pytest.approx(
+        1 + 4 * (1 - 2 ** (-data["displacement_m"] / 0.6)), rel=1e-12)
+    assert data["magnitude"] == pytest.approx(2.48, abs=0.2)
+    assert data["duration_s"] == pytest.approx(data["n_samples"] / 100.0)
+    assert 1.0 < data["duration_s"] < 2.0
     assert main(["measure", str(out)]) == 0
     text = capsys.readouterr().out
     assert "magnitude" in text and "displacement" in text and " m " in text and "duration" in text

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
 import pytest
 
 from workbench.capture import protocol as p
+from workbench.capture import wiimote as wiimote_module
 from workbench.capture.fakeremote import FakeHidBackend, FakeRemote, Faults, wii_u_pro_entry
 from workbench.capture.recording import BUTTON_A, BUTTON_B
 from workbench.capture.wiimote import (
@@ -62,8 +62,16 @@ def test_backend_is_hidraw_on_linux_hid_elsewhere():
     assert hid_backend("linux").__name__ == "hidraw"
     assert hid_backend("darwin").__name__ == "hid"
     assert hid_backend("win32").__name__ == "hid"
-    if sys.platform.startswith("linux"):
-        assert find_remotes() == [] or all(r.product_id in p.PRODUCT_IDS for r in find_remotes())
+
+
+
+def test_find_remotes_asks_the_system_backend_when_given_none(monkeypatch):
+    # Without a backend, find_remotes enumerates through hid_backend(): the Wii Remotes
+    # it lists are exactly the system's, the Wii U Pro controller and others left out.
+    remote = FakeRemote(path=b"/dev/hidraw9")
+    system = FakeHidBackend([remote], [wii_u_pro_entry()])
+    monkeypatch.setattr(wiimote_module, "hid_backend", lambda platform=None: system)
+    assert [(r.path, r.product_id) for r in find_remotes()] == [(b"/dev/hidraw9", 0x0306)]
 
 
 def test_open_reads_calibration_lights_led_and_selects_0x31():

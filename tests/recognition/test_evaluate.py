@@ -166,9 +166,13 @@ def test_evaluate_commands(tmp_path, capsys):
 
 def test_bench_is_consistent():
     report = run_benchmark(n_iter=2, n_gestures=2, n_sequences=8, n_frames=16)
-    assert report["loglik_rel_diff"] < 1e-6
-    assert report["ours_s"] > 0 and report["ratio"] == report["hmmlearn_s"] / report["ours_s"]
-    assert report["train_vocabulary_s"] > 0 and report["recognize_one_s"] > 0
+    # Both libraries trained the same models on the workload asked for: the timings
+    # compare like with like.
+    assert report["shape"].startswith("2 gestures x 8 sequences x 16 frames x 3 features")
+    assert np.isfinite(report["ours_final_loglik"])
+    assert report["ours_final_loglik"] == pytest.approx(report["hmmlearn_final_loglik"], rel=1e-6)
+    for key in ("ours_s", "hmmlearn_s", "train_vocabulary_s", "recognize_one_s"):
+        assert np.isfinite(report[key]) and report[key] > 0, key
 
 
 def test_command_config_names_are_the_recognizers():

@@ -176,7 +176,14 @@ def test_train_and_recognise(bench):
     assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
-    assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
+    # A simulated swipe up, recognised by a vocabulary trained on simulated gestures
+    # (simulated, seeded: the same every run): the best-scoring model is swipe_up's, it is
+    # accepted, and the verdict says so with the order's measured magnitude.
+    assert prediction.best_label == "swipe_up" and prediction.accepted
+    assert max(prediction.log_likelihoods, key=prediction.log_likelihoods.get) == "swipe_up"
+    assert prediction.label == "swipe_up"
+    assert "Recognised: <b" in recognise.verdict.value and ">swipe_up</b>" in recognise.verdict.value
+    assert f"B = {bench.state.measurement.magnitude:.2f}" in recognise.verdict.value
     # the recogniser was saved beside the recordings; a new session (a kernel restart) reads it
     assert (Path(bench.state.recordings_dir) / "recognizer.npz").exists()
     again = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
