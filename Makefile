@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed-$(shell cat $(ROOT)/pyproject.toml | cksum | cut -d'
 LAB_ARGS ?=
 PYTEST_ARGS ?=
 
-.PHONY: lab test venv browser node-tools unit bench clean
+.PHONY: lab test venv browser node-tools unit bench mutation clean
 
 venv: $(STAMP)
 
@@ -42,6 +42,14 @@ unit: venv
 
 bench: venv
 	cd $(ROOT) && $(VENV)/bin/workbench bench
+
+# Mutation testing of the core stages (mutmut, one module at a time, each against
+# its own fast tests; CPU-heavy, not part of `make test`). Prints the kill rate per
+# module and writes the survivors to build/mutation/report.md; docs/mutation.md
+# lists the ones that cannot change behaviour. One module: make mutation MUTATION_ARGS=caf
+MUTATION_ARGS ?=
+mutation: venv
+	cd $(ROOT) && nice -n 10 $(PY) tools/mutation.py $(MUTATION_ARGS)
 
 clean:
 	rm -rf $(VENV) $(ROOT)/.pytest_cache $(ROOT)/test-artifacts

@@ -30,14 +30,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build" / "mutation"
 REPORT = BUILD / "report.md"
+EQUIVALENTS = ROOT / "docs" / "mutation.md"
 TARGET_KILL_RATE = 0.85
 
 # name -> (files to mutate, fnmatch patterns relative to the project root; the fast tests)
 MODULES = {
     "protocol": (["workbench/capture/protocol.py"],
                  ["tests/capture/test_capture_protocol.py",
-                  "tests/capture/test_capture_report_bytes.py",
-                  "tests/capture/test_capture_wiimote.py"]),
+                  "tests/capture/test_capture_report_bytes.py"]),
     "measure": (["workbench/capture/measure.py"],
                 ["tests/capture/test_capture_measure.py",
                  "tests/capture/test_capture_simulated.py"]),
@@ -48,9 +48,9 @@ MODULES = {
     "velocity": (["workbench/exaggeration/velocity.py"],
                  ["tests/exaggeration/test_velocity.py"]),
     "caf": (["workbench/exaggeration/caf.py"],
-            ["tests/exaggeration/test_caf.py"]),
+            ["tests/exaggeration/test_caf.py", "tests/exaggeration/test_caf_oracle.py"]),
     "deform": (["workbench/mesh/deform.py"],
-               ["tests/mesh/test_deform.py"]),
+               ["tests/mesh/test_deform.py", "tests/mesh/test_deform_oracle.py"]),
     "ground": (["workbench/adaptation/ground.py"],
                ["tests/adaptation/test_ground_constraint.py"]),
     "camera": (["workbench/adaptation/camera.py"],
@@ -114,6 +114,35 @@ def results(folder: Path) -> dict[str, str]:
     return found
 
 
+DIFFS = """
+import json, sys
+from mutmut.__main__ import find_mutant, get_diff_for_mutant
+out = {}
+for name in json.load(sys.stdin):
+    out[name] = get_diff_for_mutant(name, path=find_mutant(name).path)
+print(json.dumps(out))
+"""
+
+
+def diffs(folder: Path, names: list[str]) -> dict[str, str]:
+    """Each mutant's diff, from one process (``mutmut show`` starts one per mutant)."""
+    if not names:
+        return {}
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    run = subprocess.run([sys.executable, "-c", DIFFS], cwd=folder, env=env, text=True,
+                         input=json.dumps(names), capture_output=True, check=False)
+    if run.returncode != 0:
+        raise SystemExit(f"could not read the mutants' diffs in {folder}: {run.stderr[-2000:]}")
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+def equivalents() -> set[str]:
+    """The mutants docs/mutation.md explains as equivalent (their names in backticks)."""
+    if not EQUIVALENTS.exists():
+        return set()
+    return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", EQUIVALENTS.read_text()))
+
+
 def run_module(name: str, children: int) -> dict:
     folder = prepare(name)
     started = time.monotonic()
@@ -124,33 +153,35 @@ def run_module(name: str, children: int) -> dict:
         raise SystemExit(f"mutmut failed on {name}: see {folder / 'run.log'}")
     statuses = results(folder)
     survivors = sorted(m for m, s in statuses.items() if s not in STATUS_KILLED)
-    diffs = {m: mutmut(folder, "show", m, capture=True).stdout for m in survivors}
-    counted = {m: s for m, s in statuses.items() if s != "no tests"}
     killed = sum(s in STATUS_KILLED for s in statuses.values())
+    explained = equivalents()
     summary = {"module": name, "files": MODULES[name][0], "mutants": len(statuses),
                "killed": killed, "survived": len(survivors),
+               "equivalent": sum(m in explained for m in survivors),
                "no_tests": sum(s == "no tests" for s in statuses.values()),
                "kill_rate": killed / len(statuses) if statuses else float("nan"),
-               "seconds": round(time.monotonic() - started), "survivors": diffs,
-               "statuses": sorted(set(counted.values()))}
+               "seconds": round(time.monotonic() - started),
+               "survivors": diffs(folder, survivors)}
     (BUILD / f"{name}.json").write_text(json.dumps(summary, indent=1))
     return summary
 
 
 def write_report():
     rows, details = [], []
+    explained = equivalents()
     for name in MODULES:
         path = BUILD / f"{name}.json"
         if not path.exists():
             continue
         s = json.loads(path.read_text())
+        unexplained = [m for m in s["survivors"] if m not in explained]
         rows.append(f"| {name} | {s['mutants']} | {s['killed']} | {s['survived']} | "
-                    f"{100 * s['kill_rate']:.1f} % |")
-        for mutant, diff in s["survivors"].items():
-            details.append(f"### {mutant}\n\n```diff\n{diff.strip()}\n```\n")
-    text = ("# Surviving mutants\n\n| module | mutants | killed | survived | kill rate |\n"
-            "| --- | ---: | ---: | ---: | ---: |\n" + "\n".join(rows) + "\n\n"
-            + "\n".join(details))
+                    f"{s['survived'] - len(unexplained)} | {100 * s['kill_rate']:.1f} % |")
+        for mutant in unexplained:
+            details.append(f"### {mutant}\n\n```diff\n{s['survivors'][mutant].strip()}\n```\n")
+    text = ("# Mutation testing\n\n| module | mutants | killed | survived | of them equivalent "
+            "| kill rate |\n| --- | ---: | ---: | ---: | ---: | ---: |\n" + "\n".join(rows)
+            + "\n\n## Survivors not explained in docs/mutation.md\n\n" + "\n".join(details))
     REPORT.write_text(text)
     return rows
 
@@ -176,8 +207,8 @@ def main(argv=None) -> int:
         for name in args.modules or list(MODULES):
             s = run_module(name, args.children)
             print(f"{name:11s} {s['killed']:4d}/{s['mutants']:<4d} killed "
-                  f"{100 * s['kill_rate']:5.1f} %  ({s['survived']} survived, {s['seconds']} s)",
-                  flush=True)
+                  f"{100 * s['kill_rate']:5.1f} %  ({s['survived']} survived, "
+                  f"{s['equivalent']} of them equivalent; {s['seconds']} s)", flush=True)
             if not s["kill_rate"] >= TARGET_KILL_RATE:
                 below.append(name)
     rows = write_report()

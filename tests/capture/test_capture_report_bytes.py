@@ -333,3 +333,71 @@ class ScriptedDevice:
 
     def error(self):
         return ""
+
+
+# --- the encoders the fake remote speaks with, against the same hand-typed bytes ---
+
+
+def test_encoders_write_the_documented_bytes():
+    everything = 0x1F9F     # every button
+    assert protocol.encode_buttons_report(everything) == bytes.fromhex("30 1f 9f")
+    assert protocol.encode_buttons_report(BUTTON_B | BUTTON_UP) == bytes.fromhex("30 08 04")
+    assert protocol.encode_status_report() == bytes.fromhex("20 00 00 00 00 00 c0")
+    assert protocol.encode_status_report(everything, extension=True, battery_low=True,
+                                         leds=0x1F, battery=0x1C8) == bytes.fromhex(
+        "20 1f 9f 13 00 00 c8")
+    assert protocol.encode_status_report(BUTTON_HOME, extension=True) == bytes.fromhex(
+        "20 00 80 02 00 00 c0")
+    assert protocol.encode_status_report(battery_low=True) == bytes.fromhex("20 00 00 01 00 00 c0")
+    assert protocol.encode_ack(0x12) == bytes.fromhex("22 00 00 12 00")
+    assert protocol.encode_ack(0x11, 3, everything) == bytes.fromhex("22 1f 9f 11 03")
+    assert protocol.encode_read_reply(0x0016) == bytes.fromhex("21 00 00 00 00 16") + bytes(16)
+    assert protocol.encode_read_reply(0x1234, bytes(range(16)), 0, everything) == (
+        bytes.fromhex("21 1f 9f f0 12 34") + bytes(range(16)))
+    assert protocol.encode_read_reply(0xABCDEF, b"\x07", protocol.READ_NO_SUCH_ADDRESS) == (
+        bytes.fromhex("21 00 00 08 cd ef 07") + bytes(15))
+    with pytest.raises(ValueError, match="at most 16 bytes"):
+        protocol.encode_read_reply(0, bytes(17))
+
+
+def test_encoded_accel_report_drops_the_bits_y_and_z_do_not_have():
+    # y and z have no bit 0: an odd count must not leak into Minus (0x10) or y's bit.
+    assert protocol.encode_accel_report(0, (0, 1, 1)) == bytes.fromhex("31 00 00 00 00 00")
+    assert protocol.encode_accel_report(0, (3, 2, 2)) == bytes.fromhex("31 60 60 00 00 00")
+    assert protocol.encode_accel_report(BUTTON_B | BUTTON_DOWN, (539, 554, 660)) == (
+        bytes.fromhex("31 64 24 86 8a a5"))
+
+
+def test_output_reports_carry_every_address_and_size_byte():
+    assert protocol.read_request(0xA40020, 0x0106) == bytes.fromhex("17 00 a4 00 20 01 06")
+    assert protocol.read_request(0x12345, 0x0203, protocol.SPACE_REGISTERS) == bytes.fromhex(
+        "17 04 01 23 45 02 03")
+    assert protocol.read_request(0x16, 10, rumble=True) == bytes.fromhex("17 01 00 00 16 00 0a")
+    assert protocol.leds_report(0xFF) == bytes.fromhex("11 f0")
+    assert protocol.leds_report(protocol.LED_4, rumble=True) == bytes.fromhex("11 81")
+    assert protocol.mode_report(rumble=True) == bytes.fromhex("12 05 31")
+    assert protocol.status_request(rumble=True) == bytes.fromhex("15 01")
+
+
+def test_accel_report_with_trailing_bytes_and_the_refusal_message():
+    # hidapi may hand over a longer buffer: only bytes 1..5 count.
+    assert protocol.decode_accel_report(bytes.fromhex("31 00 04 80 80 9a 00 00")) == (
+        BUTTON_B, (0x200, 0x200, 0x268))
+    with pytest.raises(ValueError, match=r"^not a 0x31 report: 30 00 00 80 80 80$"):
+        protocol.decode_accel_report(bytes.fromhex("30 00 00 80 80 80 99 99"))
+
+
+def test_calibration_with_one_g_equal_to_zero_is_refused_and_origin_named():
+    block = bytes([0x80, 0x80, 0x80, 0x00, 0x80, 0xA0, 0xA0, 0x00, 0x40])
+    block += bytes([(0x55 + sum(block)) & 0xFF])
+    with pytest.raises(ValueError, match=r"one_g \(512, 640, 640\) not above zero \(512, 512, 512\)"):
+        protocol.decode_calibration(block)
+    assert protocol.decode_calibration(bytes.fromhex("84 82 86 30 9f 9d 9f 02 40 2e")).origin == (
+        "eeprom-0x16")
+    assert protocol.Calibration.from_json({"zero": [1, 2, 3], "one_g": [4, 5, 6]}).origin == "unknown"
+
+
+def test_counts_below_zero_g_clip_at_zero_on_every_axis():
+    calibration = protocol.decode_calibration(bytes.fromhex("84 82 86 30 9f 9d 9f 02 40 2e"))
+    assert calibration.g_to_counts([-10.0, -10.0, -10.0]).tolist() == [0, 0, 0]
+    assert calibration.g_to_counts([0.0, 1.0, 0.0]).tolist() == [531, 628, 536]
