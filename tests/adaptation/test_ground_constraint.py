@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from adaptation.figures import (
@@ -431,7 +431,6 @@ def test_real_clip_after_the_papers_exaggeration(path, group, loaded, exaggerati
     assert result.frames_corrected >= result.penetrating_before
 
 
-@settings(max_examples=60, deadline=None)
 @given(root=st.sampled_from([3, 6, 9, 13]), peak=st.one_of(st.floats(0.6, 0.95), st.floats(1.05, 2.5)),
        start=st.integers(0, 30), length=st.integers(3, 40), lifted=st.booleans())
 def test_property_both_aims_hold_on_the_figure(root, peak, start, length, lifted):

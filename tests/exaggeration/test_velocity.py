@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from workbench.exaggeration.velocity import (
@@ -13,6 +13,9 @@ from workbench.exaggeration.velocity import (
 from workbench.motion.bodymap import BodyMap, LimbGroup, body_map
 from workbench.motion.kinematics import forward_kinematics_values
 from workbench.motion.sample_clips import standard_skeleton
+from workbench.motion.skeleton import Motion
+
+from tests.motion.randomrigs import frame_times, random_skeleton, seeds, smooth_values, subtree
 
 SKELETON = standard_skeleton()
 BODY = body_map(SKELETON)
@@ -108,7 +111,6 @@ orders = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
 @given(order=orders, seed=st.integers(0, 10_000))
 def test_properties(order, seed):
     positions = moving_positions(seed)
@@ -149,7 +151,47 @@ def test_properties(order, seed):
                                result.factor * result.velocities_original, atol=1e-9)
 
 
-@settings(max_examples=25, deadline=None, derandomize=True)
+@given(seed=seeds, n_joints=st.integers(2, 14), n_frames=st.integers(8, 150),
+       frame_time=frame_times, magnitude=st.floats(0.3, 5.0), start=st.floats(0.0, 0.8),
+       duration=st.floats(0.05, 3.0), smooth=st.booleans())
+def test_properties_on_random_rigs(seed, n_joints, n_frames, frame_time, magnitude, start,
+                                   duration, smooth):
+    # Any topology, bone lengths, channel orders, clip length and frame rate; the
+    # group is the subtree below a random joint.
+    rng = np.random.default_rng(seed)
+    skeleton = random_skeleton(rng, n_joints)
+    positions = forward_kinematics_values(skeleton, smooth_values(rng, skeleton, n_frames,
+                                                                  frame_time))
+    roots = [j for j in range(skeleton.n_points) if len(subtree(skeleton, j)) > 1]
+    root = roots[int(rng.integers(len(roots)))]
+    points = subtree(skeleton, root)
+    bmap = BodyMap(segments={}, groups={"left_arm": LimbGroup("left_arm", root, points[1], points,
+                                                              (), ())})
+    clip = n_frames * frame_time
+    order = ExaggerationOrder("left_arm", magnitude, start * clip, duration * clip, smooth)
+    try:
+        first, stop = window_frames(n_frames, frame_time, order.start, order.duration)
+    except ValueError:
+        with pytest.raises(ValueError, match="needs at least 3"):
+            exaggerate(positions, frame_time, bmap, order)
+        return
+    result = exaggerate(positions, frame_time, bmap, order)
+    assert result.window == (first, stop)
+    np.testing.assert_array_equal(result.positions[:first], positions[:first])
+    np.testing.assert_array_equal(result.positions[stop:], positions[stop:])
+    others = np.setdiff1d(np.arange(skeleton.n_points), points)
+    np.testing.assert_array_equal(result.positions[:, others], positions[:, others])
+    np.testing.assert_array_equal(result.positions[:, root], positions[:, root])
+    size = max(1.0, np.ptp(positions, axis=(0, 1)).max())
+    np.testing.assert_allclose(result.positions[first], positions[first], atol=1e-9 * size)
+    assert np.isfinite(result.positions).all()
+    assert 0.0 <= result.fade.min() and result.fade.max() <= 1.0
+    np.testing.assert_allclose(result.velocities_exaggerated,
+                               result.factor * result.velocities_original, atol=1e-9 * size)
+    if magnitude == 1.0:
+        np.testing.assert_allclose(result.positions, positions, atol=1e-9 * size)
+
+
 @given(group=st.sampled_from(GROUPS), seed=st.integers(0, 10_000), smooth=st.booleans(),
        start=st.floats(0.0, 1.0), duration=st.floats(0.2, 1.0))
 def test_magnitude_one_changes_nothing(group, seed, smooth, start, duration):

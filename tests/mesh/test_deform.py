@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from workbench.mesh.character import build_character
 from workbench.mesh.deform import (
     MS_UNIT_FRACTION, deform, hierarchy_index, mesh_scale, morph_targets,
 )
 
-from .helpers import FakeResult, synthetic_case
+from tests.motion.randomrigs import frame_times, seeds, smooth_values
+from workbench.motion.kinematics import forward_kinematics_values, rest_positions
+from workbench.motion.skeleton import Skeleton
+
+from .helpers import FakeResult, make_body_map, make_skeleton, stretch_result, synthetic_case
 
 
 @pytest.fixture(scope="module")
@@ -155,3 +161,46 @@ def test_bad_results_are_refused(case):
                      result.window, result.fade)
     with pytest.raises(ValueError, match="original"):
         deform(character, bad, bmap)
+
+
+@given(seed=seeds, n_frames=st.integers(3, 120), frame_time=frame_times,
+       group=st.sampled_from(["left_arm", "right_arm", "left_leg", "right_leg", "upper_body",
+                              "head", "both_legs", "full_body"]),
+       magnitude=st.floats(0.5, 5.0), expansion=st.floats(1.2, 3.3))
+def test_properties_on_random_bone_lengths_channel_orders_and_clips(
+        seed, n_frames, frame_time, group, magnitude, expansion):
+    # The humanoid's bones each 0.5 .. 1.6 times their length, every joint's rotation
+    # channels in a random order, any clip length and frame rate.
+    rng = np.random.default_rng(seed)
+    base = make_skeleton()
+    orders = [tuple(rng.permutation(["Xrotation", "Yrotation", "Zrotation"])) for _ in base.names]
+    channels = tuple(() if end else (c[:3] + o if i == 0 else o)
+                     for i, (end, c, o) in enumerate(zip(base.is_end_site, base.channels, orders)))
+    skeleton = Skeleton(names=base.names, parents=base.parents,
+                        offsets=base.offsets * rng.uniform(0.5, 1.6, (len(base.names), 1)),
+                        channels=channels, is_end_site=base.is_end_site)
+    bmap = make_body_map(skeleton)
+    original = forward_kinematics_values(skeleton, smooth_values(rng, skeleton, n_frames,
+                                                                 frame_time, max_degrees=25))
+    first = int(rng.integers(0, max(1, n_frames - 2)))
+    result = stretch_result(original, frame_time, bmap, group, magnitude,
+                            window=(first, min(n_frames, first + 3 + int(rng.integers(n_frames)))),
+                            amount=float(rng.uniform(-0.3, 0.8)))
+    character = build_character(skeleton, bmap, rest_positions(skeleton), unit_scale=0.01)
+    d = deform(character, result, bmap, expansion=expansion)
+    world = d.world_vertices()
+    # Every segment spans its joints in every frame, and its rotations are proper.
+    np.testing.assert_allclose(world[:, :, 0], result.positions[:, character.proximal], atol=1e-8)
+    np.testing.assert_allclose(world[:, :, -1], result.positions[:, character.distal], atol=1e-8)
+    np.testing.assert_allclose(np.linalg.det(d.rotations), 1.0, atol=1e-9)
+    # Where the fade is 0 nothing grows; segments outside the group never grow.
+    still = result.fade == 0
+    np.testing.assert_array_equal(d.growth[still], 0.0)
+    outside = d.hierarchy < 0
+    np.testing.assert_array_equal(d.growth[:, outside], 0.0)
+    np.testing.assert_allclose(d.local_vertices()[:, outside][..., [0, 2]],
+                               np.broadcast_to(character.vertices[outside][..., [0, 2]],
+                                               (n_frames,) + character.vertices[outside][..., [0, 2]].shape),
+                               atol=1e-12)
+    # Inside, the girth grows with MS_i * L / L0 * fade (equation 9), never negative.
+    assert np.all(d.growth >= 0)

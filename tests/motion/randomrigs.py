@@ -80,3 +80,26 @@ seeds = st.integers(0, 2 ** 32 - 1)
 joint_counts = st.integers(1, 12)
 frame_counts = st.integers(1, 40)
 frame_times = st.sampled_from(FRAME_TIMES)
+
+
+def smooth_values(rng: np.random.Generator, skeleton: Skeleton, n_frames: int,
+                  frame_time: float, max_degrees: float = 40.0) -> np.ndarray:
+    """Channel values (F, C) that move like a body: each rotation a sinusoid of
+    0.2 .. 2 Hz and up to ``max_degrees``, positions drifting slowly."""
+    columns = [c for chans in skeleton.channels for c in chans]
+    t = np.arange(n_frames)[:, None] * frame_time
+    k = len(columns)
+    rotating = np.array([c.endswith("rotation") for c in columns])
+    values = (rng.uniform(0.2, 1.0, k) * max_degrees
+              * np.sin(2 * np.pi * rng.uniform(0.2, 2.0, k) * t + rng.uniform(0, 2 * np.pi, k)))
+    drift = rng.normal(0, 20, k) * t + rng.uniform(-10, 10, k)
+    return np.where(rotating, values, drift)
+
+
+def subtree(skeleton: Skeleton, root: int) -> tuple:
+    """``root`` and every point below it, parents first."""
+    inside = [root]
+    for j in range(root + 1, skeleton.n_points):
+        if skeleton.parents[j] in inside:
+            inside.append(j)
+    return tuple(inside)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from workbench.motion.bvh import format_bvh, load_bvh, motion_with_positions, save_bvh
@@ -60,7 +60,6 @@ def depth_first(skeleton):
     return order
 
 
-@settings(deadline=None)
 @given(seed=seeds, n_joints=joint_counts, n_frames=frame_counts, frame_time=frame_times)
 def test_written_bvh_reads_back_in_bvhio(tmp_path_factory, seed, n_joints, n_frames, frame_time):
     rng = np.random.default_rng(seed)
@@ -89,7 +88,6 @@ def test_written_bvh_reads_back_in_bvhio(tmp_path_factory, seed, n_joints, n_fra
         np.testing.assert_allclose(world, fk[:, skeleton.index(name)], rtol=1e-5, atol=ATOL)
 
 
-@settings(deadline=None)
 @given(seed=seeds, n_joints=st.integers(2, 10), n_frames=frame_counts, frame_time=frame_times)
 def test_exported_positions_are_where_bvhio_puts_the_joints(tmp_path_factory, seed, n_joints,
                                                             n_frames, frame_time):
@@ -105,7 +103,6 @@ def test_exported_positions_are_where_bvhio_puts_the_joints(tmp_path_factory, se
         np.testing.assert_allclose(posed[name], target[:, j], rtol=1e-5, atol=ATOL)
 
 
-@settings(deadline=None, max_examples=25)
 @given(seed=seeds, n_joints=joint_counts, n_frames=frame_counts, frame_time=frame_times)
 def test_bvh_written_by_bvhio_loads_to_the_same_pose(tmp_path_factory, seed, n_joints, n_frames,
                                                      frame_time):
