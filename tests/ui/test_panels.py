@@ -33,7 +33,7 @@ def _front_end_event(canvas, event, x, y):
 
 def test_steps_unlock_when_their_inputs_exist(bench):
     keys = [p.key for p in bench.panels]
-    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera"]
+    assert keys == ["record", "augment", "features", "train", "recognize", "exaggerate", "mesh", "camera"]
     assert bench.next_button.disabled  # augment needs a recording
     assert not bench.go(keys.index("mesh"))  # locked: no result yet
     assert bench.index == 0
@@ -136,7 +136,7 @@ def test_augment_and_features_follow_their_sliders(bench):
     assert np.asarray(features.time_lines.y).shape == (2, 20)
 
 
-def test_train_and_recognise(bench):
+def test_train_and_recognize(bench):
     _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
@@ -167,28 +167,28 @@ def test_train_and_recognise(bench):
     confusion = bench.state.confusion
     assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
     assert confusion["accuracy"] > 0.5
-    recognise = bench.panel("recognise")
-    recognise.source.value = "simulated"
-    recognise.gesture.value = "swipe_up"
-    recognise.go.click()
-    assert recognise.last_error is None
+    recognize = bench.panel("recognize")
+    recognize.source.value = "simulated"
+    recognize.gesture.value = "swipe_up"
+    recognize.go.click()
+    assert recognize.last_error is None
     prediction = bench.state.prediction
-    assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    assert list(recognize.bars.x) == sorted(prediction.log_likelihoods)
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
-    # A simulated swipe up, recognised by a vocabulary trained on simulated gestures
+    # A simulated swipe up, recognized by a vocabulary trained on simulated gestures
     # (simulated, seeded: the same every run): the best-scoring model is swipe_up's, it is
     # accepted, and the verdict says so with the order's measured magnitude.
     assert prediction.best_label == "swipe_up" and prediction.accepted
     assert max(prediction.log_likelihoods, key=prediction.log_likelihoods.get) == "swipe_up"
     assert prediction.label == "swipe_up"
-    assert "Recognised: <b" in recognise.verdict.value and ">swipe_up</b>" in recognise.verdict.value
-    assert f"B = {bench.state.measurement.magnitude:.2f}" in recognise.verdict.value
+    assert "Recognized: <b" in recognize.verdict.value and ">swipe_up</b>" in recognize.verdict.value
+    assert f"B = {bench.state.measurement.magnitude:.2f}" in recognize.verdict.value
     # the recogniser was saved beside the recordings; a new session (a kernel restart) reads it
     assert (Path(bench.state.recordings_dir) / "recognizer.npz").exists()
     again = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
-    assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
-    replayed = again.panel("recognise").recognise(bench.state.performed)
+    assert again.state.recognizer is not None and not again.panel("recognize").refresh_lock()
+    replayed = again.panel("recognize").recognize(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
 
 
@@ -269,12 +269,26 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
 def test_camera_and_exports(exaggerated, tmp_path):
     bench = exaggerated
     camera = bench.panel("camera")
-    assert camera.last_error is None and bench.state.grounded is not None
-    if bench.state.camera is not None:
-        camera.distance.value = 4.0
-        assert bench.state.camera.distance * bench.state.camera.unit_scale == pytest.approx(4.0)
+    state = bench.state
+    assert camera.last_error is None and state.ground_result is not None
+    # One result downstream: the mesh deforms the ground-corrected positions the camera and exports use.
+    np.testing.assert_array_equal(state.result.positions, state.ground_result.positions)
+    mesh = bench.panel("mesh")
+    shown = mesh._deformed.translations
+    np.testing.assert_array_equal(shown, mesh._animation(state.result)[0].translations)
+    if state.ground_result.frames_corrected:  # then the result before the correction looks different
+        assert not np.allclose(shown, mesh._animation(state.exaggerated)[0].translations)
+    camera.distance.value = 4.0
+    assert state.camera.distance * state.camera.unit_scale == pytest.approx(4.0)
+    facing = state.camera.direction
+    camera.side.value = "paper"
+    assert "the paper's side" in state.camera.how
+    assert abs(float(np.dot(state.camera.direction, facing))) == pytest.approx(1.0)  # same axis, maybe flipped
+    camera.weighted.value = True
+    assert "size-weighted" in state.camera.how
     camera.ground.value = False
-    assert bench.state.grounded is bench.state.result
+    assert state.ground_result is None and state.result is state.exaggerated
+    np.testing.assert_array_equal(mesh._animation(state.result)[0].translations, mesh._deformed.translations)
     camera.folder.value = str(tmp_path / "out")
     for kind in ("bvh", "glb", "html"):
         camera.export_buttons[kind].click()
@@ -294,33 +308,31 @@ def test_camera_and_exports(exaggerated, tmp_path):
     assert len(morph_tracks) == 2 * 16  # the deformed character travels with the page
 
 
-def test_a_missing_stage_says_not_available_yet(tmp_path, monkeypatch):
-    from workbench.ui.panels import base
-
-    real = base.stage
-    monkeypatch.setattr(base, "stage", lambda name: None if name.startswith("workbench.mesh") else real(name))
-    bench = Workbench(recordings_dir=tmp_path, realtime=False)
-    mesh = bench.panel("mesh")
-    assert not mesh.available
-    assert "Not available yet" in mesh.body.value and "workbench.mesh" in mesh.body.value
-    assert bench.panel("exaggerate").available  # the others still work
-    assert real("workbench.no_such_stage") is None  # a module that does not exist yet
-    assert real("workbench.no_such_stage.inner") is None  # nor its package
-
-
-def test_a_broken_stage_is_not_hidden(monkeypatch):
-    from workbench.ui.panels import base
-
-    def broken(name):  # the module exists but needs something that is not installed
-        raise ModuleNotFoundError("No module named 'somelib'", name="somelib")
-
-    monkeypatch.setattr(base.importlib, "import_module", broken)
-    with pytest.raises(ModuleNotFoundError, match="somelib"):
-        base.stage("workbench.mesh.deform")
-
-
 def test_sliders_follow_the_session_beyond_their_range(bench):
     bench.state.n_frames = 200  # as a recogniser config might ask
     assert bench.panel("features").n_frames.value == 200 and bench.state.n_frames == 200
     bench.state.n_copies = 0
     assert bench.panel("augment").copies.value == 0
+
+
+def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(exaggerated):
+    bench = exaggerated
+    panel, state = bench.panel("exaggerate"), bench.state
+    with state.hold_trait_notifications():
+        state.method = "paper"
+        state.order_group, state.order_magnitude = "right_arm", 3.8
+        state.order_start, state.order_duration = 0.0, 2.67
+    negative = state.negative_factor
+    assert negative and panel.last_error is None
+    spans = np.asarray(panel.negative_marks.x)
+    np.testing.assert_allclose(spans, negative.spans_seconds)
+    np.testing.assert_array_equal(panel.negative_marks.y, np.zeros_like(spans))
+    assert panel.negative_marks.opacities == [0.85] * len(spans)
+    assert "<b>Warning:</b> F(t) falls below 0" in panel.status.value
+    assert panel.smooth_button.layout.display is None  # shown
+    panel.smooth_button.click()
+    assert state.method == "smooth" and panel.method.value == "smooth"
+    assert panel.smooth_button.layout.display == "none"
+    state.order_magnitude = 2.0  # the smoothed variant stays within [2 - B, B]: no reversal
+    assert not state.negative_factor
+    assert panel.negative_marks.opacities == [0.0] and "Warning" not in panel.status.value
