@@ -41,3 +41,5 @@ dependencies:
       # PyPI's wheels (the browser tests drive Debian's chromium, not a downloaded one).
       - playwright>=1.45
       - dtaidistance>=2.3.10,<3
+      - bvhio>=1.5
+      - mutmut>=3.3

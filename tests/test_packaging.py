@@ -116,7 +116,8 @@ def test_design_card_packages_are_runtime_dependencies():
 
 
 def test_test_extra_has_the_oracles_and_runners():
-    assert {"pytest", "nbval", "playwright", "hypothesis", "hmmlearn", "dtaidistance"} <= set(_test_extra())
+    assert {"pytest", "nbval", "playwright", "hypothesis", "hmmlearn", "dtaidistance",
+            "bvhio", "mutmut"} <= set(_test_extra())
     assert _pyproject()["project"]["scripts"]["workbench"] == "workbench.cli:main"
 
 
