@@ -11,7 +11,8 @@ exaggerated positions so that
 
 The paper's two correction cases (lift the character / shrink the limbs by
 ``h(J_above) / (h(J_above) - h(J_under))``) are a few vectorized numpy passes
-over arrays of shape (F, P, 3). Why this is written here rather than taken from a library: docs/design.md.
+over arrays of shape (F, P, 3). Why this is written here rather than taken from
+a library: docs/design.md.
 
 Glossary (shapes)
 -----------------

@@ -4,7 +4,8 @@ Shared by the driver (``workbench.capture.wiimote``), the fake remote the tests
 and the simulated source talk to (``workbench.capture.fakeremote``) and the
 simulated remote (``workbench.capture.simulated``), so the three agree on every
 bit. The facts come from WiiBrew, the Linux hid-wiimote driver and xwiimote;
-the protocol is a handful of fixed-layout reports. Why this is written here rather than taken from a library: docs/design.md.
+the protocol is a handful of fixed-layout reports. Why this is written here
+rather than taken from a library: docs/design.md.
 
 Byte 0 of every buffer is the report id (hidapi strips the Bluetooth 0xA1/0xA2
 prefix). Bit 0 of the first payload byte of every output report is rumble.

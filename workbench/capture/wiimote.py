@@ -18,8 +18,9 @@ mode is re-sent), and a disconnect in the middle of a recording
 (``RemoteDisconnected`` carries the samples recorded so far). A permission error
 on /dev/hidraw* says which udev rule fixes it.
 
-The protocol itself is in ``workbench.capture.protocol``; why this is written here rather than taken from a library: docs/design.md. Nothing here was tried on
-a real remote; the tests drive it through ``workbench.capture.fakeremote``.
+The protocol itself is in ``workbench.capture.protocol``; why this is written
+here rather than taken from a library: docs/design.md. Nothing here was tried
+on a real remote; the tests drive it through ``workbench.capture.fakeremote``.
 """
 
 from __future__ import annotations

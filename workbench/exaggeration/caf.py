@@ -20,7 +20,8 @@ continuous at its edges. The convolution reads the whole clip (``mode="nearest"`
 at the clip's ends), so the filter near the window's edges sees the real motion
 around it.
 
-scipy.ndimage provides the Gaussian-derivative convolution. Why this is written here rather than taken from a library: docs/design.md.
+scipy.ndimage provides the Gaussian-derivative convolution. Why this is written
+here rather than taken from a library: docs/design.md.
 """
 
 from __future__ import annotations

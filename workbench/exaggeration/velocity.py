@@ -43,7 +43,8 @@ Choices the paper leaves open, made here:
 After its peak the paper's F(t) falls below 1, and below 0 on long windows or
 large B: the coordinate then runs backwards along its path (the displacement
 over the window is still kept). ``workbench.pipeline.core.negative_factor``
-finds those frames. Why this is written here rather than taken from a library: docs/design.md.
+finds those frames. Why this is written here rather than taken from a library:
+docs/design.md.
 
 Glossary (shapes): F frames, P points (joints and End Sites), K = 3 x the number
 of exaggerated points, n frames in the window.

@@ -1,6 +1,7 @@
 """glTF 2.0 binary (.glb) export of the deformed character, and its validation.
 
-Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
+Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF
+validator (npm ``gltf-validator``, installed into ``.node/``
 by ``make node-tools``) checks what is written.
 
 What the file holds (units: meters, Y up, as glTF wants)
