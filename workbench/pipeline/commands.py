@@ -116,9 +116,8 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
     for path, what in ((output, "BVH file"), (camera_path, "camera file"), (glb_path, "glTF file")):
         if path is not None:
             check_output(path, what=what)
-    loaded = load_clip(clip)
     try:
-        outcome = run(loaded, order, method, ground=ground, camera_distance=camera_distance,
+        outcome = run(load_clip(clip), order, method, ground=ground, camera_distance=camera_distance,
                       weighted=weighted, camera_side=camera_side)
     except ValueError as error:  # a rig or an order that does not suit: say which clip
         message = str(error)
