@@ -98,7 +98,7 @@ def test_uwave_loader_and_evaluation(tmp_path):
 
 def test_snr_sweep_on_the_simulated_remote():
     report = evaluate.snr_sweep(snrs=(2, 8), kinds=("gaussian", "uniform"), scales=(0.5, 2.0),
-                                config="default")
+                                recipe="default", source="simulated")
     assert [(r["noise"], r["snr"]) for r in report["sweep"]] == [
         ("gaussian", 2.0), ("gaussian", 8.0), ("uniform", 2.0), ("uniform", 8.0)]
     assert [r["scale"] for r in report["magnitude"]] == [0.5, 2.0]

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from workbench.recognition.hmm import GaussianMixtureHMM
-from workbench.recognition.recognizer import (CONFIGS, FORMAT_VERSION, UNKNOWN, GestureRecognizer,
-                                              Prediction)
+from workbench.recognition.recognizer import (CONFIGS, FORMAT_VERSION, RECIPES, UNKNOWN,
+                                              GestureRecognizer, Prediction, skip_transitions,
+                                              trim_still_ends)
 
 from workbench.capture import simulated
 
@@ -75,7 +76,7 @@ def test_arrays_and_one_axis():
     shapes = {"up": t, "down": -t, "bump": np.sin(np.pi * t) - 0.5}
     vocabulary = {k: [v + 0.02 * rng.normal(size=t.size) for _ in range(3)] for k, v in shapes.items()}
     for config in ("default", "paper"):
-        recognizer = GestureRecognizer(config=config).fit(vocabulary)
+        recognizer = GestureRecognizer.from_recipe(config).fit(vocabulary)
         for name, shape in shapes.items():
             p = recognizer.predict((shape + 0.02 * rng.normal(size=t.size))[:, None])
             assert p.best_label == name, config
@@ -85,20 +86,32 @@ def test_paper_configuration_is_the_papers_recipe(one_sample_vocabulary):
     paper = CONFIGS["paper"]
     assert (paper["n_states"], paper["n_mix"], paper["covariance_type"]) == (3, 3, "full")
     assert paper["topology"] == "ergodic" and paper["templates"] == "class"
-    recognizer = GestureRecognizer(config="paper").fit(one_sample_vocabulary)
+    recognizer = GestureRecognizer.from_recipe("paper").fit(one_sample_vocabulary)
     model = recognizer.models["push"]
     assert model.covars_.shape == (3, 3, recognizer.pipeline.n_components_,
                                    recognizer.pipeline.n_components_)
     assert recognizer.predict(one_sample_vocabulary["push"][0]).best_label == "push"
 
 
-def test_settings_overrides_and_errors():
-    assert GestureRecognizer(n_states=5).settings["n_states"] == 5
-    assert GestureRecognizer(config="paper", snr=2.0).snr == 2.0
-    with pytest.raises(TypeError, match="unknown"):
+def test_parameters_in_scikit_learn_style():
+    recognizer = GestureRecognizer(n_states=5)
+    assert recognizer.n_states == 5 and recognizer.get_params()["n_states"] == 5
+    assert GestureRecognizer().get_params() == RECIPES["default"]
+    paper = GestureRecognizer.from_recipe("paper", snr=2.0)
+    assert paper.snr == 2.0 and paper.recipe == "paper"
+    assert paper.get_params() == dict(RECIPES["paper"], snr=2.0)
+    assert paper.set_params(n_states=4) is paper and paper.n_states == 4
+    clone = GestureRecognizer(**paper.get_params())
+    assert clone.get_params() == paper.get_params()
+    assert not hasattr(GestureRecognizer, "__getattr__")
+    with pytest.raises(TypeError, match="n_state"):
         GestureRecognizer(n_state=5)
-    with pytest.raises(ValueError, match="config"):
-        GestureRecognizer(config="best")
+    with pytest.raises(ValueError, match="unknown GestureRecognizer parameters"):
+        GestureRecognizer().set_params(n_state=5)
+    with pytest.raises(ValueError, match="recipe"):
+        GestureRecognizer.from_recipe("best")
+    with pytest.raises(ValueError, match="max_skip"):
+        GestureRecognizer(topology="ergodic", max_skip=1).fit({"a": [np.ones((10, 3))]})
     with pytest.raises(ValueError, match="not fitted"):
         GestureRecognizer().predict(np.zeros((10, 3)))
     with pytest.raises(ValueError, match="empty"):
@@ -164,7 +177,7 @@ def test_top_level_export():
 
 def test_size_invariant_configuration_ignores_the_size():
     vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in KNOWN}
-    recognizer = GestureRecognizer(config="size-invariant").fit(vocabulary)
+    recognizer = GestureRecognizer.from_recipe("size-invariant").fit(vocabulary)
     for name in ("swipe_left", "push"):
         for size in (0.5, 2.0):
             gesture = simulated.simulate_gesture(name, seed=1).trimmed().accel
@@ -173,3 +186,66 @@ def test_size_invariant_configuration_ignores_the_size():
             assert p.label == name
             assert p.log_likelihoods[name] == pytest.approx(
                 recognizer.predict(gesture).log_likelihoods[name], rel=1e-9)
+
+
+def test_adapt_adds_bounded_templates_and_keeps_the_training_sample(one_sample_vocabulary):
+    recognizer = GestureRecognizer(max_templates=3).fit(one_sample_vocabulary)
+    first = recognizer.samples_["push"][0].copy()
+    with pytest.raises(ValueError, match="cannot adapt 'circle'"):
+        recognizer.adapt(simulated.simulate_gesture("circle", seed=2), "circle")
+    seen = []
+    for seed in (40, 41, 42, 43):
+        performance = simulated.simulate_gesture("push", seed=seed)
+        assert recognizer.adapt(performance, "push") is recognizer
+        seen.append(performance.trimmed().accel)
+        assert len(recognizer.templates_["push"]) == min(1 + len(seen), 3)
+    kept = recognizer.samples_["push"]
+    # the training sample stays, the oldest adapted ones made room for the latest
+    assert np.array_equal(kept[0], first)
+    assert [k.shape for k in kept[1:]] == [s.shape for s in seen[-2:]]
+    assert all(np.array_equal(a, b) for a, b in zip(kept[1:], seen[-2:]))
+    assert len(recognizer.templates_["swipe_left"]) == 1
+    assert recognizer.predict(seen[-1]).label == "push"
+
+
+def test_adapting_with_the_true_label_fixes_a_confusion():
+    # two gestures the recogniser confuses at a new size until it has seen one
+    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in KNOWN}
+    recognizer = GestureRecognizer().fit(vocabulary)
+    tests = [simulated.simulate_gesture("swipe_up", seed=s, size=0.5, speed=0.6) for s in (50, 51)]
+    before = recognizer.predict(tests[1]).log_likelihoods["swipe_up"]
+    recognizer.adapt(tests[0], "swipe_up")
+    after = recognizer.predict(tests[1])
+    assert after.log_likelihoods["swipe_up"] > before
+    assert after.label == "swipe_up"
+
+
+def test_adapted_recognizer_saves_and_adapts_again(one_sample_vocabulary, tmp_path):
+    recognizer = GestureRecognizer().fit(one_sample_vocabulary)
+    recognizer.adapt(simulated.simulate_gesture("pull", seed=60), "pull")
+    loaded = GestureRecognizer.load(recognizer.save(tmp_path / "adapted.json"))
+    assert len(loaded.templates_["pull"]) == 2 and loaded.n_trained_["pull"] == 1
+    loaded.adapt(simulated.simulate_gesture("pull", seed=61), "pull")
+    assert len(loaded.templates_["pull"]) == 3
+
+
+def test_skip_transitions_are_a_left_right_chain_with_jumps():
+    start, transmat = skip_transitions(5, 2, 20)
+    assert start.tolist() == [1, 0, 0, 0, 0]
+    assert np.allclose(transmat.sum(axis=1), 1.0)
+    assert np.all(np.tril(transmat, -1) == 0) and np.all(np.triu(transmat, 4) == 0)
+    stay = 1 - 5 / 20
+    assert transmat[0, 0] == pytest.approx(stay)
+    assert transmat[0, 1:4] == pytest.approx((1 - stay) * np.array([4, 2, 1]) / 7)
+    assert transmat[3, 4] == pytest.approx(1 - stay) and transmat[4, 4] == 1.0
+
+
+def test_trim_still_ends_cuts_the_rest_inside_the_press_window():
+    rest = np.tile([0.0, 0.0, 1.0], (30, 1))
+    movement = np.column_stack([np.sin(np.linspace(0, 2 * np.pi, 40)), np.zeros(40), np.ones(40)])
+    gesture = np.concatenate([rest, movement, rest[:20]])
+    trimmed = trim_still_ends(gesture)
+    first_moving = 30 + int(np.flatnonzero(np.abs(movement[:, 0]) > 0.08)[0])
+    last_moving = 30 + int(np.flatnonzero(np.abs(movement[:, 0]) > 0.08)[-1])
+    assert np.array_equal(trimmed, gesture[first_moving - 2:last_moving + 3])
+    assert np.array_equal(trim_still_ends(rest), rest)     # nothing moves: unchanged

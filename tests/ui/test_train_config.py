@@ -22,10 +22,10 @@ def test_untouched_sliders_train_exactly_the_named_config(bench):
     for name in [*recognizer.CONFIGS, "default"]:
         train.config.value = name
         options = recognizer_options(bench.state)
-        assert options["config"] == name
+        assert options.pop("recipe") == name
         assert options["n_components"] is None, name
-        built = recognizer.GestureRecognizer(**options)
-        assert built.settings == recognizer.GestureRecognizer(config=name).settings, name
+        built = recognizer.GestureRecognizer.from_recipe(name, **options)
+        assert built.get_params() == recognizer.GestureRecognizer.from_recipe(name).get_params(), name
     assert bench.state.n_components == 0
     assert bench.panel("features").n_components.value == 0  # the slider shows "0 = all"
 

@@ -3,8 +3,10 @@
     workbench train [--vocabulary DIR] [--split train] -o MODEL.json [--config paper|default] [--json]
     workbench recognize MODEL GESTURE.csv [--json]
     workbench evaluate ucr-wiimote --path P --axis X|Y|Z [--protocol A|B] [--json]
-    workbench evaluate uwave --path DIR [--json]
-    workbench evaluate snr-sweep [--source simulated|ucr-wiimote --path P --axis X] [--json]
+    workbench evaluate uwave --path DIR [--adapt] [--json]
+    workbench evaluate personal --path DIR [--k 1] [--rotations N] [--adapt] [--json]
+    workbench evaluate simulated-people [--people 8 --sessions 7 --repetitions 10] [--write DIR]
+    workbench evaluate snr-sweep [--source people|simulated|ucr-wiimote --path P --axis X] [--json]
     workbench evaluate sample [--path DIR] [--json]
     workbench bench [--json]
 """
@@ -15,7 +17,7 @@ import json
 from pathlib import Path
 
 SAMPLE_GESTURES = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
-CONFIG_NAMES = ("default", "paper", "size-invariant")  # = recognizer.CONFIGS
+CONFIG_NAMES = ("default", "paper", "size-invariant")  # = recognizer.RECIPES
 
 
 def register(subparsers) -> None:
@@ -49,15 +51,49 @@ def register(subparsers) -> None:
     ucr.add_argument("--path", required=True, help="the wiimote-ucr folder (X/, Y/, Z/)")
     ucr.add_argument("--axis", required=True, choices=("X", "Y", "Z", "x", "y", "z"))
     ucr.add_argument("--protocol", default="A", choices=("A", "B", "a", "b"),
-                     help="A: all 300 TRAIN rows; B: the first TRAIN row of each class + noise")
+                     help="A: all 300 TRAIN rows; B: one TRAIN row of each class + noise, "
+                          "every row in turn")
+    ucr.add_argument("--rotations", type=int, default=None, metavar="N",
+                     help="protocol B: N training rows evenly spaced instead of all of them")
     _common(ucr)
     ucr.set_defaults(handler=_evaluate)
     uwave = datasets.add_parser("uwave", help="the uWave gesture library (raw layout)")
     uwave.add_argument("--path", required=True, help="folder with 'U1 (1)', 'U1 (2)', ...")
+    _adapt_option(uwave)
     _common(uwave)
     uwave.set_defaults(handler=_evaluate)
+    personal = datasets.add_parser(
+        "personal", help="one person's recordings (<label>/*.csv), every training choice rotated",
+        description="k performances of every gesture train, the rest test; every choice of "
+                    "training performances in turn; mean, spread, rejection of a gesture left "
+                    "out of training, accuracy with rejection beside the best label's.")
+    personal.add_argument("--path", default=str(SAMPLE_GESTURES),
+                          help="folder with one subfolder per gesture (default: sample_data/gestures)")
+    personal.add_argument("--k", type=int, default=1, help="training performances per gesture")
+    personal.add_argument("--rotations", type=int, default=None, metavar="N",
+                          help="N training choices evenly spaced instead of all of them")
+    personal.add_argument("--rejection-rotations", type=int, default=3, metavar="N",
+                          help="training choices on which rejection is measured (default 3)")
+    _adapt_option(personal)
+    _common(personal)
+    personal.set_defaults(handler=_evaluate)
+    people = datasets.add_parser(
+        "simulated-people", help="the per-person protocol on people of the simulated person model",
+        description="Several simulated people, several sessions each (tempo, size, tilt, tremor, "
+                    "rests and B press vary as one person's do); --write saves their folders "
+                    "for `evaluate personal` instead of evaluating.")
+    people.add_argument("--people", type=int, default=8)
+    people.add_argument("--sessions", type=int, default=7)
+    people.add_argument("--repetitions", type=int, default=10)
+    people.add_argument("--rotations", type=int, default=3, metavar="N",
+                        help="training choices per person (default 3)")
+    people.add_argument("--rejection-rotations", type=int, default=1, metavar="N")
+    people.add_argument("--write", metavar="DIR", help="write person<i>/<label>/s<ss>_r<rr>.csv")
+    _adapt_option(people)
+    _common(people)
+    people.set_defaults(handler=_evaluate)
     sweep = datasets.add_parser("snr-sweep", help="accuracy against SNR and against magnitude")
-    sweep.add_argument("--source", choices=("simulated", "ucr-wiimote"), default="simulated")
+    sweep.add_argument("--source", choices=("people", "simulated", "ucr-wiimote"), default="people")
     sweep.add_argument("--path", help="the wiimote-ucr folder, for --source ucr-wiimote")
     sweep.add_argument("--axis", default="X", choices=("X", "Y", "Z", "x", "y", "z"))
     sweep.add_argument("--snr", type=float, nargs="+", default=[1, 2, 3, 4, 5, 6, 8, 10])
@@ -82,9 +118,16 @@ def register(subparsers) -> None:
 
 
 def _common(parser, default_config="default"):
-    parser.add_argument("--config", choices=CONFIG_NAMES, default=default_config,
-                        help=f"named recogniser configuration (default: {default_config})")
+    parser.add_argument("--config", "--recipe", dest="config", choices=CONFIG_NAMES,
+                        default=default_config,
+                        help=f"named recogniser recipe (default: {default_config})")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _adapt_option(parser):
+    parser.add_argument("--adapt", action="store_true",
+                        help="learning from use: performances in the order performed, each "
+                             "adapted with its true label after it is scored; accuracy per session")
 
 
 def _missing_dataset(parser) -> int:
@@ -118,7 +161,7 @@ def _train(args) -> int:
     vocabulary = load_vocabulary(args.vocabulary, split=split)
     if not vocabulary:
         raise ValueError(f"{args.vocabulary}: no recordings to train on")
-    recognizer = GestureRecognizer(config=args.config).fit(vocabulary)
+    recognizer = GestureRecognizer.from_recipe(args.config).fit(vocabulary)
     path = recognizer.save(args.output)
     report = {"model": str(path), "config": args.config, "labels": recognizer.labels_,
               "samples": {label: len(items) for label, items in vocabulary.items()},
@@ -150,29 +193,60 @@ def _recognize(args) -> int:
 def _evaluate(args) -> int:
     from workbench.recognition import evaluate
 
+    recipe = args.config
     if args.dataset == "ucr-wiimote":
         report = evaluate.evaluate_ucr(args.path, args.axis.upper(), args.protocol.upper(),
-                                       config=args.config)
+                                       recipe=recipe, rotations=args.rotations)
         title = (f"UCR GestureWiimote {report['axis']}, protocol {report['protocol']} "
                  f"(published 1-NN DTW {report['published_dtw_accuracy']:.3f})")
     elif args.dataset == "uwave":
-        report = evaluate.evaluate_uwave(args.path, config=args.config)
-        title = f"uWave, {len(report['per_user'])} users (mean of per-user accuracies)"
+        report = evaluate.evaluate_uwave(args.path, recipe=recipe, adapt=args.adapt)
+        title = (f"uWave, {len(report['per_user'])} users (mean of per-user accuracies; worst "
+                 f"{report['worst_user']:.3f})")
+    elif args.dataset == "personal":
+        report = evaluate.evaluate_personal(args.path, k=args.k, recipe=recipe,
+                                            rotations=args.rotations, adapt=args.adapt,
+                                            rejection_rotations=args.rejection_rotations)
+        title = f"one person's recordings {args.path}, k = {args.k}"
+    elif args.dataset == "simulated-people":
+        people = range(1, args.people + 1)
+        if args.write:
+            written = evaluate.write_people(args.write, people, sessions=args.sessions,
+                                            repetitions=args.repetitions)
+            _print({"written": len(written), "folder": args.write}, args.json,
+                   [f"wrote {len(written)} recordings to {args.write}"])
+            return 0
+        report = evaluate.evaluate_people(
+            evaluate.simulated_people(people, sessions=args.sessions, repetitions=args.repetitions),
+            recipe=recipe, rotations=args.rotations, adapt=args.adapt,
+            rejection_rotations=args.rejection_rotations)
+        title = f"{args.people} simulated people x {args.sessions} sessions (mean over people)"
     elif args.dataset == "snr-sweep":
         report = evaluate.snr_sweep(source=args.source, path=args.path, axis=args.axis.upper(),
-                                    snrs=args.snr, config=args.config)
+                                    snrs=args.snr, recipe=recipe)
         title = f"SNR sweep on {args.source} (one sample per gesture)"
     else:
-        report = evaluate.evaluate_sample(args.path, config=args.config)
+        report = evaluate.evaluate_sample(args.path, recipe=recipe)
         title = f"sample vocabulary {args.path}"
-    lines = [title, f"  accuracy      {report['accuracy']:.3f}  (config {args.config})",
-             f"  dtw_accuracy  {report['dtw_accuracy']:.3f}"]
+    lines = [title, f"  accuracy           {report['accuracy']:.3f}  (best label; recipe {recipe})"]
+    if "accepted_accuracy" in report:
+        lines.append(f"  accepted and right {report['accepted_accuracy']:.3f}  (with rejection)")
+    lines.append(f"  dtw_accuracy       {report['dtw_accuracy']:.3f}"
+                 + (f"  ({report['dtw_strongest']})" if "dtw_strongest" in report else ""))
+    rejection = report.get("rejection")
+    if isinstance(rejection, dict) and "left_out_rejected" in rejection:
+        lines.append(f"  gesture left out of training: {rejection['left_out_rejected']:.3f} of its "
+                     f"performances rejected, {rejection['known_rejected']:.3f} of known ones")
     for row in report.get("sweep", []):
         lines.append(f"  {row['noise']:<8s} SNR {row['snr']:5.1f}: {row['accuracy']:.3f}")
     for row in report.get("magnitude", []):
         lines.append(f"  magnitude x{row['scale']:.2f}: {row['accuracy']:.3f}")
     for user, row in report.get("per_user", {}).items():
         lines.append(f"  user {user}: {row['accuracy']:.3f} (DTW {row['dtw_accuracy']:.3f})")
+    for person, row in report.get("per_person", {}).items():
+        lines.append(f"  {person}: {row['accuracy']:.3f} (DTW {row['dtw_accuracy']:.3f})")
+    for session, row in report.get("per_session", {}).items():
+        lines.append(f"  session {session}: {row['accuracy']:.3f} (DTW {row['dtw_accuracy']:.3f})")
     _print(report, args.json, lines)
     return 0
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from workbench.recognition.features import resample_many
 
-__all__ = ["dtw_distances", "DTWClassifier", "band_width"]
+__all__ = ["dtw_distances", "DTWClassifier", "band_width", "dtw_pair", "RawDTWClassifier"]
 
 
 def band_width(n_frames: int, window: float | int) -> int:
@@ -154,3 +154,85 @@ class DTWClassifier:
         """The label of the nearest reference for each gesture, shape (Q,)."""
         distances = self.distances(sequences)
         return self.labels_[np.argmin(distances, axis=1)]
+
+
+def dtw_pair(query, reference, window: int | None = None) -> float:
+    """DTW distance of two sequences of any lengths, (n, d) and (m, d), squared
+    Euclidean local cost, a band of ``window`` samples (None: no band) about
+    the two diagonals that join the corners: cell (i, j) is allowed when
+    ``-(max(0, n - m) + window) < j - i < max(0, m - n) + window``, so the
+    end is always reachable (dtaidistance's band).
+
+    The fast path is dtaidistance's C implementation when it is installed (it
+    agrees with this recurrence); otherwise numpy, one anti-diagonal at a time."""
+    # copies: the C code wants writable, contiguous buffers
+    query = np.array(query, dtype=np.float64, order="C").reshape(len(query), -1)
+    reference = np.array(reference, dtype=np.float64, order="C").reshape(len(reference), -1)
+    n, m = query.shape[0], reference.shape[0]
+    try:
+        from dtaidistance import dtw_ndim
+    except ImportError:
+        dtw_ndim = None
+    if dtw_ndim is not None:
+        return float(dtw_ndim.distance_fast(query, reference,
+                                            window=None if window is None else int(window)))
+    cost = ((query[:, None, :] - reference[None, :, :]) ** 2).sum(axis=2)
+    if window is not None:
+        i, j = np.indices((n, m))
+        offset = j - i
+        inside = (offset > -(max(0, n - m) + int(window))) & (offset < max(0, m - n) + int(window))
+        cost = np.where(inside, cost, np.inf)
+    D = np.full((n + 1, m + 1), np.inf)
+    D[0, 0] = 0.0
+    for k in range(2, n + m + 1):
+        i = np.arange(max(1, k - m), min(n, k - 1) + 1)
+        j = k - i
+        D[i, j] = cost[i - 1, j - 1] + np.minimum(np.minimum(D[i - 1, j], D[i, j - 1]),
+                                                  D[i - 1, j - 1])
+    return float(np.sqrt(D[n, m]))
+
+
+class RawDTWClassifier:
+    """1-NN DTW on the sequences as recorded (no resampling), a band of
+    ``window`` (fraction of the longer sequence) or none (``window=None``).
+
+    Parameters
+    ----------
+    window : float or None
+    normalize : {"none", "mean"}
+        "mean" removes each sequence's per-axis mean first.
+    """
+
+    def __init__(self, window: float | None = 0.1, *, normalize: str = "none"):
+        self.window = window
+        self.normalize = normalize
+
+    def _prepare(self, sequences):
+        if self.normalize not in ("none", "mean"):
+            raise ValueError(f"normalize must be 'none' or 'mean', got {self.normalize!r}")
+        out = [np.asarray(s, dtype=np.float64).reshape(len(s), -1) for s in sequences]
+        if self.normalize == "mean":
+            out = [s - s.mean(axis=0) for s in out]
+        return out
+
+    def fit(self, sequences, labels) -> "RawDTWClassifier":
+        self.references_ = self._prepare(sequences)
+        self.labels_ = np.asarray(labels)
+        if self.labels_.shape != (len(self.references_),):
+            raise ValueError(f"{len(self.references_)} gestures but {self.labels_.shape} labels")
+        return self
+
+    def distances(self, sequences) -> np.ndarray:
+        if not hasattr(self, "references_"):
+            raise ValueError("RawDTWClassifier is not fitted: call fit() first")
+        queries = self._prepare(sequences)
+        out = np.empty((len(queries), len(self.references_)))
+        for q, query in enumerate(queries):
+            for r, reference in enumerate(self.references_):
+                window = (None if self.window is None else
+                          int(np.ceil(float(self.window) * max(len(query), len(reference)))))
+                out[q, r] = dtw_pair(query, reference, window)
+        return out
+
+    def predict(self, sequences) -> np.ndarray:
+        return self.labels_[np.argmin(self.distances(sequences), axis=1)]

@@ -101,8 +101,13 @@ class FeaturePipeline:
 
     Parameters
     ----------
-    n_frames : int
-        Frames per gesture after resampling (T).
+    n_frames : int or None
+        Frames per gesture after resampling (T). None keeps each gesture's
+        duration: n samples become ``ceil(n / frame_step)`` frames, so a
+        slower performance has more frames (``transform`` then returns a
+        list of (T_i, k) arrays when the lengths differ).
+    frame_step : int
+        With ``n_frames=None``: samples per frame.
     n_components : int or None
         PCA components kept (k); None keeps all of them (PCA then only
         decorrelates and orders the features, the paper's "rearranges").
@@ -130,22 +135,37 @@ class FeaturePipeline:
     n_components_ : int
     """
 
-    def __init__(self, n_frames: int = 40, n_components: int | None = None, *,
-                 standardize: bool = False, normalize: str = "none", derivatives: bool = False):
+    def __init__(self, n_frames: int | None = 40, n_components: int | None = None, *,
+                 standardize: bool = False, normalize: str = "none", derivatives: bool = False,
+                 frame_step: int = 2):
         self.n_frames = n_frames
+        self.frame_step = frame_step
         self.n_components = n_components
         self.standardize = standardize
         self.normalize = normalize
         self.derivatives = derivatives
 
-    def _frames(self, sequences) -> np.ndarray:
-        """Normalised, resampled (and differenced) gestures, shape (N, T, d')."""
+    def _frames(self, sequences):
+        """Normalised, resampled (and differenced) gestures: (N, T, d') or, with
+        ``n_frames=None`` and different lengths, a list of (T_i, d')."""
         if self.normalize not in NORMALIZATIONS:
             raise ValueError(f"normalize must be one of {NORMALIZATIONS}, got {self.normalize!r}")
         if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
             sequences = [sequences]
-        resampled = resample_many(
-            [_normalise(_as_sequence(seq), self.normalize) for seq in sequences], self.n_frames)
+        normalised = [_normalise(_as_sequence(seq), self.normalize) for seq in sequences]
+        if not normalised:
+            raise ValueError("no gestures given")
+        if self.n_frames is None:
+            step = int(self.frame_step)
+            if step < 1:
+                raise ValueError(f"frame_step must be >= 1, got {self.frame_step}")
+            frames = [resample(seq, max(int(np.ceil(seq.shape[0] / step)), 2)) for seq in normalised]
+            if self.derivatives:
+                frames = [np.concatenate([f, np.gradient(f, axis=0)], axis=1) for f in frames]
+            if len({f.shape[0] for f in frames}) == 1:
+                return np.stack(frames)
+            return frames
+        resampled = resample_many(normalised, self.n_frames)
         if self.derivatives:
             # Scaled by T so the velocity does not depend on the chosen length.
             velocity = np.gradient(resampled, axis=1) * (self.n_frames / 40.0) \
@@ -163,7 +183,8 @@ class FeaturePipeline:
         from sklearn.decomposition import PCA
 
         frames = self._frames(sequences)
-        flat = frames.reshape(-1, frames.shape[2])
+        flat = (np.concatenate(frames) if isinstance(frames, list)
+                else frames.reshape(-1, frames.shape[2]))
         if self.standardize:
             self.scale_mean_ = flat.mean(axis=0)
             self.scale_std_ = np.maximum(flat.std(axis=0), _STD_FLOOR)
@@ -188,7 +209,7 @@ class FeaturePipeline:
             self.components_ = pca.components_.copy()
             self.explained_variance_ratio_ = pca.explained_variance_ratio_.copy()
         self.n_components_ = wanted
-        self.n_input_features_ = int(frames.shape[2] // (2 if self.derivatives else 1))
+        self.n_input_features_ = int(flat.shape[1] // (2 if self.derivatives else 1))
         return self
 
     def transform(self, sequences) -> np.ndarray:
@@ -197,9 +218,13 @@ class FeaturePipeline:
             raise ValueError("FeaturePipeline is not fitted: call fit() first")
         frames = self._frames(sequences)
         expected = self.components_.shape[1]
-        if frames.shape[2] != expected:
-            raise ValueError(f"gestures have {frames.shape[2]} features per frame after "
+        width = frames[0].shape[-1]
+        if width != expected:
+            raise ValueError(f"gestures have {width} features per frame after "
                              f"resampling, the pipeline was fitted on {expected}")
+        if isinstance(frames, list):
+            return [((f - self.scale_mean_) / self.scale_std_ - self.pca_mean_) @ self.components_.T
+                    for f in frames]
         scaled = (frames - self.scale_mean_) / self.scale_std_
         return (scaled - self.pca_mean_) @ self.components_.T
 
@@ -210,7 +235,8 @@ class FeaturePipeline:
     def get_state(self) -> dict:
         if not hasattr(self, "components_"):
             raise ValueError("FeaturePipeline is not fitted: call fit() first")
-        return {"n_frames": int(self.n_frames),
+        return {"n_frames": None if self.n_frames is None else int(self.n_frames),
+                "frame_step": int(self.frame_step),
                 "n_components": None if self.n_components is None else int(self.n_components),
                 "standardize": bool(self.standardize), "normalize": str(self.normalize),
                 "derivatives": bool(self.derivatives),
@@ -220,9 +246,11 @@ class FeaturePipeline:
 
     @classmethod
     def from_state(cls, state: dict) -> "FeaturePipeline":
-        pipeline = cls(int(state["n_frames"]), state["n_components"],
+        n_frames = state["n_frames"]
+        pipeline = cls(None if n_frames is None else int(n_frames), state["n_components"],
                        standardize=bool(state["standardize"]), normalize=str(state["normalize"]),
-                       derivatives=bool(state["derivatives"]))
+                       derivatives=bool(state["derivatives"]),
+                       frame_step=int(state.get("frame_step", 2)))
         pipeline.scale_mean_ = np.asarray(state["scale_mean"], dtype=np.float64).reshape(-1)
         pipeline.scale_std_ = np.asarray(state["scale_std"], dtype=np.float64).reshape(-1)
         pipeline.pca_mean_ = np.asarray(state["pca_mean"], dtype=np.float64).reshape(-1)

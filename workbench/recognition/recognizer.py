@@ -72,32 +72,35 @@ from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
 from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
 
-__all__ = ["GestureRecognizer", "Prediction", "CONFIGS", "FORMAT_NAME", "FORMAT_VERSION",
-           "UNKNOWN", "gesture_array"]
+__all__ = ["GestureRecognizer", "Prediction", "RECIPES", "CONFIGS", "FORMAT_NAME",
+           "FORMAT_VERSION", "UNKNOWN", "gesture_array", "skip_transitions", "trim_still_ends"]
 
 FORMAT_NAME = "workbench-gesture-recognizer"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 UNKNOWN = "unknown"
 
-CONFIGS: dict[str, dict] = {
-    "paper": dict(n_states=3, n_mix=3, covariance_type="full", topology="ergodic", n_iter=20,
-                  tol=1e-2, min_covar=1e-3, n_frames=40, n_components=None, standardize=False,
-                  normalize="none", derivatives=False, n_copies=20, snr=4.0, noise="gaussian",
-                  time_warp=0.0, rotation=0.0, amplitude=0.0, augment_space="raw",
-                  templates="class", rejection=0.5, rejection_slack=2.0),
-    "default": dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
-                    n_iter=5, tol=1e-2, min_covar=0.1, n_frames=64, n_components=None,
-                    standardize=True, normalize="none", derivatives=True, n_copies=10,
-                    snr=4.0, noise="gaussian", time_warp=0.3, rotation=0.0, amplitude=0.2,
-                    augment_space="features", templates="sample", rejection=0.5,
-                    rejection_slack=2.0),
+# Every parameter of GestureRecognizer with the default recipe's value.
+_DEFAULTS = dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
+                 max_skip=0, n_iter=5, tol=1e-2, min_covar=0.1, variance_floor="fixed",
+                 n_frames=64, frame_step=2, states_per_frame=None, n_components=None,
+                 standardize=True, normalize="none", derivatives=True, trim=False, n_copies=10, snr=4.0, noise="gaussian",
+                 time_warp=0.3, rotation=0.0, amplitude=0.2, augment_space="features",
+                 templates="sample", max_templates=10, rejection=0.5, rejection_slack=2.0,
+                 random_state=0)
+RECIPES: dict[str, dict] = {
+    "paper": dict(_DEFAULTS, n_states=3, n_mix=3, covariance_type="full", topology="ergodic",
+                  n_iter=20, min_covar=1e-3, n_frames=40, standardize=False, derivatives=False,
+                  n_copies=20, time_warp=0.0, amplitude=0.0, augment_space="raw",
+                  templates="class"),
+    "default": dict(_DEFAULTS),
 }
 # The default with the movement's size normalised away (features "rms"): a
 # gesture performed at half or twice the size scores like the original, at
-# the cost of the amplitude cues that tell people's gestures apart on the UCR
-# set (see the notes of issue 4 for both numbers).
-CONFIGS["size-invariant"] = dict(CONFIGS["default"], normalize="rms")
+# the cost of the amplitude cues that tell people's gestures apart on the UCR set.
+RECIPES["size-invariant"] = dict(RECIPES["default"], normalize="rms")
+CONFIGS = RECIPES  # the name the app's settings menu uses
 TEMPLATE_MODES = ("class", "sample")
+VARIANCE_FLOORS = ("fixed", "noise")
 
 
 def gesture_array(item) -> np.ndarray:
@@ -136,15 +139,36 @@ class Prediction:
 class GestureRecognizer:
     """One HMM per gesture (or per training sample), scored by the Forward algorithm.
 
+    scikit-learn style: every parameter is a keyword stored as it is given
+    (``get_params`` / ``set_params``), checked when ``fit`` runs; ``fit``
+    returns self; the named recipes come from :meth:`from_recipe`. The
+    keyword defaults are the ``"default"`` recipe.
+
     Parameters
     ----------
-    config : {"paper", "default", "size-invariant"}
-        The named configuration whose settings fill every keyword left as None.
-    n_states, n_mix, covariance_type, topology, n_iter, tol, min_covar
+    n_states, n_mix, covariance_type, n_iter, tol, min_covar
         The HMMs (see :class:`GaussianMixtureHMM`).
-    n_frames, n_components, standardize, normalize, derivatives
+    topology : {"ergodic", "left-right"}
+    max_skip : int
+        With "left-right": how many states a step may jump over (0: stay or
+        move to the next state; 1 also allows i -> i + 2, ...), a probabilistic
+        DTW whose steps allow a performance up to ``max_skip + 1`` times faster.
+    variance_floor : {"fixed", "noise"}
+        "fixed": every variance at least ``min_covar``. "noise": also at least
+        what the augmentation's noise model implies for the template's own
+        sample, ``var(feature over the sample) / snr`` per feature (with one
+        sample, EM cannot learn more than the copies show).
+    n_frames, frame_step, n_components, standardize, normalize, derivatives
         The feature pipeline (see :class:`FeaturePipeline`); ``n_components``
-        larger than the features available is clipped to them.
+        larger than the features available is clipped to them. ``n_frames``
+        None keeps every gesture's duration (``frame_step`` samples a frame).
+    states_per_frame : float or None
+        Ties each template's states to its sample's duration: S = max(2,
+        round(states_per_frame * T)) for a sample of T frames. None: always
+        ``n_states``.
+    trim : bool
+        Cut the still samples at both ends of the press window (a B press
+        early or late) before anything else; see :func:`trim_still_ends`.
     n_copies, snr, noise, time_warp, rotation, amplitude
         Augmentation of every training sample (see :func:`augment`).
     augment_space : {"raw", "features"}
@@ -153,6 +177,10 @@ class GestureRecognizer:
         the SNR holds for every feature the HMM sees.
     templates : {"class", "sample"}
         One HMM per gesture from all its samples, or one per training sample.
+    max_templates : int
+        With "sample": the most templates a gesture keeps when :meth:`adapt`
+        adds confirmed performances (the training samples always stay; the
+        oldest adapted one goes first).
     rejection, rejection_slack : float
         Where the rejection thresholds sit (module docstring).
     random_state : int
@@ -167,63 +195,157 @@ class GestureRecognizer:
     training_history : dict label -> list of float (the first template's EM log-likelihoods)
     thresholds_ : dict label -> float, per frame
     groups : dict label -> limb group name (from a Vocabulary's ``groups`` when given)
-    settings : dict, the resolved configuration
+    recipe : str or None, the recipe the parameters came from (:meth:`from_recipe`)
     """
 
-    def __init__(self, n_states=None, n_mix=None, covariance_type=None, n_frames=None,
-                 n_components=None, n_copies=None, snr=None, noise=None, config: str = "default",
-                 random_state: int = 0, **overrides):
-        if config not in CONFIGS:
-            raise ValueError(f"config must be one of {sorted(CONFIGS)}, got {config!r}")
-        unknown = set(overrides) - set(CONFIGS[config])
-        if unknown:
-            raise TypeError(f"unknown GestureRecognizer settings: {sorted(unknown)}")
-        settings = dict(CONFIGS[config])
-        given = dict(n_states=n_states, n_mix=n_mix, covariance_type=covariance_type,
-                     n_frames=n_frames, n_components=n_components, n_copies=n_copies, snr=snr,
-                     noise=noise, **overrides)
-        settings.update({key: value for key, value in given.items() if value is not None})
-        if settings["augment_space"] not in ("raw", "features"):
-            raise ValueError(f"augment_space must be 'raw' or 'features', got {settings['augment_space']!r}")
-        if settings["augment_space"] == "features" and settings["rotation"]:
-            raise ValueError("rotation turns the remote's axes: it needs augment_space='raw'")
-        if settings["templates"] not in TEMPLATE_MODES:
-            raise ValueError(f"templates must be one of {TEMPLATE_MODES}, got {settings['templates']!r}")
-        self.config = config
-        self.random_state = int(random_state)
-        self.settings = settings
+    def __init__(self, *, n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
+                 max_skip=0, n_iter=5, tol=1e-2, min_covar=0.1, variance_floor="fixed",
+                 n_frames=64, frame_step=2, states_per_frame=None, n_components=None,
+                 standardize=True, normalize="none", derivatives=True, trim=False, n_copies=10, snr=4.0, noise="gaussian",
+                 time_warp=0.3, rotation=0.0, amplitude=0.2, augment_space="features",
+                 templates="sample", max_templates=10, rejection=0.5, rejection_slack=2.0,
+                 random_state=0):
+        self.n_states = n_states
+        self.n_mix = n_mix
+        self.covariance_type = covariance_type
+        self.topology = topology
+        self.max_skip = max_skip
+        self.n_iter = n_iter
+        self.tol = tol
+        self.min_covar = min_covar
+        self.variance_floor = variance_floor
+        self.n_frames = n_frames
+        self.frame_step = frame_step
+        self.states_per_frame = states_per_frame
+        self.n_components = n_components
+        self.standardize = standardize
+        self.normalize = normalize
+        self.derivatives = derivatives
+        self.trim = trim
+        self.n_copies = n_copies
+        self.snr = snr
+        self.noise = noise
+        self.time_warp = time_warp
+        self.rotation = rotation
+        self.amplitude = amplitude
+        self.augment_space = augment_space
+        self.templates = templates
+        self.max_templates = max_templates
+        self.rejection = rejection
+        self.rejection_slack = rejection_slack
+        self.random_state = random_state
+        self.recipe = None
         self.groups: dict[str, str] = {}
 
-    def __getattr__(self, name):
-        settings = self.__dict__.get("settings")
-        if settings is not None and name in settings:
-            return settings[name]
-        raise AttributeError(f"'GestureRecognizer' object has no attribute {name!r}")
+    @classmethod
+    def _parameter_names(cls) -> list[str]:
+        import inspect
+
+        return [name for name, parameter in inspect.signature(cls.__init__).parameters.items()
+                if parameter.kind == parameter.KEYWORD_ONLY]
+
+    def get_params(self, deep: bool = True) -> dict:
+        """Every parameter of ``__init__`` with its current value."""
+        return {name: getattr(self, name) for name in self._parameter_names()}
+
+    def set_params(self, **params) -> "GestureRecognizer":
+        """Change parameters (takes effect at the next ``fit``); returns self."""
+        names = set(self._parameter_names())
+        unknown = sorted(set(params) - names)
+        if unknown:
+            raise ValueError(f"unknown GestureRecognizer parameters: {unknown}; "
+                             f"known: {sorted(names)}")
+        for name, value in params.items():
+            setattr(self, name, value)
+        return self
+
+    @property
+    def settings(self) -> dict:
+        """The parameters as a dict (read-only view of :meth:`get_params`)."""
+        return self.get_params()
+
+    @classmethod
+    def from_recipe(cls, name: str = "default", **overrides) -> "GestureRecognizer":
+        """The named recipe (``RECIPES``: "default", "paper", "size-invariant"),
+        with any parameter overridden by keyword."""
+        if name not in RECIPES:
+            raise ValueError(f"recipe must be one of {sorted(RECIPES)}, got {name!r}")
+        recognizer = cls(**RECIPES[name])
+        recognizer.set_params(**overrides)
+        recognizer.recipe = name
+        return recognizer
+
+    def _validate(self):
+        if self.augment_space not in ("raw", "features"):
+            raise ValueError(f"augment_space must be 'raw' or 'features', got {self.augment_space!r}")
+        if self.augment_space == "features" and self.rotation:
+            raise ValueError("rotation turns the remote's axes: it needs augment_space='raw'")
+        if self.templates not in TEMPLATE_MODES:
+            raise ValueError(f"templates must be one of {TEMPLATE_MODES}, got {self.templates!r}")
+        if self.variance_floor not in VARIANCE_FLOORS:
+            raise ValueError(f"variance_floor must be one of {VARIANCE_FLOORS}, "
+                             f"got {self.variance_floor!r}")
+        if int(self.max_skip) < 0 or (int(self.max_skip) and self.topology != "left-right"):
+            raise ValueError(f"max_skip must be >= 0 and needs topology='left-right', got "
+                             f"{self.max_skip} with {self.topology!r}")
+        if int(self.max_templates) < 1:
+            raise ValueError(f"max_templates must be >= 1, got {self.max_templates}")
 
     def __repr__(self):
-        return f"GestureRecognizer(config={self.config!r}, labels={getattr(self, 'labels_', None)})"
+        changed = {k: v for k, v in self.get_params().items() if _DEFAULTS.get(k, object()) != v}
+        text = ", ".join(f"{k}={v!r}" for k, v in changed.items())
+        return f"GestureRecognizer({text})"
 
     # -------------------------------------------------------------- training
-    def _hmm(self, seed: int) -> GaussianMixtureHMM:
-        s = self.settings
-        return GaussianMixtureHMM(int(s["n_states"]), int(s["n_mix"]), s["covariance_type"],
-                                  n_iter=int(s["n_iter"]), tol=float(s["tol"]),
-                                  topology=s["topology"], min_covar=float(s["min_covar"]),
-                                  random_state=seed)
+    def _prepare(self, gesture: np.ndarray) -> np.ndarray:
+        return trim_still_ends(gesture) if self.trim else gesture
+
+    def _n_states(self, n_frames: int) -> int:
+        if self.states_per_frame is None:
+            return int(self.n_states)
+        return max(2, int(round(float(self.states_per_frame) * n_frames)))
+
+    def _hmm(self, seed: int, n_frames: int) -> GaussianMixtureHMM:
+        n_states = self._n_states(n_frames)
+        model = GaussianMixtureHMM(n_states, int(self.n_mix), self.covariance_type,
+                                   n_iter=int(self.n_iter), tol=float(self.tol),
+                                   topology=self.topology, min_covar=float(self.min_covar),
+                                   random_state=seed)
+        if self.topology == "left-right" and int(self.max_skip) > 0:
+            model.startprob_, model.transmat_ = skip_transitions(n_states, int(self.max_skip),
+                                                                 n_frames)
+            model.init_params = "mcw"
+        return model
 
     def _copies(self, gesture: np.ndarray, seed: int) -> np.ndarray:
-        """Feature sequences (C, T, k) of the augmented copies of one gesture (n, d)."""
-        s = self.settings
-        if int(s["n_copies"]) <= 0:
-            return np.empty((0, int(s["n_frames"]), self.pipeline.n_components_))
-        in_features = s["augment_space"] == "features"
+        """Feature sequences (C, T, k) of the augmented copies of one prepared gesture (n, d)."""
+        if int(self.n_copies) <= 0:
+            return []
+        in_features = self.augment_space == "features"
         source = self.pipeline.transform([gesture])[0] if in_features else gesture
-        kind = s["noise"] if source.var(axis=0).max() > 0 else "none"
-        copies = augment(source, int(s["n_copies"]), float(s["snr"]), kind=kind, seed=seed,
-                         time_warp_strength=float(s["time_warp"]),
-                         rotation_deg=float(s["rotation"]) if gesture.shape[1] > 1 else 0.0,
-                         amplitude=float(s["amplitude"]))
-        return copies if in_features else self.pipeline.transform(list(copies))
+        kind = self.noise if source.var(axis=0).max() > 0 else "none"
+        copies = augment(source, int(self.n_copies), float(self.snr), kind=kind, seed=seed,
+                         time_warp_strength=float(self.time_warp),
+                         rotation_deg=float(self.rotation) if gesture.shape[1] > 1 else 0.0,
+                         amplitude=float(self.amplitude))
+        return list(copies) if in_features else list(self.pipeline.transform(list(copies)))
+
+    def _train_template(self, arrays: list[np.ndarray], seed: int, on_iteration=None):
+        """One HMM from prepared samples (n, d) and their copies."""
+        own = list(self.pipeline.transform(arrays))
+        features = own + [copy for m, array in enumerate(arrays)
+                          for copy in self._copies(array, seed * 7919 + m)]
+        length = int(round(np.mean([f.shape[0] for f in own])))
+        model = self._hmm(seed, length).fit(features, on_iteration=on_iteration)
+        if self.variance_floor == "noise":
+            own = np.concatenate(own)
+            floor = np.maximum(own.var(axis=0) / float(self.snr), float(self.min_covar))
+            if model.covariance_type == "diag":
+                model.covars_ = np.maximum(model.covars_, floor)
+            else:
+                model.covars_ = model.covars_ + np.diag(np.maximum(floor - np.diag(
+                    model.covars_.mean(axis=(0, 1))), 0.0))
+        return model
 
     def fit(self, vocabulary: dict, on_iteration: Callable[[str, int, float], None] | None = None):
         """Train from ``{label: [Recording or (n, d) array, ...]}``.
@@ -242,6 +364,7 @@ class GestureRecognizer:
         -------
         self
         """
+        self._validate()
         if not isinstance(vocabulary, dict) or not vocabulary:
             raise ValueError("the vocabulary is empty: give {label: [recordings...]}")
         by_label = {str(label): items for label, items in vocabulary.items()}
@@ -262,37 +385,34 @@ class GestureRecognizer:
                 if array.shape[0] == 0:
                     raise ValueError(f"gesture {label!r}, sample {index}: it is empty "
                                      "(no samples in the press window)")
-            samples[label] = arrays
+            samples[label] = [self._prepare(array) for array in arrays]
         widths = {array.shape[1] for arrays in samples.values() for array in arrays}
         if len(widths) != 1:
             raise ValueError(f"samples have different numbers of axes: {sorted(widths)}")
-        s = self.settings
         originals = [array for label in labels for array in samples[label]]
-        width = next(iter(widths)) * (2 if s["derivatives"] else 1)
-        n_components = None if s["n_components"] is None else min(int(s["n_components"]), width)
-        self.pipeline = FeaturePipeline(int(s["n_frames"]), n_components,
-                                        standardize=bool(s["standardize"]),
-                                        normalize=s["normalize"],
-                                        derivatives=bool(s["derivatives"])).fit(originals)
+        width = next(iter(widths)) * (2 if self.derivatives else 1)
+        n_components = None if self.n_components is None else min(int(self.n_components), width)
+        self.pipeline = FeaturePipeline(None if self.n_frames is None else int(self.n_frames),
+                                        n_components, standardize=bool(self.standardize),
+                                        normalize=self.normalize,
+                                        derivatives=bool(self.derivatives),
+                                        frame_step=int(self.frame_step)).fit(originals)
         self.labels_ = labels
         self._bank = None
-        self.templates_ = {}
-        self.template_sources_ = {}
-        self.template_histories_ = {}
+        self.templates_, self.template_sources_, self.template_histories_ = {}, {}, {}
+        self.samples_ = samples
+        self.n_trained_ = {label: len(arrays) for label, arrays in samples.items()}
         for class_index, label in enumerate(labels):
             arrays = samples[label]
-            groups = ([list(range(len(arrays)))] if s["templates"] == "class"
+            groups = ([list(range(len(arrays)))] if self.templates == "class"
                       else [[i] for i in range(len(arrays))])
             models, histories = [], []
             for template_index, members in enumerate(groups):
-                seed = self.random_state + 1000 * class_index + template_index
-                features = np.concatenate(
-                    [self.pipeline.transform([arrays[m] for m in members])]
-                    + [self._copies(arrays[m], seed * 7919 + m) for m in members])
+                seed = int(self.random_state) + 1000 * class_index + template_index
                 callback = None
                 if on_iteration is not None and template_index == 0:
                     callback = (lambda label: lambda i, ll: on_iteration(label, i, ll))(label)
-                model = self._hmm(seed).fit(features, on_iteration=callback)
+                model = self._train_template([arrays[m] for m in members], seed, callback)
                 models.append(model)
                 histories.append(list(model.history_))
             self.templates_[label] = models
@@ -301,7 +421,62 @@ class GestureRecognizer:
         groups = getattr(vocabulary, "groups", None)
         if isinstance(groups, dict):
             self.groups = {str(k): str(v) for k, v in groups.items() if v and str(k) in labels}
-        self._calibrate(samples)
+        self._calibrate()
+        return self
+
+    def adapt(self, recording, label: str) -> "GestureRecognizer":
+        """Learn from use: add a confirmed performance of ``label`` to its templates.
+
+        Policy: with ``templates="sample"`` the performance becomes one more
+        template of the gesture (trained like a training sample: itself and
+        its copies). A gesture keeps at most ``max_templates`` templates: the
+        samples it was trained on always stay, and once the limit is reached
+        the oldest adapted performance makes room for the new one (the most
+        recent performances follow how the person does it now). With
+        ``templates="class"`` the gesture's one HMM is retrained on its
+        training samples plus the kept performances. The feature pipeline
+        (standardisation, PCA) stays as fitted; the rejection thresholds are
+        calibrated again. Returns self.
+        """
+        self._check_fitted()
+        label = str(label)
+        if label not in self.labels_:
+            raise ValueError(f"cannot adapt {label!r}: the recogniser knows "
+                             f"{', '.join(self.labels_)} (train it with the new gesture instead)")
+        array = self._prepare(gesture_array(recording))
+        if array.shape[0] == 0:
+            raise ValueError(f"cannot adapt {label!r} with an empty performance")
+        expected = self.samples_[label][0].shape[1]
+        if array.shape[1] != expected:
+            raise ValueError(f"the performance has {array.shape[1]} axes, the gesture {expected}")
+        kept = self.samples_[label]
+        trained = self.n_trained_[label]
+        limit = max(int(self.max_templates), trained)
+        if len(kept) >= limit:
+            if len(kept) > trained:
+                del kept[trained]                       # the oldest adapted performance
+            else:
+                return self                             # no room beside the training samples
+        kept.append(array)
+        class_index = self.labels_.index(label)
+        self.adapted_ = getattr(self, "adapted_", 0) + 1
+        seed = int(self.random_state) + 1000 * class_index + 500 + self.adapted_
+        if self.templates == "class":
+            model = self._train_template(kept, seed)
+            self.templates_[label] = [model]
+            self.template_sources_[label] = [list(range(len(kept)))]
+            self.template_histories_[label] = [list(model.history_)]
+        else:
+            models = self.templates_[label]
+            if len(models) >= len(kept):                # one was dropped above
+                del models[trained]
+                del self.template_histories_[label][trained]
+            model = self._train_template([array], seed)
+            models.append(model)
+            self.template_histories_[label].append(list(model.history_))
+            self.template_sources_[label] = [[i] for i in range(len(kept))]
+        self._bank = None
+        self._calibrate()
         return self
 
     @property
@@ -321,13 +496,14 @@ class GestureRecognizer:
             raise ValueError("GestureRecognizer is not fitted: call fit() or load() first")
 
     # --------------------------------------------------------------- scoring
-    def _template_scores(self, features: np.ndarray) -> dict[str, np.ndarray]:
-        """label -> (n_templates, N) log-likelihoods of features (N, T, k)."""
+    def _template_scores(self, features) -> dict[str, np.ndarray]:
+        """label -> (n_templates, N) log-likelihoods of features (N, T, k) or a
+        list of (T_i, k) (sequences of one length are scored together)."""
         bank = self.__dict__.get("_bank")
         if bank is None:
             bank = ModelBank([model for label in self.labels_ for model in self.templates_[label]])
             self._bank = bank
-        scores = bank.score(features)
+        scores = self._score_list(bank, features)
         out, start = {}, 0
         for label in self.labels_:
             count = len(self.templates_[label])
@@ -335,22 +511,41 @@ class GestureRecognizer:
             start += count
         return out
 
-    def features(self, gestures) -> np.ndarray:
-        """The pipeline's features of gestures (Recordings or arrays): (N, T, k)."""
+    @staticmethod
+    def _score_list(bank: ModelBank, features) -> np.ndarray:
+        """(K, N) scores of (N, T, k) or of a list of (T_i, k) of any lengths."""
+        if isinstance(features, np.ndarray) and features.ndim == 3:
+            return bank.score(features)
+        scores = np.empty((bank.n_models, len(features)))
+        lengths = np.array([f.shape[0] for f in features])
+        for length in np.unique(lengths):
+            columns = np.flatnonzero(lengths == length)
+            scores[:, columns] = bank.score(np.stack([features[i] for i in columns]))
+        return scores
+
+    def features(self, gestures):
+        """The pipeline's features of gestures (Recordings or arrays): (N, T, k),
+        or a list of (T_i, k) when ``n_frames`` is None and the lengths differ."""
         self._check_fitted()
-        return self.pipeline.transform([gesture_array(g) for g in gestures])
+        return self.pipeline.transform([self._prepare(gesture_array(g)) for g in gestures])
 
     def score_many(self, gestures) -> np.ndarray:
         """log P(O | lambda) of each gesture under each label (best template):
         shape (N, n_labels), columns in the order of ``labels_``."""
-        per_template = self._template_scores(self.features(gestures))
-        return np.stack([per_template[label].max(axis=0) for label in self.labels_], axis=1)
+        return self._scores_and_lengths(gestures)[0]
 
-    def _calibrate(self, samples: dict[str, list[np.ndarray]]):
-        s = self.settings
-        T = float(s["n_frames"])
+    def _scores_and_lengths(self, gestures):
+        features = self.features(gestures)
+        per_template = self._template_scores(features)
+        lengths = np.array([f.shape[0] for f in features], dtype=np.float64)
+        return (np.stack([per_template[label].max(axis=0) for label in self.labels_], axis=1),
+                lengths)
+
+    def _calibrate(self):
+        samples = self.samples_
         owners = [(label, index) for label in self.labels_ for index in range(len(samples[label]))]
         features = self.pipeline.transform([samples[label][i] for label, i in owners])
+        T = np.array([f.shape[0] for f in features], dtype=np.float64)
         per_template = self._template_scores(features)
         self.thresholds_ = {}
         for class_index, label in enumerate(self.labels_):
@@ -366,25 +561,24 @@ class GestureRecognizer:
                 positives.append(max(scores[t, column] for t in use))
             # Fresh augmented copies (seeds never used in training) stand in for
             # new performances: they are further from the model than the originals.
-            fresh = np.concatenate([self._copies(array, 10_000_019 + 1000 * class_index + index)
-                                    for index, array in enumerate(samples[label])])
-            if fresh.shape[0]:
-                own = ModelBank(self.templates_[label]).score(fresh)
-                positives.extend(own.max(axis=0) / T)
+            fresh = [copy for index, array in enumerate(samples[label])
+                     for copy in self._copies(array, 10_000_019 + 1000 * class_index + index)]
+            if fresh:
+                own = self._score_list(ModelBank(self.templates_[label]), fresh)
+                positives.extend(own.max(axis=0) / np.array([f.shape[0] for f in fresh]))
             worst_positive = float(min(positives))
-            threshold = worst_positive - float(s["rejection_slack"])
+            threshold = worst_positive - float(self.rejection_slack)
             if negatives:
                 best_negative = float(max(negatives))
-                between = best_negative + float(s["rejection"]) * (worst_positive - best_negative)
+                between = best_negative + float(self.rejection) * (worst_positive - best_negative)
                 threshold = min(threshold, between)
             self.thresholds_[label] = threshold
 
     def predict_many(self, gestures) -> list[Prediction]:
         """:meth:`predict` for several gestures at once (one batch per template)."""
-        scores = self.score_many(gestures)
-        T = float(self.settings["n_frames"])
+        scores, lengths = self._scores_and_lengths(gestures)
         predictions = []
-        for row in scores:
+        for row, T in zip(scores, lengths):
             order = np.argsort(-row, kind="stable")
             best = self.labels_[int(order[0])]
             per_frame = float(row[order[0]] / T)
@@ -406,9 +600,11 @@ class GestureRecognizer:
         self._check_fitted()
         pipeline = self.pipeline.get_state()
         return {
-            "format": FORMAT_NAME, "version": FORMAT_VERSION, "config": self.config,
-            "random_state": self.random_state, "settings": self.settings,
+            "format": FORMAT_NAME, "version": FORMAT_VERSION, "recipe": self.recipe,
+            "params": self.get_params(),
             "labels": list(self.labels_), "groups": dict(self.groups),
+            "samples": {label: list(self.samples_[label]) for label in self.labels_},
+            "n_trained": {label: int(self.n_trained_[label]) for label in self.labels_},
             "thresholds": {k: float(v) for k, v in self.thresholds_.items()},
             "pipeline": pipeline,
             "templates": {label: [{"members": members, "history": history,
@@ -466,11 +662,17 @@ class GestureRecognizer:
             raise ValueError(f"{path}: recognizer file format version {version!r}; this workbench "
                              f"reads version {FORMAT_VERSION} (train and save the model again)")
         try:
-            settings = state["settings"]
-            recognizer = cls(config=state["config"], random_state=int(state["random_state"]),
-                             **{k: v for k, v in settings.items() if k in CONFIGS[state["config"]]})
-            recognizer.settings = dict(settings)
+            params = state["params"]
+            if not isinstance(params, dict):
+                raise ValueError("'params' is not an object")
+            recognizer = cls().set_params(**params)
+            recognizer.recipe = state.get("recipe")
             recognizer.labels_ = [str(label) for label in state["labels"]]
+            recognizer.samples_ = {label: [np.asarray(a, dtype=np.float64).reshape(len(a), -1)
+                                           for a in state["samples"][label]]
+                                   for label in recognizer.labels_}
+            recognizer.n_trained_ = {label: int(state["n_trained"][label])
+                                     for label in recognizer.labels_}
             recognizer.groups = {str(k): str(v) for k, v in state["groups"].items()}
             recognizer.thresholds_ = {str(k): float(v) for k, v in state["thresholds"].items()}
             recognizer.pipeline = FeaturePipeline.from_state(state["pipeline"])
@@ -482,7 +684,7 @@ class GestureRecognizer:
                     raise ValueError(f"gesture {label!r} has no model")
                 recognizer.templates_[label] = [
                     GaussianMixtureHMM.from_parameters(
-                        **entry["parameters"], n_iter=int(settings["n_iter"]),
+                        **entry["parameters"], n_iter=int(params["n_iter"]),
                         topology=entry["topology"], min_covar=float(entry["min_covar"]))
                     for entry in entries]
                 recognizer.template_sources_[label] = [list(e["members"]) for e in entries]
@@ -499,6 +701,53 @@ class GestureRecognizer:
             raise ValueError(f"{path}: damaged recognizer file ({error})") from None
         return recognizer
 
+
+
+# ------------------------------------------------------------ model helpers
+def skip_transitions(n_states: int, max_skip: int, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start (S,) and transition (S, S) probabilities of a left-right chain
+    whose steps stay, advance one state or jump over up to ``max_skip``
+    states. The chain starts in its first state; the probability to stay is
+    set so that T frames walk through S states on average (as the plain
+    left-right start), the rest is shared by the forward steps, the longest
+    jumps least likely (weights 1, 1/2, 1/4, ...). EM keeps the zeros."""
+    S = int(n_states)
+    stay = float(np.clip(1.0 - S / max(float(n_frames), 1.0), 0.5, 0.95))
+    weights = 0.5 ** np.arange(int(max_skip) + 1)
+    transmat = np.zeros((S, S))
+    for state in range(S):
+        reach = weights[:S - 1 - state]
+        transmat[state, state] = stay if reach.size else 1.0
+        if reach.size:
+            transmat[state, state + 1:state + 1 + reach.size] = (1.0 - stay) * reach / reach.sum()
+    return np.eye(S)[0], transmat
+
+
+# Still ends: a sample belongs to the movement once the acceleration differs
+# from the reading at the press (the remote at rest, gravity only) by more than
+# STILL_G, or, at the other end, from the reading at the release.
+STILL_G = 0.08
+
+
+def trim_still_ends(gesture: np.ndarray, still_g: float = STILL_G, keep: int = 2) -> np.ndarray:
+    """The gesture (n, d) without the still samples at its ends (B pressed
+    before the hand moved, released after it stopped); ``keep`` still samples
+    stay on each side. Short or entirely still gestures come back unchanged."""
+    gesture = np.asarray(gesture, dtype=np.float64)
+    n = gesture.shape[0]
+    if n < 8:
+        return gesture
+    head = np.median(gesture[:3], axis=0)
+    tail = np.median(gesture[-3:], axis=0)
+    moving_from_start = np.flatnonzero(np.abs(gesture - head).max(axis=1) > still_g)
+    moving_from_end = np.flatnonzero(np.abs(gesture - tail).max(axis=1) > still_g)
+    if moving_from_start.size == 0 or moving_from_end.size == 0:
+        return gesture
+    first = max(int(moving_from_start[0]) - keep, 0)
+    last = min(int(moving_from_end[-1]) + keep + 1, n)
+    if last - first < max(8, n // 4):
+        return gesture
+    return gesture[first:last]
 
 # ------------------------------------------------------------- file helpers
 def _to_json(value):

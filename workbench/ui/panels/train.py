@@ -29,11 +29,12 @@ SETTINGS = {"n_states": "n_states", "n_mixtures": "n_mix", "n_iterations": "n_it
 
 
 def recognizer_options(state) -> dict:
-    """GestureRecognizer keyword arguments: the session's config, overridden by its sliders."""
+    """``GestureRecognizer.from_recipe`` arguments: the session's recipe name
+    (``"recipe"``) and the parameters its sliders override."""
     options = {setting: getattr(state, name) for name, setting in SETTINGS.items()}
     if options["n_components"] == 0:  # 0 on the slider: every component (the config's None)
         options["n_components"] = None
-    return {"config": state.recognizer_config, "random_state": 0, **options}
+    return {"recipe": state.recognizer_config, "random_state": 0, **options}
 
 
 def adopt_config(state, name: str):
@@ -155,7 +156,8 @@ class TrainPanel(Panel):
             self.progress.value = min(total, sum(map(len, history.values())))
             self._draw_curves(history)
 
-        recognizer = recognizer_module.GestureRecognizer(**recognizer_options(state))
+        options = recognizer_options(state)
+        recognizer = recognizer_module.GestureRecognizer.from_recipe(options.pop("recipe"), **options)
         recognizer.fit(vocabulary, on_iteration=on_iteration)
         curves = {label: list(map(float, values)) for label, values in
                   (getattr(recognizer, "training_history", None) or history).items()}
