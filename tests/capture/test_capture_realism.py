@@ -65,3 +65,27 @@ def test_at_rest_both_read_one_g_on_z(real):
     assert abs(start["Z"] - 1.0) < 0.15 and abs(simulated[2] - 1.0) < 0.05
     assert abs(start["X"]) < 0.15 and abs(start["Y"]) < 0.15
     assert np.all(np.abs(simulated[:2]) < 0.05)
+
+
+# One person's spread across sessions, against ten people's (an upper bound).
+def _log_spread(values) -> float:
+    return float(np.std(np.log(np.asarray(values, dtype=np.float64))))
+
+
+@pytest.mark.parametrize("ucr_class", [3, 5, 7, 9])
+def test_one_persons_spread_is_below_ten_peoples(real, ucr_class):
+    from workbench.capture.simulated import PersonModel
+
+    name, axis = UCR_CLASSES[ucr_class]
+    people = real["XYZ"[axis]][ucr_class]
+    real_duration = _log_spread([v.size for v in people])
+    real_size = _log_spread([np.ptp(v) for v in people])
+    for person in (1, 2):
+        model = PersonModel(person)
+        orders = [model.record(name, session, repetition).trimmed()
+                  for session in range(1, 5) for repetition in range(1, 4)]
+        duration = _log_spread([r.n_samples for r in orders])
+        size = _log_spread([np.ptp(r.accel[:, axis]) for r in orders])
+        # within the real spread of ten people, and not a copy of one performance
+        assert 0.15 * real_duration < duration < real_duration, (name, duration, real_duration)
+        assert 0.1 * real_size < size < real_size, (name, size, real_size)

@@ -170,3 +170,47 @@ def test_trajectory_metadata():
     trajectory = gesture_trajectory("shake", seed=1, speed=1.2, size=0.9, tilt_deg=15)
     assert trajectory.metadata["gesture"] == "shake" and trajectory.metadata["tilt_deg"] == 15
     assert trajectory.positions.shape == (trajectory.rotations.shape[0], 3)
+
+
+def test_person_model_stays_within_its_documented_ranges():
+    from workbench.capture import simulated
+
+    draws = [simulated.PersonModel(person).performance(gesture, session, repetition)
+             for person in range(4) for gesture in ("circle", "push")
+             for session in range(1, 4) for repetition in range(1, 4)]
+    speeds = [d.speed for d in draws]
+    assert min(speeds) >= 0.6 and max(speeds) <= 1.6 and max(speeds) / min(speeds) > 1.4
+    assert all(0.7 <= d.size <= 1.3 and abs(d.tilt_deg) <= 20 for d in draws)
+    assert all(sum(abs(a) for a in d.warp) < simulated.UNEVEN_TEMPO + 1e-12 for d in draws)
+    assert all(-0.05 <= d.press_lead_s <= 0.35 and 0.2 <= d.rest_before_s <= 0.8 for d in draws)
+    # the same person, session and repetition give the same performance
+    model = simulated.PersonModel(3)
+    assert model.performance("push", 2, 5) == model.performance("push", 2, 5)
+    a, b = model.record("push", 2, 5), model.record("push", 2, 5)
+    assert np.array_equal(a.accel, b.accel) and a.metadata["session"] == 2
+
+
+def test_uneven_tempo_is_monotone_and_keeps_the_ends():
+    from workbench.capture.simulated import uneven_tempo
+
+    u = np.linspace(-0.2, 1.2, 141)
+    warped = uneven_tempo(u, (0.2, -0.1))
+    inside = (u >= 0) & (u <= 1)
+    assert np.all(np.diff(warped[inside]) > 0)
+    assert warped[inside][0] == 0.0 and warped[inside][-1] == pytest.approx(1.0)
+    assert np.array_equal(warped[~inside], u[~inside])
+    rate = np.gradient(warped[inside], u[inside])
+    # w'(u) = 1 + 0.2 cos(pi u) - 0.1 cos(2 pi u): 1.15 at cos(pi u) = 1/2, 0.7 at u = 1
+    assert rate.max() == pytest.approx(1.15, abs=0.01) and rate.min() == pytest.approx(0.7, abs=0.01)
+    with pytest.raises(ValueError, match="less than 1"):
+        uneven_tempo(u, (0.6, 0.5))
+
+
+def test_tremor_has_the_asked_acceleration_level():
+    from workbench.capture.simulated import STANDARD_GRAVITY, tremor
+
+    rate = 100.0
+    displacement = tremor(2000, rate, 0.02, seed=4)
+    acceleration = np.diff(displacement, 2, axis=0) * rate ** 2 / STANDARD_GRAVITY
+    assert acceleration.std(axis=0) == pytest.approx([0.02] * 3, rel=0.2)
+    assert np.all(tremor(10, rate, 0.0, seed=1) == 0)

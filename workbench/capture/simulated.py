@@ -169,7 +169,10 @@ def gesture_trajectory(name: str, *, seed: int = 0, speed: float = 1.0, size: fl
         wrist = variation * math.radians(3.0) * normal()   # wrist pitch during a move
     else:
         duration = base_duration / (speed * performance.speed)
-        extent = base_size * size * performance.size
+        # A faster performance is also a shorter one (people keep their peak
+        # hand speed roughly constant): without it the accelerations of one
+        # person would spread more than those of the ten UCR people.
+        extent = base_size * size * performance.size / performance.speed ** TEMPO_SHORTENS
         tilt_deg = tilt_deg + performance.tilt_deg
         lead, lag = performance.press_lead_s, performance.release_lag_s
         rest_before, rest_after = performance.rest_before_s, performance.rest_after_s
@@ -324,6 +327,8 @@ def simulate_gesture(name: str, *, seed: int = 0, speed: float = 1.0, size: floa
 # tempo                   session log-uniform x repetition log-normal  0.6 - 1.6 x
 # uneven tempo            2 sine terms of the time warp (uneven_tempo)  local 0.65-1.35
 # size                    session x repetition, uniform                +-30 %
+#                         (x tempo ** -1: faster is shorter, see
+#                         TEMPO_SHORTENS)
 # tilt (roll of remote)   session + repetition, uniform                +-20 degrees
 # tremor                  8-12 Hz, person's level x repetition          0.01-0.04 g
 # rest before / after     uniform per repetition                      0.2-0.8 s
@@ -344,6 +349,9 @@ TREMOR_HZ = (8.0, 12.0)
 REST_RANGE_S = (0.2, 0.8)
 PRESS_RANGE_S = (-0.05, 0.35)
 UNEVEN_TEMPO = 0.35   # the warp's local rate stays within 1 -+ this
+# The movement's extent scales with tempo ** -TEMPO_SHORTENS on top of the size
+# factor, so its accelerations grow about as the tempo, not as its square.
+TEMPO_SHORTENS = 1.0
 
 
 def uneven_tempo(u, coefficients) -> np.ndarray:

@@ -201,16 +201,22 @@ class RawDTWClassifier:
     window : float or None
     normalize : {"none", "mean"}
         "mean" removes each sequence's per-axis mean first.
+    prepare : callable (n, d) -> (m, d), optional
+        Applied to every sequence first (for example cutting still ends).
     """
 
-    def __init__(self, window: float | None = 0.1, *, normalize: str = "none"):
+    def __init__(self, window: float | None = 0.1, *, normalize: str = "none",
+                 prepare=None):
         self.window = window
         self.normalize = normalize
+        self.prepare = prepare
 
     def _prepare(self, sequences):
         if self.normalize not in ("none", "mean"):
             raise ValueError(f"normalize must be 'none' or 'mean', got {self.normalize!r}")
         out = [np.asarray(s, dtype=np.float64).reshape(len(s), -1) for s in sequences]
+        if self.prepare is not None:
+            out = [self.prepare(s) for s in out]
         if self.normalize == "mean":
             out = [s - s.mean(axis=0) for s in out]
         return out

@@ -51,7 +51,8 @@ from pathlib import Path
 import numpy as np
 
 from workbench.recognition.dtw import DTWClassifier, RawDTWClassifier
-from workbench.recognition.recognizer import RECIPES, UNKNOWN, GestureRecognizer, gesture_array
+from workbench.recognition.recognizer import (RECIPES, UNKNOWN, GestureRecognizer, gesture_array,
+                                              trim_still_ends)
 
 __all__ = ["PUBLISHED_DTW", "load_ucr", "evaluate_ucr", "load_uwave", "evaluate_uwave",
            "load_personal", "evaluate_personal", "simulated_people", "write_people",
@@ -69,6 +70,8 @@ DTW_VARIANTS = {
     "resampled-64-band-0.1": lambda: DTWClassifier(DTW_FRAMES, DTW_WINDOW),
     "raw-band-0.1": lambda: RawDTWClassifier(0.1),
     "raw-no-band": lambda: RawDTWClassifier(None),
+    # the recogniser's cut of the still ends, given to DTW too
+    "trimmed-raw-no-band": lambda: RawDTWClassifier(None, prepare=trim_still_ends),
 }
 
 
