@@ -183,6 +183,26 @@ def test_train_and_recognise(bench):
     assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
     replayed = again.panel("recognise").recognise(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
+    # "wrong, it was ...": the performance is learned under the chosen gesture and saved at once
+    panel = again.panel("recognise")
+    assert not panel.wrong.disabled and prediction.label not in panel.correct_label.options
+    chosen = "swipe_up" if prediction.label != "swipe_up" else panel.correct_label.options[0]
+    panel.correct_label.value = chosen
+    before = len(again.state.recognizer.templates_[chosen])
+    panel.wrong.click()
+    assert panel.last_error is None
+    assert len(again.state.recognizer.templates_[chosen]) == before + 1
+    assert panel.right.disabled and panel.wrong.disabled        # one answer per recognition
+    saved = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
+    assert len(saved.state.recognizer.templates_[chosen]) == before + 1
+    # "right" learns the recognised label
+    panel.recognise(bench.state.performed)
+    if not panel.right.disabled:
+        label = again.state.prediction.label
+        count = len(again.state.recognizer.templates_[label])
+        panel.right.click()
+        assert panel.last_error is None
+        assert len(again.state.recognizer.templates_[label]) == min(count + 1, 10)
 
 
 @pytest.fixture

@@ -4,6 +4,7 @@ the winner (or "unknown"), and its magnitude and duration as the exaggeration or
 from __future__ import annotations
 
 import html
+from pathlib import Path
 
 import ipywidgets as widgets
 import numpy as np
@@ -39,13 +40,22 @@ class RecognisePanel(Panel):
         self.figure, self.bars = plots.bar_plot("Log-likelihood of each gesture", "log-likelihood",
                                                 width=560, height=300)
         self.verdict = widgets.HTML("")
+        # Learning from use: the user confirms or corrects every recognition.
+        self.right = widgets.Button(description="right", icon="check", disabled=True,
+                                    tooltip="the recognition was right: learn from this performance")
+        self.wrong = widgets.Button(description="wrong, it was", icon="times", disabled=True,
+                                    tooltip="learn this performance as the gesture chosen beside")
+        self.correct_label = widgets.Dropdown(options=[], layout={"width": "180px"}, disabled=True)
+        self.right.on_click(lambda _: self.run(self.confirm, None))
+        self.wrong.on_click(lambda _: self.run(self.confirm, self.correct_label.value))
         self.source.observe(lambda _: self._show_options(), "value")
         self.options_box = widgets.HBox([])
         self.state.observe(lambda _: self._refresh(), ["recognizer", "test_vocabulary", "recordings"])
         self._refresh()
         self._show_options()
         return [widgets.HBox([self.source, self.go]), self.options_box,
-                widgets.HBox([self.figure, self.verdict])]
+                widgets.HBox([self.figure, self.verdict]),
+                widgets.HBox([self.right, self.wrong, self.correct_label])]
 
     def locked_reason(self):
         return None if self.state.recognizer is not None else "train the recogniser first"
@@ -98,6 +108,11 @@ class RecognisePanel(Panel):
             state.order_magnitude = float(measurement.magnitude)
             state.order_duration = float(max(measurement.duration_s, 0.05))
             state.order_ready = True
+        self._pending = (recording, prediction)
+        self.correct_label.options = [label for label in prediction.ranking
+                                      if label != prediction.label]
+        self.right.disabled = not prediction.accepted
+        self.wrong.disabled = self.correct_label.disabled = not self.correct_label.options
         name = (f"<b style='color:{WINNER}'>{html.escape(winner)}</b>" if winner else
                 f"<b style='color:#c92a2a'>unknown</b> (closest: {html.escape(prediction.best_label)})")
         self.verdict.value = (
@@ -107,3 +122,30 @@ class RecognisePanel(Panel):
             f"duration {measurement.duration_s:.2f} s<br>"
             f"order: exaggerate <code>{html.escape(state.order_group)}</code></div>")
         return prediction
+
+    def confirm(self, label: str | None):
+        """The user's answer to the last recognition: ``None`` = right (its label),
+        otherwise the gesture it really was. The recogniser adapts to the
+        performance at once and is saved beside the recordings."""
+        pending = getattr(self, "_pending", None)
+        if pending is None:
+            raise ValueError("recognise a gesture first")
+        recording, prediction = pending
+        label = prediction.label if label is None else str(label)
+        if label == "unknown":
+            raise ValueError("an unknown gesture has no label to learn: choose the gesture it was")
+        recognizer = self.state.recognizer
+        recognizer.adapt(recording, label)
+        self._pending = None
+        self.right.disabled = self.wrong.disabled = self.correct_label.disabled = True
+        from workbench.ui.panels.train import SAVED_NAME
+
+        saved = None
+        if self.state.recordings_dir:
+            saved = Path(self.state.recordings_dir) / SAVED_NAME
+            saved.parent.mkdir(parents=True, exist_ok=True)
+            saved = recognizer.save(saved)
+        count = len(recognizer.templates_[label])
+        self.say(f"Learned this performance as {label} ({count} performances kept for it)"
+                 + (f"; saved as {saved}" if saved else ""))
+        return label
