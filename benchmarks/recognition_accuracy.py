@@ -34,7 +34,7 @@ def main() -> int:
     for config in args.configs:
         for protocol in args.protocols:
             for axis in args.axes:
-                report = evaluate_ucr(args.path, axis, protocol, config=config)
+                report = evaluate_ucr(args.path, axis, protocol, recipe=config)
                 row = {"config": config, "protocol": protocol, "axis": axis,
                        "accuracy": report["accuracy"], "dtw_accuracy": report["dtw_accuracy"],
                        "published_dtw": PUBLISHED_DTW[axis], "fit_s": report["seconds"]["fit"]}

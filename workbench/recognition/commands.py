@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 SAMPLE_GESTURES = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
-CONFIG_NAMES = ("default", "paper", "size-invariant")  # = recognizer.RECIPES
+CONFIG_NAMES = ("default", "paper", "resampled", "size-invariant")  # = recognizer.RECIPES
 
 
 def register(subparsers) -> None:

@@ -129,9 +129,17 @@ def scaled_backward(transmat, B, scales):
     return beta, right
 
 
-def forward_scores(startprob, transmat, log_b) -> np.ndarray:
-    """log P(O | lambda) (..., N): scaled when it holds, else in log space."""
+def forward_scores(startprob, transmat, log_b, *, end_in_last_state: bool = False) -> np.ndarray:
+    """log P(O | lambda) (..., N): scaled when it holds, else in log space.
+
+    ``end_in_last_state``: only paths that end in the last state count (a
+    left-right template must be walked to its end, as DTW must reach the
+    last frame): log P(O, q_T = S - 1 | lambda)."""
     result = scaled_forward(startprob, transmat, log_b)
     if result is not None:
-        return result[3]
-    return logsumexp(log_forward(startprob, transmat, log_b)[..., -1, :], axis=-1)
+        if not end_in_last_state:
+            return result[3]
+        with np.errstate(divide="ignore"):
+            return result[3] + np.log(result[0][-1][..., -1])
+    log_alpha = log_forward(startprob, transmat, log_b)[..., -1, :]
+    return log_alpha[..., -1] if end_in_last_state else logsumexp(log_alpha, axis=-1)

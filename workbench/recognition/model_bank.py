@@ -51,7 +51,7 @@ class ModelBank:
             self.groups.append(dict(indices=np.array(indices), S=S, M=M, terms=terms,
                                     startprob=stack["startprob_"], transmat=stack["transmat_"]))
 
-    def score(self, X, *, max_cells: int = 2_000_000) -> np.ndarray:
+    def score(self, X, *, max_cells: int = 2_000_000, end_in_last_state: bool = False) -> np.ndarray:
         """log P(O | lambda_k) of every sequence under every model.
 
         Parameters
@@ -59,6 +59,9 @@ class ModelBank:
         X : array, shape (N, T, d), or one sequence (T, d)
         max_cells : int
             Bound on the emission work array held at once (K * N * T * S * M * d).
+        end_in_last_state : bool
+            Count only paths ending in each model's last state (see
+            :func:`~workbench.recognition.forward.forward_scores`).
 
         Returns
         -------
@@ -81,7 +84,8 @@ class ModelBank:
                 components = component_log_densities(frames, chunk)       # (K, F, S, M)
                 log_b = mixture_log_likelihood(components).reshape(-1, N, T, S)
                 out[g["indices"][part]] = forward_scores(g["startprob"][part],
-                                                         g["transmat"][part], log_b)
+                                                         g["transmat"][part], log_b,
+                                                         end_in_last_state=end_in_last_state)
         return out
 
 

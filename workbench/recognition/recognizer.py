@@ -39,7 +39,13 @@ Any keyword given to :class:`GestureRecognizer` overrides the configuration.
 
 Rejection
 ---------
-Scores are compared per frame (log-likelihood / T). For each gesture c the
+Scores are compared per frame (log-likelihood / T). ``threshold_rule="own"``
+(the default recipe): a gesture's threshold is ``rejection_slack`` nats per
+frame below the worst score of its own kept samples under its templates (each
+sample's best template, its own included). On one person's repetitions a
+known gesture stays within about 1.3 nats per frame of its sample, another
+gesture falls more than 1.6 below. ``threshold_rule="calibrated"`` (the
+``paper`` and ``resampled`` recipes): for each gesture c the
 training originals give *positives* (samples of c under c's models; a sample's
 own template is left out when c has others) and *negatives* (samples of the
 other gestures under c's models); fresh augmented copies of c's samples,
@@ -81,18 +87,25 @@ UNKNOWN = "unknown"
 
 # Every parameter of GestureRecognizer with the default recipe's value.
 _DEFAULTS = dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
-                 max_skip=0, n_iter=5, tol=1e-2, min_covar=0.1, variance_floor="fixed",
-                 n_frames=64, frame_step=2, states_per_frame=None, n_components=None,
-                 standardize=True, normalize="none", derivatives=True, trim=False, n_copies=10, snr=4.0, noise="gaussian",
-                 time_warp=0.3, rotation=0.0, amplitude=0.2, augment_space="features",
-                 templates="sample", max_templates=10, rejection=0.5, rejection_slack=2.0,
-                 random_state=0)
+                 max_skip=2, end_state=True, n_iter=5, tol=1e-2, min_covar=0.1,
+                 variance_floor="fixed", n_frames=None, frame_step=2, states_per_frame=0.5,
+                 n_components=None, standardize=False, normalize="none", derivatives=False,
+                 trim=True, n_copies=10, snr=4.0, noise="gaussian", time_warp=0.3, rotation=10.0,
+                 amplitude=0.2, augment_space="raw", templates="sample", max_templates=10,
+                 threshold_rule="own", rejection=0.5, rejection_slack=1.5, random_state=0)
 RECIPES: dict[str, dict] = {
     "paper": dict(_DEFAULTS, n_states=3, n_mix=3, covariance_type="full", topology="ergodic",
-                  n_iter=20, min_covar=1e-3, n_frames=40, standardize=False, derivatives=False,
-                  n_copies=20, time_warp=0.0, amplitude=0.0, augment_space="raw",
-                  templates="class"),
+                  max_skip=0, end_state=False, n_iter=20, min_covar=1e-3, n_frames=40,
+                  states_per_frame=None, trim=False, n_copies=20, time_warp=0.0, rotation=0.0,
+                  amplitude=0.0, augment_space="raw", templates="class",
+                  threshold_rule="calibrated", rejection_slack=2.0),
     "default": dict(_DEFAULTS),
+    # The previous default: every gesture resampled to 64 frames, 32 states,
+    # value and velocity standardised, any end state.
+    "resampled": dict(_DEFAULTS, max_skip=0, end_state=False, n_frames=64,
+                      states_per_frame=None, standardize=True, derivatives=True, trim=False,
+                      rotation=0.0, augment_space="features", threshold_rule="calibrated",
+                      rejection_slack=2.0),
 }
 # The default with the movement's size normalised away (features "rms"): a
 # gesture performed at half or twice the size scores like the original, at
@@ -153,6 +166,10 @@ class GestureRecognizer:
         With "left-right": how many states a step may jump over (0: stay or
         move to the next state; 1 also allows i -> i + 2, ...), a probabilistic
         DTW whose steps allow a performance up to ``max_skip + 1`` times faster.
+    end_state : bool
+        With "left-right": a score counts only the paths that reach the
+        template's last state at the last frame (the whole template walked,
+        as DTW aligns both ends); otherwise any final state.
     variance_floor : {"fixed", "noise"}
         "fixed": every variance at least ``min_covar``. "noise": also at least
         what the augmentation's noise model implies for the template's own
@@ -165,7 +182,9 @@ class GestureRecognizer:
     states_per_frame : float or None
         Ties each template's states to its sample's duration: S = max(2,
         round(states_per_frame * T)) for a sample of T frames. None: always
-        ``n_states``.
+        ``n_states``. (For scoring, templates are padded with unreachable
+        states to a few common sizes, so that one batched Forward pass scores
+        many of them; the scores do not change.)
     trim : bool
         Cut the still samples at both ends of the press window (a B press
         early or late) before anything else; see :func:`trim_still_ends`.
@@ -181,6 +200,7 @@ class GestureRecognizer:
         With "sample": the most templates a gesture keeps when :meth:`adapt`
         adds confirmed performances (the training samples always stay; the
         oldest adapted one goes first).
+    threshold_rule : {"own", "calibrated"}
     rejection, rejection_slack : float
         Where the rejection thresholds sit (module docstring).
     random_state : int
@@ -199,17 +219,20 @@ class GestureRecognizer:
     """
 
     def __init__(self, *, n_states=32, n_mix=1, covariance_type="diag", topology="left-right",
-                 max_skip=0, n_iter=5, tol=1e-2, min_covar=0.1, variance_floor="fixed",
-                 n_frames=64, frame_step=2, states_per_frame=None, n_components=None,
-                 standardize=True, normalize="none", derivatives=True, trim=False, n_copies=10, snr=4.0, noise="gaussian",
-                 time_warp=0.3, rotation=0.0, amplitude=0.2, augment_space="features",
-                 templates="sample", max_templates=10, rejection=0.5, rejection_slack=2.0,
+                 max_skip=2, end_state=True, n_iter=5, tol=1e-2, min_covar=0.1,
+                 variance_floor="fixed", n_frames=None, frame_step=2, states_per_frame=0.5,
+                 n_components=None, standardize=False, normalize="none", derivatives=False,
+                 trim=True, n_copies=10, snr=4.0, noise="gaussian",
+                 time_warp=0.3, rotation=10.0, amplitude=0.2, augment_space="raw",
+                 templates="sample", max_templates=10, threshold_rule="own", rejection=0.5,
+                 rejection_slack=1.5,
                  random_state=0):
         self.n_states = n_states
         self.n_mix = n_mix
         self.covariance_type = covariance_type
         self.topology = topology
         self.max_skip = max_skip
+        self.end_state = end_state
         self.n_iter = n_iter
         self.tol = tol
         self.min_covar = min_covar
@@ -233,6 +256,7 @@ class GestureRecognizer:
         self.max_templates = max_templates
         self.rejection = rejection
         self.rejection_slack = rejection_slack
+        self.threshold_rule = threshold_rule
         self.random_state = random_state
         self.recipe = None
         self.groups: dict[str, str] = {}
@@ -288,6 +312,8 @@ class GestureRecognizer:
         if int(self.max_skip) < 0 or (int(self.max_skip) and self.topology != "left-right"):
             raise ValueError(f"max_skip must be >= 0 and needs topology='left-right', got "
                              f"{self.max_skip} with {self.topology!r}")
+        if self.threshold_rule not in ("own", "calibrated"):
+            raise ValueError(f"threshold_rule must be 'own' or 'calibrated', got {self.threshold_rule!r}")
         if int(self.max_templates) < 1:
             raise ValueError(f"max_templates must be >= 1, got {self.max_templates}")
 
@@ -501,9 +527,9 @@ class GestureRecognizer:
         list of (T_i, k) (sequences of one length are scored together)."""
         bank = self.__dict__.get("_bank")
         if bank is None:
-            bank = ModelBank([model for label in self.labels_ for model in self.templates_[label]])
+            bank = _padded_bank([model for label in self.labels_ for model in self.templates_[label]])
             self._bank = bank
-        scores = self._score_list(bank, features)
+        scores = self._score_list(bank, features, self._ends())
         out, start = {}, 0
         for label in self.labels_:
             count = len(self.templates_[label])
@@ -511,16 +537,20 @@ class GestureRecognizer:
             start += count
         return out
 
+    def _ends(self) -> bool:
+        return bool(self.end_state) and self.topology == "left-right"
+
     @staticmethod
-    def _score_list(bank: ModelBank, features) -> np.ndarray:
+    def _score_list(bank: ModelBank, features, end_in_last_state: bool = False) -> np.ndarray:
         """(K, N) scores of (N, T, k) or of a list of (T_i, k) of any lengths."""
         if isinstance(features, np.ndarray) and features.ndim == 3:
-            return bank.score(features)
+            return bank.score(features, end_in_last_state=end_in_last_state)
         scores = np.empty((bank.n_models, len(features)))
         lengths = np.array([f.shape[0] for f in features])
         for length in np.unique(lengths):
             columns = np.flatnonzero(lengths == length)
-            scores[:, columns] = bank.score(np.stack([features[i] for i in columns]))
+            scores[:, columns] = bank.score(np.stack([features[i] for i in columns]),
+                                            end_in_last_state=end_in_last_state)
         return scores
 
     def features(self, gestures):
@@ -548,6 +578,12 @@ class GestureRecognizer:
         T = np.array([f.shape[0] for f in features], dtype=np.float64)
         per_template = self._template_scores(features)
         self.thresholds_ = {}
+        if self.threshold_rule == "own":
+            for label in self.labels_:
+                own = [per_template[label][:, column].max() / T[column]
+                       for column, (owner, _) in enumerate(owners) if owner == label]
+                self.thresholds_[label] = float(min(own)) - float(self.rejection_slack)
+            return
         for class_index, label in enumerate(self.labels_):
             scores = per_template[label] / T                   # (n_templates, N)
             sources = self.template_sources_[label]
@@ -564,7 +600,7 @@ class GestureRecognizer:
             fresh = [copy for index, array in enumerate(samples[label])
                      for copy in self._copies(array, 10_000_019 + 1000 * class_index + index)]
             if fresh:
-                own = self._score_list(ModelBank(self.templates_[label]), fresh)
+                own = self._score_list(_padded_bank(self.templates_[label]), fresh, self._ends())
                 positives.extend(own.max(axis=0) / np.array([f.shape[0] for f in fresh]))
             worst_positive = float(min(positives))
             threshold = worst_positive - float(self.rejection_slack)
@@ -721,6 +757,44 @@ def skip_transitions(n_states: int, max_skip: int, n_frames: int) -> tuple[np.nd
         if reach.size:
             transmat[state, state + 1:state + 1 + reach.size] = (1.0 - stay) * reach / reach.sum()
     return np.eye(S)[0], transmat
+
+
+# Template sizes the scoring pads to (powers of 2 and 1.5 times them).
+_STATE_BUCKETS = sorted({int(b) for k in range(1, 12) for b in (2 ** k, 1.5 * 2 ** k)})
+
+
+def _padded(model: GaussianMixtureHMM, n_states: int) -> GaussianMixtureHMM:
+    """The same left-right model with ``n_states - S`` unreachable states put
+    before its own (start probability 0, no transition into them; emissions
+    copied from its first state so that they never dominate the scaling):
+    every score, also with the end in the last state, is unchanged."""
+    S = model.n_states
+    extra = n_states - S
+    if extra <= 0:
+        return model
+    startprob = np.concatenate([np.zeros(extra), model.startprob_])
+    transmat = np.zeros((n_states, n_states))
+    transmat[:extra, :extra] = np.eye(extra)
+    transmat[extra:, extra:] = model.transmat_
+
+    def front(values):
+        return np.concatenate([np.repeat(values[:1], extra, axis=0), values])
+
+    return GaussianMixtureHMM.from_parameters(startprob, transmat, front(model.weights_),
+                                              front(model.means_), front(model.covars_),
+                                              covariance_type=model.covariance_type)
+
+
+def _padded_bank(models) -> ModelBank:
+    """A ModelBank of the models, left-right ones of different sizes padded to
+    the next size of ``_STATE_BUCKETS`` (one batched Forward pass per size
+    instead of one per template)."""
+    sizes = {model.n_states for model in models}
+    if len(sizes) == 1 or any(np.any(np.tril(model.transmat_, -1)) for model in models):
+        return ModelBank(models)
+    def bucket(S):
+        return next((b for b in _STATE_BUCKETS if b >= S), S)
+    return ModelBank([_padded(model, bucket(model.n_states)) for model in models])
 
 
 # Still ends: a sample belongs to the movement once the acceleration differs

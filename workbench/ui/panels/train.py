@@ -34,6 +34,13 @@ def recognizer_options(state) -> dict:
     options = {setting: getattr(state, name) for name, setting in SETTINGS.items()}
     if options["n_components"] == 0:  # 0 on the slider: every component (the config's None)
         options["n_components"] = None
+    recipe = stage("workbench.recognition.recognizer").RECIPES[state.recognizer_config]
+    # A recipe that keeps each gesture's duration (n_frames None) or ties the
+    # states to it has no use for the frames or states slider.
+    if recipe["n_frames"] is None:
+        options.pop("n_frames")
+    if recipe["states_per_frame"] is not None:
+        options.pop("n_states")
     return {"recipe": state.recognizer_config, "random_state": 0, **options}
 
 
