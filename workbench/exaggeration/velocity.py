@@ -1,4 +1,4 @@
-"""Velocity-curve exaggeration, the paper's section 5.1 as derived in method-math §2.
+"""Velocity-curve exaggeration, the paper's section 5.1.
 
 For each coordinate of each point of the selected limb group, taken relative to
 the group's root joint and shifted to start at 0 on the window [0, T]:
@@ -40,8 +40,10 @@ Choices the paper leaves open, made here:
   clipped to [0, 1]: 0 outside the window, rising and falling with the
   exaggeration. The mesh deformation scales its growth with it.
 
-Written by hand: no maintained library implements this method (it is the
-paper's own); scipy provides the spline.
+After its peak the paper's F(t) falls below 1, and below 0 on long windows or
+large B: the coordinate then runs backwards along its path (the displacement
+over the window is still kept). ``workbench.pipeline.core.negative_factor``
+finds those frames. Why this is written here rather than taken from a library: docs/design.md.
 
 Glossary (shapes): F frames, P points (joints and End Sites), K = 3 x the number
 of exaggerated points, n frames in the window.
@@ -53,6 +55,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.checks import check_positions
+
 __all__ = ["ExaggerationOrder", "ExaggerationResult", "exaggerate", "window_frames",
            "segment_stretch", "FALLBACK_REASONS"]
 
@@ -60,7 +64,7 @@ FALLBACK_REASONS = ("still", "no peak", "peak outside", "overshoot")
 # A solved coordinate may leave its original path by at most this many times
 # its extent over the window, times max(|B - 1|, 0.5): beyond it the quadratic's
 # far end (F(T) << 0 when t* is close to 0, or a punch that goes out and back)
-# throws the joint metres away and stretches a limb tenfold. A constant-velocity
+# throws the joint meters away and stretches a limb tenfold. A constant-velocity
 # move departs by about 0.3 |B - 1| x its extent, well inside.
 OVERSHOOT_LIMIT = 2.0
 _AXES = "xyz"
@@ -123,6 +127,11 @@ class ExaggerationResult:
         return np.arange(self.positions.shape[0]) * self.frame_time
 
 
+# Far beyond any cartoon (the measured gestures give 1 to 5): a larger B only
+# overflows the positions.
+MAGNITUDE_LIMIT = 100.0
+
+
 def window_frames(n_frames: int, frame_time: float, start: float, duration: float) -> tuple[int, int]:
     """The frames (first, stop) of the window [start, start + duration], clipped to the clip.
 
@@ -131,8 +140,11 @@ def window_frames(n_frames: int, frame_time: float, start: float, duration: floa
     if not (np.isfinite(start) and np.isfinite(duration)) or duration <= 0:
         raise ValueError(f"the window needs a finite start and a positive duration, got "
                          f"start={start}, duration={duration}")
-    first = max(0, int(round(start / frame_time)))
-    last = min(n_frames - 1, int(round((start + duration) / frame_time)))
+    # Clipped as floats first: a huge start or duration (1e308) overflows to
+    # infinity, which no integer holds.
+    with np.errstate(over="ignore"):
+        first = int(round(float(np.clip(start / frame_time, 0, n_frames))))
+        last = int(round(float(np.clip((start + duration) / frame_time, -1, n_frames - 1))))
     if last - first + 1 < 3:
         raise ValueError(f"the window [{start:g} s, {start + duration:g} s] holds {max(0, last - first + 1)} "
                          f"frame(s) of a {n_frames * frame_time:g} s clip ({n_frames} frames); "
@@ -211,14 +223,11 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
     """
     from scipy.interpolate import CubicSpline
 
-    original = np.asarray(positions, dtype=np.float64)
-    if original.ndim != 3 or original.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {original.shape}")
-    if not np.all(np.isfinite(original)):
-        raise ValueError("positions contain NaN or infinite values")
+    original = check_positions(positions)
     B = float(order.magnitude)
-    if not (np.isfinite(B) and B > 0):
-        raise ValueError(f"the magnitude must be a positive number, got {order.magnitude!r}")
+    if not (np.isfinite(B) and 0 < B <= MAGNITUDE_LIMIT):
+        raise ValueError(f"the magnitude must be a positive number up to {MAGNITUDE_LIMIT:g}, "
+                         f"got {order.magnitude!r}")
     group = _group(body_map, order.group)
     n_frames, n_points, _ = original.shape
     first, stop = window_frames(n_frames, frame_time, order.start, order.duration)

@@ -11,19 +11,20 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
+from workbench.storage import default_recordings_dir
 from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
 from workbench.ui.panels.features import FeaturesPanel
 from workbench.ui.panels.mesh import MeshPanel
-from workbench.ui.panels.recognise import RecognisePanel
-from workbench.ui.panels.record import RecordPanel, default_recordings_dir
+from workbench.ui.panels.recognize import RecognizePanel
+from workbench.ui.panels.record import RecordPanel
 from workbench.ui.panels.train import TrainPanel
 from workbench.ui.state import SessionState
 
 __all__ = ["Workbench", "PANELS", "default_sample_data", "default_recordings_dir"]
 
-PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognisePanel, ExaggeratePanel,
+PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, ExaggeratePanel,
           MeshPanel, CameraPanel)
 
 
@@ -40,11 +41,12 @@ class Workbench:
     state : SessionState, optional
         Share a session (a new one by default).
     recordings_dir : path, optional
-        Where recordings (and the trained recogniser) are saved the moment they end;
-        default ``$WORKBENCH_RECORDINGS``, else
-        ``~/.local/share/cartoon-motion-workbench/recordings`` (``$XDG_DATA_HOME`` instead
-        of ``~/.local/share`` when set): they persist across kernel restarts and stay
-        out of the directory the notebook runs in.
+        Where recordings (and the trained recognizer) are saved the moment they end;
+        default ``$WORKBENCH_RECORDINGS``, else ``recordings`` in the user's data folder
+        (``workbench.storage.default_recordings_dir``, through platformdirs): they
+        persist across kernel restarts and stay out of the directory the notebook runs
+        in. A file there that cannot be read does not stop the app: it is renamed
+        ``*.damaged`` and the step's status line names it.
     sample_data : path, optional
         The bundled gestures and clips (default: this checkout's ``sample_data``).
     realtime : bool
@@ -57,9 +59,8 @@ class Workbench:
         options = {"recordings_dir": recordings_dir, "sample_data": Path(sample_data or default_sample_data()),
                    "realtime": realtime}
         self.panels = [panel(self.state, **options) for panel in PANELS]
-        camera, mesh = self.panel("camera"), self.panel("mesh")
-        if camera.available and mesh.available:  # the exported page shows the character too
-            camera.page_views.append(mesh.deformed_view.widget)
+        # The exported page shows the deformed character too.
+        self.panel("camera").page_views.append(self.panel("mesh").deformed_view.widget)
         self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):
