@@ -95,7 +95,7 @@ def originals(tmp_path_factory):
 
     vocabulary = {n: [simulated.simulate_gesture(n, seed=1)] for n in ("push", "circle")}
     recognizer = GestureRecognizer().fit(vocabulary)
-    paper = GestureRecognizer(config="paper", n_copies=2).fit(vocabulary)
+    paper = GestureRecognizer.from_recipe("paper", n_copies=2).fit(vocabulary)
     folder = tmp_path_factory.mktemp("fuzz")
     return {"folder": folder,
             "json": [recognizer.save(folder / "default.json").read_text(),

@@ -36,7 +36,7 @@ __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "LIMITS", "ModelFileError", "read_mo
            "write_model_file", "atomic_write"]
 
 FORMAT_NAME = "workbench-gesture-recognizer"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 # Documented in docs/limits.md ("Model files"); generous for real models
 # (the bundled recipes use well under 1 % of each).
@@ -224,7 +224,7 @@ def _resolve_arrays(tree, path, budget, resolve):
             if "__array__" in value or "__npz__" in value:
                 container[key] = resolve(value, where or "file", budget)
                 continue
-            keyed = where in ("templates", "thresholds", "groups")   # keys are labels
+            keyed = where in ("templates", "thresholds", "groups", "samples", "n_trained")  # label keys
             for name in value:
                 plain = isinstance(name, str) and name.isidentifier() and len(name) <= 40
                 inner = (f"{where}[{_short(name)}]" if keyed or not plain else
@@ -441,6 +441,16 @@ def _validate(state, path) -> dict:
     for label in labels:
         check.number(thresholds[label], f"thresholds[{_short(label)}]")
     n_features = _validate_pipeline(check, state["pipeline"])
+    # The kept samples (what learning from use retrains from): (n, d) arrays.
+    samples = check.dict(state.get("samples"), "samples", labels)
+    counts = check.dict(state.get("n_trained"), "n_trained", labels)
+    for label in labels:
+        kept = check.list(samples[label], f"samples[{_short(label)}]", LIMITS["templates"])
+        if not kept:
+            check.fail(f"samples[{_short(label)}]", "gesture has no sample")
+        for index, array in enumerate(kept):
+            check.array(array, f"samples[{_short(label)}][{index}]", (None, None))
+        check.integer(counts[label], f"n_trained[{_short(label)}]", 1, len(kept))
     templates = check.dict(state["templates"], "templates", labels)
     for label in labels:
         entries = check.list(templates[label], f"templates[{_short(label)}]", LIMITS["templates"])
@@ -466,7 +476,10 @@ def _validate_pipeline(check, pipeline) -> int:
     check.dict(pipeline, "pipeline", ("n_frames", "n_components", "standardize", "normalize",
                                       "derivatives", "scale_mean", "scale_std", "pca_mean",
                                       "components", "explained_variance_ratio"))
-    check.integer(pipeline["n_frames"], "pipeline.n_frames", 2, LIMITS["n_frames"])
+    if pipeline["n_frames"] is not None:      # None: every gesture keeps its duration
+        check.integer(pipeline["n_frames"], "pipeline.n_frames", 2, LIMITS["n_frames"])
+    if "frame_step" in pipeline:
+        check.integer(pipeline["frame_step"], "pipeline.frame_step", 1, LIMITS["n_frames"])
     if pipeline["n_components"] is not None:
         check.integer(pipeline["n_components"], "pipeline.n_components", 1, LIMITS["n_features"])
     check.boolean(pipeline["standardize"], "pipeline.standardize")
