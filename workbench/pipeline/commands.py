@@ -77,7 +77,7 @@ def register(subparsers) -> None:
 def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, method: str = "paper",
                        vocabulary=None):
     """(ExaggerationOrder, info dict) from a recorded gesture and a saved recognizer."""
-    from workbench.capture.io import load_manifest, load_recording
+    from workbench.capture.io import load_manifest, load_recording, manifest_groups
     from workbench.capture.measure import measure
     from workbench.pipeline.core import make_order
     from workbench.recognition.recognizer import GestureRecognizer
@@ -94,9 +94,7 @@ def order_from_gesture(gesture_path, model_path, *, start: float = 0.0, method: 
     if label not in groups:
         folder = Path(vocabulary) if vocabulary else DEFAULT_VOCABULARY
         manifest = load_manifest(folder) if folder.exists() else None
-        if manifest:
-            groups.update({k: v.get("group") for k, v in manifest.get("gestures", {}).items()
-                           if isinstance(v, dict) and v.get("group")})
+        groups.update(manifest_groups(manifest))
     group = label if label in GROUP_NAMES else groups.get(label)
     if group not in GROUP_NAMES:
         raise ValueError(f"{gesture_path}: gesture {label!r} is not mapped to a limb group "
@@ -112,13 +110,22 @@ def exaggerate_file(clip, output, order, *, method="paper", ground=True, camera_
                     camera_side=DEFAULT_CAMERA_SIDE):
     """Load ``clip``, run the pipeline, write ``output`` (and the camera, the glb) -> Outcome."""
     from workbench.pipeline.core import export_bvh, export_glb, load_clip, run
+    from workbench.storage import atomic_write, check_output
 
-    outcome = run(load_clip(clip), order, method, ground=ground, camera_distance=camera_distance,
-                  weighted=weighted, camera_side=camera_side)
+    # Every output is checked before the work starts (no device node, FIFO or folder).
+    for path, what in ((output, "BVH file"), (camera_path, "camera file"), (glb_path, "glTF file")):
+        if path is not None:
+            check_output(path, what=what)
+    try:
+        outcome = run(load_clip(clip), order, method, ground=ground, camera_distance=camera_distance,
+                      weighted=weighted, camera_side=camera_side)
+    except ValueError as error:  # a rig or an order that does not suit: say which clip
+        message = str(error)
+        raise ValueError(message if message.startswith(str(clip)) else f"{clip}: {message}") from None
     export_bvh(outcome.result, outcome.clip, output)
     outcome.summary["output"] = str(output)
     if camera_path is not None:
-        Path(camera_path).write_text(outcome.camera.to_json() + "\n", encoding="utf-8")
+        atomic_write(camera_path, outcome.camera.to_json() + "\n", what="camera file")
         outcome.summary["camera_file"] = str(camera_path)
     if glb_path is not None:
         export_glb(outcome.result, outcome.clip, glb_path, expansion=expansion, camera=outcome.camera)
@@ -199,7 +206,8 @@ def _run(args) -> int:
                               camera_side=args.camera_side)
     summary = {**outcome.summary, **({"from_gesture": info} if info else {})}
     if args.json:
-        print(json.dumps(summary, default=float))
+        # No NaN or Infinity in the output: a value that overflowed is an error, not JSON.
+        print(json.dumps(summary, default=float, allow_nan=False))
     else:
         _print_text(summary, order, args.output, outcome)
     return 0

@@ -8,11 +8,12 @@ already the final, corrected result; this step shows it against
 exports it.
 
 Exports go by default to ``exports/`` beside the recordings folder (so, by
-default, in the user's data folder, see ``record.default_recordings_dir``), not
+default, in the user's data folder, see ``workbench.storage.default_recordings_dir``), not
 into the directory the notebook runs in."""
 
 from __future__ import annotations
 
+import html
 import time
 from pathlib import Path
 
@@ -20,10 +21,10 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.pipeline import core as pipeline
+from workbench.storage import default_recordings_dir
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip, trail_points
-from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (300, 240)
@@ -146,6 +147,6 @@ class CameraPanel(Panel):
         else:
             raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
         state.exports = [*state.exports, str(path)]
-        self.export_list.value = "<br>".join(f"<code>{p}</code>" for p in state.exports)
+        self.export_list.value = "<br>".join(f"<code>{html.escape(p)}</code>" for p in state.exports)
         self.say(f"Wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
         return path
