@@ -192,7 +192,7 @@ def test_train_and_recognize(bench):
     replayed = again.panel("recognize").recognize(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
     # "wrong, it was ...": the performance is learned under the chosen gesture and saved at once
-    panel = again.panel("recognise")
+    panel = again.panel("recognize")
     assert not panel.wrong.disabled and prediction.label not in panel.correct_label.options
     chosen = "swipe_up" if prediction.label != "swipe_up" else panel.correct_label.options[0]
     panel.correct_label.value = chosen
@@ -204,7 +204,7 @@ def test_train_and_recognize(bench):
     saved = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
     assert len(saved.state.recognizer.templates_[chosen]) == before + 1
     # "right" learns the recognised label
-    panel.recognise(bench.state.performed)
+    panel.recognize(bench.state.performed)
     if not panel.right.disabled:
         label = again.state.prediction.label
         count = len(again.state.recognizer.templates_[label])

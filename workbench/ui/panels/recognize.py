@@ -127,7 +127,7 @@ class RecognizePanel(Panel):
         performance at once and is saved beside the recordings."""
         pending = getattr(self, "_pending", None)
         if pending is None:
-            raise ValueError("recognise a gesture first")
+            raise ValueError("recognize a gesture first")
         recording, prediction = pending
         label = prediction.label if label is None else str(label)
         if label == "unknown":
