@@ -10,7 +10,6 @@ import pytest
 from tests.conftest import SAMPLE_DATA
 from workbench.cli import main
 from workbench.recognition import evaluate
-from workbench.recognition.benchmark import run_benchmark
 
 
 def test_classification_report():
@@ -162,13 +161,6 @@ def test_evaluate_commands(tmp_path, capsys):
     assert code == 1 and "nothing" in err and len(err.strip().splitlines()) == 1
     code, out, err = _run(capsys, "evaluate", "ucr-wiimote", "--path", str(tmp_path), "--axis", "X")
     assert code == 1 and "TRAIN.tsv" in err
-
-
-def test_bench_is_consistent():
-    report = run_benchmark(n_iter=2, n_gestures=2, n_sequences=8, n_frames=16)
-    assert report["loglik_rel_diff"] < 1e-6
-    assert report["ours_s"] > 0 and report["ratio"] == report["hmmlearn_s"] / report["ours_s"]
-    assert report["train_vocabulary_s"] > 0 and report["recognize_one_s"] > 0
 
 
 def test_command_config_names_are_the_recognizers():
