@@ -16,22 +16,9 @@ from importlib import import_module
 COMMAND_MODULES = (
     "workbench.capture.commands",      # record, measure
     "workbench.recognition.commands",  # train, recognize, evaluate, bench
-    "workbench.exaggeration.commands",  # exaggerate
+    "workbench.pipeline.commands",     # exaggerate
     "workbench.labserver",             # lab, info
 )
-
-
-def _load_command_modules():
-    modules = []
-    for name in COMMAND_MODULES:
-        try:
-            modules.append(import_module(name))
-        except ModuleNotFoundError as error:
-            # A stage whose command module does not exist yet adds no commands;
-            # any other missing module is a real error and is raised.
-            if error.name != name:
-                raise
-    return modules
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,18 +27,27 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="workbench",
         description=(
-            "The cartoon-motion workbench: record one gesture, train a recogniser "
+            "The cartoon-motion workbench: record one gesture, train a recognizer "
             "from it, and exaggerate a motion-captured character."
         ),
     )
     parser.add_argument("--version", action="version", version=f"workbench {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
-    for module in _load_command_modules():
-        module.register(subparsers)
+    for name in COMMAND_MODULES:
+        import_module(name).register(subparsers)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        # Ctrl-C at any moment, start-up included (the imports take a while):
+        # no traceback, the shell's usual status.
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     # Commands that hand options on to another program (``lab`` to JupyterLab)
     # set ``passthrough``; for every other command an unknown option is an error.

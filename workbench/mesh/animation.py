@@ -9,7 +9,7 @@ builds the pythreejs objects from these arrays.
 Glossary (shapes)
 -----------------
 K keyframes (all F frames, or a thinned set at about ``max_fps`` that keeps
-the first and the last), V vertices, T triangles per segment; lengths in metres
+the first and the last), V vertices, T triangles per segment; lengths in meters
 by default (``scale`` = the character's unit scale).
 
 CharacterAnimation.times (K,) float32 seconds; each entry of ``segments`` is a
@@ -27,14 +27,17 @@ import numpy as np
 
 from workbench.mesh.deform import morph_targets
 
-__all__ = ["CharacterAnimation", "character_animation", "keyframes", "MORPH_TARGET_NAMES"]
+__all__ = ["CharacterAnimation", "character_animation", "keyframes", "MORPH_TARGET_NAMES", "DEFAULT_MAX_FPS"]
 
 #: the two morph targets of every segment, in order
 MORPH_TARGET_NAMES = ("length", "girth")
+#: keyframes per second sent to the browser (the display's rate; more only costs bytes)
+DEFAULT_MAX_FPS = 30.0
 
 
-def keyframes(n_frames: int, frame_time: float, max_fps: float | None = 30.0) -> np.ndarray:
-    """Frame indices kept as keyframes, shape (K,): every ``step``-th frame plus the last."""
+def keyframes(n_frames: int, frame_time: float, max_fps: float | None = DEFAULT_MAX_FPS) -> np.ndarray:
+    """Frame indices kept as keyframes, shape (K,): every ``step``-th frame (the step
+    giving about ``max_fps`` per second; every frame when None) plus the last."""
     if n_frames < 1:
         raise ValueError(f"an animation needs at least one frame, got {n_frames}")
     if not frame_time > 0:
@@ -78,7 +81,7 @@ class CharacterAnimation:
         return transforms, weights
 
 
-def character_animation(character, deformed, *, max_fps: float | None = 30.0,
+def character_animation(character, deformed, *, max_fps: float | None = DEFAULT_MAX_FPS,
                         scale: float | None = None) -> CharacterAnimation:
     """Arrays for keyframe tracks of a deformed character.
 
@@ -90,7 +93,7 @@ def character_animation(character, deformed, *, max_fps: float | None = 30.0,
     max_fps : float or None
         Keyframes per second kept (None keeps every frame).
     scale : float, optional
-        View units per file unit; default the character's unit scale (metres).
+        View units per file unit; default the character's unit scale (meters).
     """
     scale = character.unit_scale if scale is None else float(scale)
     frames = keyframes(deformed.n_frames, deformed.frame_time, max_fps)

@@ -1,11 +1,11 @@
 """Train: one Gaussian-mixture HMM per gesture, trained in a thread.
 
-The trained recogniser is saved beside the recordings (``recognizer.npz`` in
+The trained recognizer is saved beside the recordings (``recognizer.npz`` in
 ``state.recordings_dir``, no pickle) and read back when a new session opens that
 folder, so a kernel restart does not lose it either.
 
 Training runs in a background thread so the kernel keeps answering widget
-messages; the recogniser's ``on_iteration(label, iteration, loglik)`` moves the
+messages; the recognizer's ``on_iteration(label, iteration, loglik)`` moves the
 progress bar and grows each gesture's log-likelihood curve in place.
 """
 
@@ -17,8 +17,10 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
+from workbench.recognition import recognizer as recognizer_stage
+from workbench.storage import excerpt, set_aside
 from workbench.ui import plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.ui.panels.base import Panel
 
 SAVED_NAME = "recognizer.npz"
 
@@ -29,18 +31,26 @@ SETTINGS = {"n_states": "n_states", "n_mixtures": "n_mix", "n_iterations": "n_it
 
 
 def recognizer_options(state) -> dict:
-    """GestureRecognizer keyword arguments: the session's config, overridden by its sliders."""
+    """``GestureRecognizer.from_recipe`` arguments: the session's recipe name
+    (``"recipe"``) and the parameters its sliders override."""
     options = {setting: getattr(state, name) for name, setting in SETTINGS.items()}
     if options["n_components"] == 0:  # 0 on the slider: every component (the config's None)
         options["n_components"] = None
-    return {"config": state.recognizer_config, "random_state": 0, **options}
+    recipe = recognizer_stage.RECIPES[state.recognizer_config]
+    # A recipe that keeps each gesture's duration (n_frames None) or ties the
+    # states to it has no use for the frames or states slider.
+    if recipe["n_frames"] is None:
+        options.pop("n_frames")
+    if recipe["states_per_frame"] is not None:
+        options.pop("n_states")
+    return {"recipe": state.recognizer_config, "random_state": 0, **options}
 
 
 def adopt_config(state, name: str):
-    """Set the session's sliders to a recogniser config's values (``n_components``
+    """Set the session's sliders to a recognizer config's values (``n_components``
     None, every PCA component, is 0 on the slider), so that training with the
     sliders untouched trains exactly the named config."""
-    config = stage("workbench.recognition.recognizer").CONFIGS[name]
+    config = recognizer_stage.CONFIGS[name]
     with state.hold_trait_notifications():
         state.recognizer_config = name
         for trait, setting in SETTINGS.items():
@@ -52,7 +62,7 @@ def adopt_config(state, name: str):
 
 
 def confusion(recognizer, vocabulary) -> dict:
-    """Performed x recognised counts over ``vocabulary`` (label -> recordings), through
+    """Performed x recognized counts over ``vocabulary`` (label -> recordings), through
     ``workbench.recognition.evaluate.classification_report``."""
     from workbench.recognition.evaluate import classification_report
 
@@ -75,10 +85,9 @@ class TrainPanel(Panel):
     explanation = ("Each gesture gets an HMM: a few hidden states (phases of the movement) that emit "
                    "the PCA features through a mixture of Gaussians.<br>Baum-Welch raises the "
                    "likelihood of the training copies at every iteration; the curves show it converging.")
-    requires = ("workbench.recognition.recognizer", "workbench.recognition.evaluate")
 
     def build(self):
-        configs = stage("workbench.recognition.recognizer").CONFIGS
+        configs = recognizer_stage.CONFIGS
         self.config = widgets.Dropdown(options=list(configs), value=self.state.recognizer_config
                                        if self.state.recognizer_config in configs else list(configs)[0],
                                        description="settings")
@@ -108,9 +117,18 @@ class TrainPanel(Panel):
         path = self.saved_path()
         if path is None or not path.exists() or self.state.recognizer is not None:
             return
-        recognizer = stage("workbench.recognition.recognizer").GestureRecognizer.load(path)
+        try:
+            recognizer = recognizer_stage.GestureRecognizer.load(path)
+        except Exception as error:  # noqa: BLE001 - a damaged file must not stop the app
+            # Whatever is wrong with the saved file, the workbench starts: the file
+            # is kept aside (renamed) and the status line says which one it was.
+            moved = set_aside(path)
+            kept = f"; kept as {moved.name}" if moved is not None else ""
+            self.say(f"Could not read the saved recognizer {path} ({type(error).__name__}: "
+                     f"{excerpt(str(error), 200)}){kept}. Train again.", "#e67700")
+            return
         self.state.recognizer = recognizer
-        self.say(f"Reloaded the recogniser saved in {path} ({len(recognizer.models)} gestures); "
+        self.say(f"Reloaded the recognizer saved in {path} ({len(recognizer.models)} gestures); "
                  "train again after new recordings.")
 
     def locked_reason(self):
@@ -141,7 +159,6 @@ class TrainPanel(Panel):
             self.train_button.disabled = False
 
     def fit(self):
-        recognizer_module = stage("workbench.recognition.recognizer")
         state = self.state
         vocabulary = dict(state.vocabulary)
         labels = sorted(vocabulary)
@@ -155,7 +172,8 @@ class TrainPanel(Panel):
             self.progress.value = min(total, sum(map(len, history.values())))
             self._draw_curves(history)
 
-        recognizer = recognizer_module.GestureRecognizer(**recognizer_options(state))
+        options = recognizer_options(state)
+        recognizer = recognizer_stage.GestureRecognizer.from_recipe(options.pop("recipe"), **options)
         recognizer.fit(vocabulary, on_iteration=on_iteration)
         curves = {label: list(map(float, values)) for label, values in
                   (getattr(recognizer, "training_history", None) or history).items()}
