@@ -26,6 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import PROJECT_ROOT
+from workbench.recognition.model_files import FORMAT_VERSION
 
 EXAMPLES = int(os.environ.get("WORKBENCH_FUZZ_EXAMPLES", "120"))
 MEMORY_LIMIT = 1536 * 2**20
@@ -225,7 +226,7 @@ def hostile_json(draw, texts):
     if kind == "deep":
         depth = draw(st.integers(30, 200_000))
         return ("[" * depth + "]" * depth).encode()
-    return text.replace('"version": 1', '"version": NaN', 1).encode()
+    return text.replace(f'"version": {FORMAT_VERSION}', '"version": NaN', 1).encode()
 
 
 def _npy(array=None, *, header=None):

@@ -16,7 +16,8 @@ import pytest
 
 from conftest import PROJECT_ROOT
 from workbench.capture import simulated
-from workbench.recognition.model_files import LIMITS, ModelFileError, read_model_file
+from workbench.recognition.model_files import (FORMAT_VERSION, LIMITS, ModelFileError,
+                                               read_model_file)
 from workbench.recognition.recognizer import UNKNOWN, GestureRecognizer
 
 
@@ -86,7 +87,7 @@ def test_bad_numbers_and_shapes_are_refused(saved, tmp_path, change, fragment):
 
 
 def test_nan_in_json_and_deep_nesting(saved, tmp_path):
-    text = saved["json"].read_text().replace('"version": 1', '"version": NaN', 1)
+    text = saved["json"].read_text().replace(f'"version": {FORMAT_VERSION}', '"version": NaN', 1)
     nan = tmp_path / "nan.json"
     nan.write_text(text)
     _refused(nan, "NaN")
