@@ -620,7 +620,7 @@ class GestureRecognizer:
     def predict_many(self, gestures) -> list[Prediction]:
         """:meth:`predict` for several gestures at once (one batch per template).
         A gesture without any movement is never accepted."""
-        gestures = [gesture_array(g) for g in gestures]
+        gestures = list(gestures)
         scores, lengths = self._scores_and_lengths(gestures)
         predictions = []
         for row, T, gesture in zip(scores, lengths, gestures):
@@ -629,7 +629,7 @@ class GestureRecognizer:
             per_frame = float(row[order[0]] / T)
             threshold = float(self.thresholds_[best])
             accepted = bool(np.isfinite(per_frame) and per_frame >= threshold
-                            and not is_motionless(gesture))
+                            and not is_motionless(gesture_array(gesture)))
             predictions.append(Prediction(
                 label=best if accepted else UNKNOWN,
                 log_likelihoods={label: float(value) for label, value in zip(self.labels_, row)},
