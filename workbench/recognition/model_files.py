@@ -26,14 +26,15 @@ import json
 import math
 import os
 import re
-import uuid
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from workbench.storage import MAX_LABEL_LENGTH, atomic_output, atomic_write, is_valid_label
+
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "LIMITS", "ModelFileError", "read_model_file",
-           "write_model_file", "atomic_write"]
+           "write_model_file"]
 
 FORMAT_NAME = "workbench-gesture-recognizer"
 FORMAT_VERSION = 2
@@ -49,7 +50,7 @@ LIMITS = {
     "total_elements": 16_000_000,      # all arrays of one file
     "gestures": 1_000,
     "templates": 1_000,                # per gesture
-    "label_chars": 200,
+    "label_chars": MAX_LABEL_LENGTH,
     "n_states": 1_024,
     "n_mix": 64,
     "n_features": 512,
@@ -75,48 +76,21 @@ def _short(value, limit: int = 40) -> str:
 
 
 # ------------------------------------------------------------------ writing
-def atomic_write(path, write) -> Path:
-    """Call ``write(binary file)`` on a temporary file in ``path``'s folder,
-    then move it over ``path``. The new file gets the mode the umask gives
-    (or the mode of the file it replaces); a non-regular target is refused."""
-    path = Path(path)
-    if path.exists() and not path.is_file():
-        raise ValueError(f"{path}: not a regular file; refusing to replace it")
-    if path.exists():
-        mode = path.stat().st_mode & 0o777
-    else:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    # A short temporary name: a target name near the file system's limit still works.
-    temporary = path.with_name(f".{uuid.uuid4().hex[:12]}.tmp")
-    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(temporary, mode)
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
-    return path
-
-
 def write_model_file(path, state: dict) -> Path:
     """Write ``state``: ``.json`` -> JSON, anything else NPZ (``.npz`` added
     when missing, as numpy would). Non-finite numbers are refused."""
     path = Path(path)
     if path.suffix.lower() == ".json":
         text = json.dumps(_to_json(state), indent=1, allow_nan=False) + "\n"
-        return atomic_write(path, lambda handle: handle.write(text.encode("utf-8")))
+        return atomic_write(path, text, what="recognizer file")
     arrays: dict[str, np.ndarray] = {}
     header = _extract_arrays(state, arrays)
     arrays["header"] = np.array(json.dumps(header, allow_nan=False))
     if path.suffix.lower() != ".npz":
         path = path.with_name(path.name + ".npz")
-    return atomic_write(path, lambda handle: np.savez_compressed(handle, **arrays))
+    with atomic_output(path, what="recognizer file") as stream:
+        np.savez_compressed(stream, **arrays)
+    return path
 
 
 def _to_json(value):
@@ -432,6 +406,8 @@ def _validate(state, path) -> dict:
         check.fail("labels", "no gestures")
     for index, label in enumerate(labels):
         check.text(label, f"labels[{index}]", LIMITS["label_chars"])
+        if not is_valid_label(label):
+            check.fail(f"labels[{index}]", "not a valid gesture name (letters, digits, _ - . and inner spaces, at most 64 characters)")
     if len(set(labels)) != len(labels):
         check.fail("labels", "a gesture is named twice")
     groups = check.dict(state["groups"], "groups")
