@@ -356,7 +356,8 @@ def test_encoders_write_the_documented_bytes():
         bytes.fromhex("21 1f 9f f0 12 34") + bytes(range(16)))
     assert protocol.encode_read_reply(0xABCDEF, b"\x07", protocol.READ_NO_SUCH_ADDRESS) == (
         bytes.fromhex("21 00 00 08 cd ef 07") + bytes(15))
-    with pytest.raises(ValueError, match="at most 16 bytes"):
+    assert protocol.encode_status_report(leds=0x11) == bytes.fromhex("20 00 00 10 00 00 c0")
+    with pytest.raises(ValueError, match="^a read reply chunk carries at most 16 bytes$"):
         protocol.encode_read_reply(0, bytes(17))
 
 
@@ -401,3 +402,5 @@ def test_counts_below_zero_g_clip_at_zero_on_every_axis():
     calibration = protocol.decode_calibration(bytes.fromhex("84 82 86 30 9f 9d 9f 02 40 2e"))
     assert calibration.g_to_counts([-10.0, -10.0, -10.0]).tolist() == [0, 0, 0]
     assert calibration.g_to_counts([0.0, 1.0, 0.0]).tolist() == [531, 628, 536]
+    # 521 and 537 counts would need bit 0 on y and z, which the remote does not send.
+    assert calibration.g_to_counts([1 / 105, 1 / 108, 1 / 102]).tolist() == [532, 520, 536]
