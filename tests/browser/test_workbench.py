@@ -134,7 +134,7 @@ def _click(page, text: str) -> None:
     page.locator(".jp-OutputArea-output button:visible").filter(has_text=exact).first.click()
 
 
-def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, artifacts):
+def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, browser, artifacts):
     """The issue's check, by clicks: record with the simulated remote, train, recognise,
     exaggerate another clip, export BVH, glTF and HTML, with no error anywhere."""
     page, _ = workbench_page
@@ -168,12 +168,83 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
         _click(page, label)
         lab.wait_kernel_idle(page)
     check = ("from pathlib import Path\n"
-             "print(sorted(Path(p).suffix for p in app.state.exports if Path(p).stat().st_size > 1000))")
+             "print(sorted(Path(p).suffix for p in app.state.exports[-3:]))")
     assert ask(check, "['.bvh', '.glb', '.html']") == "['.bvh', '.glb', '.html']"
     session.save_app_screenshot(page, artifacts / "workbench-exported.png")
+    _check_exports(page, browser, artifacts)
 
     failed = lab.kernel_eval(page, "print({p.key: repr(p.last_error) for p in app.panels if p.last_error})")
     assert failed.strip() == "{}"
     assert lab.error_outputs(page) == []
     errors = page.console_log.errors()
     assert errors == []
+
+
+# What the exports must hold, asked of the kernel that wrote them: the BVH file,
+# loaded again, puts every joint where the (grounded) result has it; the .glb
+# passes the Khronos glTF validator with no error.
+EXPORT_CHECK = """
+import json
+import numpy as np
+from workbench.mesh.gltf import validate_glb
+from workbench.motion.bvh import load_bvh
+from workbench.motion.kinematics import forward_kinematics
+paths = {p.rsplit('.', 1)[-1]: p for p in app.state.exports[-3:]}
+result = app.state.grounded if app.state.grounded is not None else app.state.result
+motion = load_bvh(paths['bvh'], unit_scale=float(app.state.clip.unit_scale))
+skeleton = app.state.clip.skeleton
+reloaded = forward_kinematics(motion)[:, [motion.skeleton.index(n) for n in skeleton.names]]
+size = float(np.ptp(result.positions, axis=(0, 1)).max())
+report = validate_glb(paths['glb'])
+print(json.dumps({'frames': [motion.n_frames, int(result.positions.shape[0])],
+                  'frame_time': [motion.frame_time, float(result.frame_time)],
+                  'bvh_error': float(np.abs(reloaded - result.positions).max()) / size,
+                  'moved': float(np.abs(result.positions - result.original).max()) / size,
+                  'glb_errors': report['issues']['numErrors'], 'html': paths['html']}))
+"""
+
+
+def _check_exports(page, browser, artifacts):
+    import json
+
+    found = json.loads(lab.kernel_eval(page, EXPORT_CHECK, timeout_s=180).strip().splitlines()[-1])
+    assert found["frames"][0] == found["frames"][1]
+    assert abs(found["frame_time"][0] - found["frame_time"][1]) < 1e-9
+    assert found["moved"] > 1e-3, "the exported result is not exaggerated"
+    assert found["bvh_error"] < 1e-6, "the BVH file does not put the joints where the result has them"
+    assert found["glb_errors"] == 0
+    _html_page_plays_offline(browser, found["html"], artifacts)
+
+
+def _html_page_plays_offline(browser, path, artifacts):
+    """The exported page, opened from disk with the network off: no request leaves the
+    file, nothing fails, and its Play button moves the picture."""
+    from pathlib import Path
+
+    context = browser.new_context(viewport={"width": 1000, "height": 800}, offline=True)
+    outside = []
+    context.route("**/*", lambda route: (route.continue_() if route.request.url.startswith("file:")
+                                         else (outside.append(route.request.url), route.abort())))
+    page = context.new_page()
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    try:
+        page.goto(Path(path).resolve().as_uri())
+        view = page.locator(".jupyter-threejs").first
+        view.wait_for(state="visible", timeout=60_000)
+        page.wait_for_timeout(1500)
+        play = page.locator(".widget-play button").first
+        play.wait_for(state="visible", timeout=30_000)
+        still = lab.pixels(view)
+        page.wait_for_timeout(500)
+        assert lab.changed_fraction(still, lab.pixels(view)) < 0.002, "the page moves before Play"
+        play.click()
+        page.wait_for_timeout(300)
+        first = lab.pixels(view, save=artifacts / "exported-page-playing.png")
+        page.wait_for_timeout(700)
+        assert lab.changed_fraction(first, lab.pixels(view)) > 0.002, "Play does not move the picture"
+        assert outside == [], f"the exported page asked the network for {outside}"
+        assert errors == []
+    finally:
+        context.close()

@@ -74,8 +74,9 @@ def test_taper_ramps_over_twice_sigma():
     assert fade[144] < 1.0 and fade[145] == 1.0 and fade[354] == 1.0 and fade[355] < 1.0
     # Smoothstep: half way up the ramp it is exactly one half.
     assert fade[100 + 22] == pytest.approx(3 * (22 / 45) ** 2 - 2 * (22 / 45) ** 3)
-    np.testing.assert_array_equal(result.factor, np.ones_like(positions))
+    assert result.factor.shape == positions.shape and np.all(result.factor == 1.0)
     assert result.frame_time == DT and result.method == "caf" and result.fallbacks == []
+    assert result.details["amplitude"] == 1.0      # the default A
     assert result.order.group == "left_arm"
     assert result.details["points"].tolist() == [1]
     np.testing.assert_array_equal(result.original, positions)
@@ -120,6 +121,12 @@ def test_dominant_frequency_on_exact_bins():
     assert dominant_frequency(x, 2 * DT) == 1.5
     assert dominant_frequency(5 * t[:, None] + 1, DT) == 0.0      # a pure trend: nothing swings
     assert dominant_frequency(x[:3], DT) == 0.0                    # too short to tell
+    # A faint swing still has its frequency; a wiggle at the rounding level of a large
+    # offset (Hann-windowed power (a n / 4)^2 against 1e-20 times the offset squared) is still.
+    assert dominant_frequency(1e-3 * x[:, :1] - 2e-3, DT) == 3.0
+    wiggle = np.sin(2 * np.pi * 3.0 * t)[:, None]
+    assert dominant_frequency(100 + 1e-10 * wiggle, DT) == 0.0     # 2.5e-17 < 1e-16
+    assert dominant_frequency(100 + 1e-9 * wiggle, DT) == 3.0      # 2.5e-15 > 1e-16
 
 
 def test_still_group_is_reported_and_unchanged():
