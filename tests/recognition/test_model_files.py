@@ -100,7 +100,7 @@ def test_nan_in_json_and_deep_nesting(saved, tmp_path):
 
 def test_full_covariance_must_be_positive_definite(tmp_path):
     vocabulary = {n: [simulated.simulate_gesture(n, seed=1)] for n in ("push", "pull")}
-    recognizer = GestureRecognizer(config="paper", n_copies=3).fit(vocabulary)
+    recognizer = GestureRecognizer.from_recipe("paper", n_copies=3).fit(vocabulary)
     state = json.loads(recognizer.save(tmp_path / "paper.json").read_text())
     covars = _first_template(state)["covars"]["__array__"]
     covars[0][0] = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
@@ -253,5 +253,5 @@ def test_settings_must_be_complete_and_agree_with_the_pipeline(saved, tmp_path):
     del state["settings"]["n_frames"]
     _refused(_write(tmp_path, "bad.json", state), "settings: missing field 'n_frames'")
     state = _state(saved)
-    state["settings"]["n_frames"] = state["pipeline"]["n_frames"] + 1
+    state["settings"]["n_frames"] = (state["pipeline"]["n_frames"] or 40) + 1
     _refused(_write(tmp_path, "bad.json", state), "settings.n_frames")

@@ -1,6 +1,7 @@
 """glTF 2.0 binary (.glb) export of the deformed character, and its validation.
 
-Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
+Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF
+validator (npm ``gltf-validator``, installed into ``.node/``
 by ``make node-tools``) checks what is written.
 
 What the file holds (units: meters, Y up, as glTF wants)
@@ -188,7 +189,9 @@ def _write_glb(path: Path, doc: dict, data: bytes) -> None:
     text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
     text += b" " * ((-len(text)) % 4)
     total = 12 + 8 + len(text) + 8 + len(data)
-    with open(path, "wb") as out:
+    from workbench.storage import atomic_output
+
+    with atomic_output(path, what="glTF file") as out:
         out.write(struct.pack("<III", GLB_MAGIC, 2, total))
         out.write(struct.pack("<II", len(text), _JSON))
         out.write(text)

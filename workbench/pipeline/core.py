@@ -35,7 +35,7 @@ import numpy as np
 from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE, auto_camera, classic_views
 from workbench.adaptation.ground import apply_ground_constraint
 from workbench.exaggeration.caf import cartoon_filter
-from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate, segment_stretch
+from workbench.exaggeration.velocity import MAGNITUDE_LIMIT, ExaggerationOrder, exaggerate, segment_stretch
 from workbench.mesh.character import build_character
 from workbench.mesh.deform import DEFAULT_EXPANSION, deform
 from workbench.mesh.gltf import export_glb as write_glb
@@ -112,9 +112,18 @@ def exaggerate_clip(positions, frame_time: float, body_map, order: ExaggerationO
     check_method(method)
     order = replace(order, smooth=method == "smooth")
     if method == "caf":
+        if not abs(order.magnitude) <= MAGNITUDE_LIMIT:
+            raise ValueError(f"the magnitude must be within +-{MAGNITUDE_LIMIT:g}, got "
+                             f"{order.magnitude!r}")
         # The filter has its own amplitude A (0: no change); B - 1 keeps "1 = unchanged".
-        return cartoon_filter(positions, frame_time, body_map, order, amplitude=order.magnitude - 1.0)
-    return exaggerate(positions, frame_time, body_map, order)
+        result = cartoon_filter(positions, frame_time, body_map, order, amplitude=order.magnitude - 1.0)
+    else:
+        result = exaggerate(positions, frame_time, body_map, order)
+    if not np.all(np.isfinite(result.positions)):
+        # A large magnitude on a large clip can overflow: refused, never written as inf.
+        raise ValueError(f"the exaggeration overflows (magnitude {order.magnitude:g}); give a "
+                         "smaller magnitude")
+    return result
 
 
 @dataclass(frozen=True)
