@@ -54,3 +54,42 @@ def test_unknown_clip_and_skeleton():
         make_clip("dance")
     skeleton = standard_skeleton()
     assert skeleton.n_points == 26 and int(skeleton.is_end_site.sum()) == 5
+
+
+def _load(name):
+    motion = load_bvh(SAMPLE_DATA / "clips" / f"{name}.bvh")
+    positions = forward_kinematics(motion)
+    return motion, positions, body_map(motion.skeleton, rest_positions=positions[0])
+
+
+def test_walk_plants_its_feet():
+    """The ground step's support-phase detector finds the walk's stances: each
+    foot is down about 60 % of the time, in one phase per step, and does not
+    slide while it is down (well under the detector's speed threshold)."""
+    from workbench.adaptation.ground import foot_points, support_phases
+
+    motion, positions, bmap = _load("walk")
+    feet = foot_points(bmap)
+    phases = support_phases(positions, feet, motion.unit_scale, motion.frame_time)
+    support = np.asarray(phases.support)
+    assert support.shape == (motion.n_frames, 2)
+    assert support.any(axis=1).all()  # a walk always has a foot on the floor
+    for foot, (ankle, toe) in enumerate(feet):
+        down = support[:, foot]
+        assert 0.5 < down.mean() < 0.7, down.mean()
+        starts = np.flatnonzero(np.diff(down.astype(int)) == 1)
+        assert len(starts) >= 3  # 4.4 s of a 1.1 s cycle: four steps of this foot
+        for point in (ankle, toe):
+            speed = np.linalg.norm(np.gradient(positions[:, point], motion.frame_time, axis=0), axis=-1)
+            assert speed[down].max() * motion.unit_scale < 0.10
+            assert speed[~down].max() * motion.unit_scale > 1.0  # and it swings between
+    assert (support.all(axis=1)).any()  # double support as a foot lands
+
+
+@pytest.mark.parametrize("name", CLIP_NAMES)
+def test_clips_have_depth_in_every_frame(name):
+    """Seen from the side (along the shoulders), no clip is a flat line: the
+    skeleton is at least 15 cm deep front to back in every frame."""
+    motion, positions, _ = _load(name)
+    depth = np.ptp(positions[..., 2], axis=1) * motion.unit_scale
+    assert depth.min() > 0.15, depth.min()

@@ -445,3 +445,105 @@ def classic_views(positions, body_map=None, group: str | None = None, *, window=
     }
     return {name: _place(target, d, distance, up, front_vector, fov_deg, f"{how}; front {front_how}", unit_scale)
             for name, (d, how) in views.items()}
+
+
+# ---------------------------------------------------------------- framing the whole character
+
+def view_basis(direction, up) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, forward) unit vectors of a camera looking along ``direction``
+    with ``up`` at the top of the picture (three.js: the camera looks down its -Z)."""
+    forward = _unit(np.asarray(direction, dtype=float))
+    top = np.asarray(up, dtype=float) - np.dot(up, forward) * forward
+    if np.linalg.norm(top) < 1e-9:
+        raise ValueError("the camera's up is along its direction: no picture orientation")
+    top = _unit(top)
+    return _unit(np.cross(forward, top)), top, forward
+
+
+def project(placement: CameraPlacement, points, aspect: float) -> np.ndarray:
+    """Normalised device coordinates of ``points`` (..., 3) seen by a perspective
+    camera with the placement's vertical field of view and ``aspect`` = width / height.
+
+    Returns (..., 3): x and y in [-1, 1] inside the picture, and the depth in
+    front of the camera (file units; <= 0 is behind it).
+    """
+    right, top, forward = view_basis(placement.direction, placement.up)
+    relative = np.asarray(points, dtype=float) - placement.position
+    depth = relative @ forward
+    tan_half = math.tan(math.radians(placement.fov_deg) / 2.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (relative @ right) / (depth * tan_half * aspect)
+        y = (relative @ top) / (depth * tan_half)
+    return np.stack([x, y, depth], axis=-1)
+
+
+def frame_points(points, direction, up, *, fov_deg: float = DEFAULT_FOV_DEG, aspect: float = 4 / 3,
+                 margin: float = 0.08, near: float = 0.0, min_distance: float = 0.0, target=None,
+                 how: str = "", unit_scale: float = 1.0) -> CameraPlacement:
+    """The closest camera looking along ``direction`` that sees every one of ``points``.
+
+    points : (..., 3)   every joint of every frame to keep in view, file units
+    direction, up : (3,) the view direction and the top of the picture (kept)
+    fov_deg, aspect :   the view's vertical field of view and width / height
+    margin :            fraction of the half-picture kept free at each edge
+    near :              every point stays at least this far in front of the camera
+    min_distance :      never closer than this to the target
+    target : (3,) or None  the point to look at; None centres the points in the picture
+
+    The camera is at ``target - distance * direction``. A point p (relative
+    to the target: x right, y up, z along the direction) is inside the picture
+    when ``|x| <= (distance + z) * tan(fov/2) * aspect * (1 - margin)`` and the same
+    for y without the aspect, so every point gives a lower bound on the distance.
+    With ``target=None`` the target slides in the picture plane: the offset
+    ``a`` that minimises ``max_p(|x_p - a| / t - z_p)`` is where its two halves
+    meet, ``a = t (A - B) / 2`` with ``A = max(x/t - z)`` and ``B = max(-x/t - z)``,
+    and the distance is then ``(A + B) / 2`` (the same for y).
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(points) == 0 or not np.all(np.isfinite(points)):
+        raise ValueError("frame_points needs at least one finite point")
+    if not 0 < fov_deg < 180 or not aspect > 0 or not 0 <= margin < 1:
+        raise ValueError(f"need 0 < fov_deg < 180, aspect > 0 and 0 <= margin < 1; got "
+                         f"{fov_deg}, {aspect}, {margin}")
+    right, top, forward = view_basis(direction, up)
+    centre = points.mean(axis=0) if target is None else np.asarray(target, dtype=float)
+    relative = points - centre
+    x, y, z = relative @ right, relative @ top, relative @ forward
+    tan_y = math.tan(math.radians(fov_deg) / 2.0) * (1.0 - margin)
+    tan_x = tan_y * aspect
+    shift, needed = np.zeros(2), []
+    for axis, (coordinate, slope) in enumerate(((x, tan_x), (y, tan_y))):
+        high, low = np.max(coordinate / slope - z), np.max(-coordinate / slope - z)
+        if target is None:
+            shift[axis] = slope * (high - low) / 2.0
+            needed.append((high + low) / 2.0)
+        else:
+            needed.append(max(high, low))
+    centre = centre + shift[0] * right + shift[1] * top
+    z = (points - centre) @ forward
+    distance = max(*needed, float(near - z.min()), float(min_distance), 1e-9)
+    return CameraPlacement(position=centre - distance * forward, target=centre, up=top, direction=forward,
+                           fov_deg=float(fov_deg), distance=float(distance), how=how,
+                           unit_scale=float(unit_scale))
+
+
+def framed(placement: CameraPlacement, positions, window=None, *, aspect: float = 4 / 3,
+           margin: float = 0.08, keep_distance: bool = True) -> CameraPlacement:
+    """``placement`` turned into a view of the whole character over the window.
+
+    The direction and up are kept (the paper's D for the automatic camera); the
+    target slides in the picture plane to centre the character and the camera
+    moves back until every point of every frame of the window is inside the
+    picture of a view with this ``aspect``. With ``keep_distance`` a placement
+    already farther away keeps its distance.
+    """
+    positions = _check_positions(positions)
+    first, stop = _window(window, positions.shape[0])
+    span = positions[first:stop]
+    height = character_height(span) or 1.0
+    result = frame_points(span, placement.direction, placement.up, fov_deg=placement.fov_deg, aspect=aspect,
+                          margin=margin, near=0.05 * height,
+                          min_distance=placement.distance if keep_distance else 0.0,
+                          how=placement.how + "; framed: every joint of the window in view",
+                          unit_scale=placement.unit_scale)
+    return result

@@ -110,20 +110,91 @@ def _arms_down(c: _Channels, sides=("Left", "Right")):
         c[f"{side}ForeArm", "Zrotation"] = -8.0 if side == "Left" else 8.0
 
 
+def _stance(c: _Channels, sides=("Left", "Right")):
+    """A relaxed standing posture with depth (seen from the side it is not a
+    flat line): chest a little forward, head up, arms hanging slightly in
+    front with the elbows bent, knees soft, one foot a little ahead."""
+    c["Spine", "Xrotation"] = 5.0
+    c["Neck", "Xrotation"] = 8.0
+    c["Head", "Xrotation"] = -10.0
+    for side in sides:
+        c[f"{side}Arm", "Xrotation"] = c[f"{side}Arm", "Xrotation"] - 18.0
+        c[f"{side}ForeArm", "Xrotation"] = c[f"{side}ForeArm", "Xrotation"] - 30.0
+    c["LeftUpLeg", "Xrotation"] = c["LeftUpLeg", "Xrotation"] - 12.0
+    c["LeftLeg", "Xrotation"] = c["LeftLeg", "Xrotation"] + 14.0
+    c["LeftFoot", "Xrotation"] = c["LeftFoot", "Xrotation"] - 2.0
+    c["RightUpLeg", "Xrotation"] = c["RightUpLeg", "Xrotation"] + 6.0
+    c["RightLeg", "Xrotation"] = c["RightLeg", "Xrotation"] + 6.0
+    c["RightFoot", "Xrotation"] = c["RightFoot", "Xrotation"] - 12.0
+
+
+# The walk: feet planted on the floor during stance (they do not move at all),
+# swung forward in between, and the legs found from the feet by two-bone
+# inverse kinematics in the walking plane, as an animator keys a walk: contact
+# and passing positions first, the legs follow.
+WALK_CYCLE = 1.1        # seconds per cycle (two steps)
+WALK_SPEED = 100.0      # cm/s
+WALK_STANCE = 0.6       # fraction of the cycle a foot is on the floor (a walk's duty factor)
+WALK_LIFT = 10.0        # cm, the swinging ankle's highest point above its stance height
+THIGH, SHIN = 42.0, 41.0
+ANKLE_HEIGHT = 5.0      # a flat foot's ankle above the floor (the toe joint's drop)
+
+
+def _foot_track(t, offset):
+    """(z, y) of an ankle in cm, and True where the foot is in stance: a foot
+    plants at the front of its stride and stays there until the body has passed
+    over it, then swings (eased in and out) to the next plant while lifting."""
+    cycles = t / WALK_CYCLE + offset
+    k, u = np.floor(cycles), cycles - np.floor(cycles)
+    stride = WALK_SPEED * WALK_CYCLE
+    plant = WALK_SPEED * (k - offset) * WALK_CYCLE + WALK_SPEED * WALK_STANCE * WALK_CYCLE / 2
+    swing = np.clip((u - WALK_STANCE) / (1 - WALK_STANCE), 0.0, 1.0)
+    stance = u < WALK_STANCE
+    z = plant + stride * swing * swing * (3 - 2 * swing)
+    y = ANKLE_HEIGHT + WALK_LIFT * np.sin(np.pi * swing) ** 2
+    return z, y, stance
+
+
+def _leg_angles(hip_z, hip_y, ankle_z, ankle_y):
+    """Thigh and knee X rotations (degrees) that put the ankle at (ankle_z, ankle_y):
+    the thigh swings forward by alpha from hanging straight down, the knee bends
+    back by beta (law of cosines), the leg a little short of straight at most."""
+    dz, dy = ankle_z - hip_z, ankle_y - hip_y
+    reach = np.minimum(np.hypot(dz, dy), 0.995 * (THIGH + SHIN))
+    toward = np.arctan2(dz, -dy)
+    thigh = np.arccos(np.clip((THIGH ** 2 + reach ** 2 - SHIN ** 2) / (2 * THIGH * reach), -1, 1))
+    knee = np.pi - np.arccos(np.clip((THIGH ** 2 + SHIN ** 2 - reach ** 2) / (2 * THIGH * SHIN), -1, 1))
+    alpha = toward + thigh
+    return -np.degrees(alpha), np.degrees(knee)
+
+
 def _walk(t, c):
-    w = 2 * np.pi * t / 1.1  # one cycle (two steps) per 1.1 s
-    c["Hips", "Zposition"] = 118.0 * t
-    c["Hips", "Yposition"] = HIP_HEIGHT - 2.5 + 1.5 * np.cos(2 * w)
-    c["Hips", "Yrotation"] = 4.0 * np.sin(w)
-    for side, sign in (("Left", 1.0), ("Right", -1.0)):
-        phase = w if side == "Left" else w + np.pi
-        c[f"{side}UpLeg", "Xrotation"] = -22.0 * np.sin(phase)
-        c[f"{side}Leg", "Xrotation"] = 30.0 * np.clip(np.sin(phase + 1.2), 0.0, None) + 4.0
-        c[f"{side}Foot", "Xrotation"] = -8.0 * np.sin(phase + 0.4)
-        c[f"{side}Arm", "Xrotation"] = 18.0 * np.sin(phase)
-        c[f"{side}ForeArm", "Xrotation"] = -12.0 - 8.0 * np.sin(phase)
+    hip_z = WALK_SPEED * t
+    feet = {side: _foot_track(t, offset) for side, offset in (("Left", 0.0), ("Right", 0.5))}
+    # The body is as high as the planted feet let the legs reach (98 % of the
+    # leg), so it rises over a planted foot and dips when both are down.
+    reach = 0.98 * (THIGH + SHIN)
+    height = np.full_like(t, 0.97 * (THIGH + SHIN) + ANKLE_HEIGHT)
+    for z, y, stance in feet.values():
+        lift = y + np.sqrt(np.maximum(reach ** 2 - (z - hip_z) ** 2, 0.0))
+        height = np.where(stance, np.minimum(height, lift), height)
+    hip_joint = height  # the thigh's top; the root (Hips) is 5 cm above it
+    c["Hips", "Zposition"] = hip_z
+    c["Hips", "Yposition"] = height + 5.0
+    for side, (z, y, stance) in feet.items():
+        thigh, knee = _leg_angles(hip_z, hip_joint, z, y)
+        c[f"{side}UpLeg", "Xrotation"] = thigh
+        c[f"{side}Leg", "Xrotation"] = knee
+        c[f"{side}Foot", "Xrotation"] = -(thigh + knee)  # the foot stays flat
+        # Arms swing against the legs: the left arm back while the left foot is forward.
+        u = 2 * np.pi * (t / WALK_CYCLE + (0.0 if side == "Left" else 0.5))
+        c[f"{side}Arm", "Xrotation"] = 16.0 * np.cos(u) - 4.0
+        c[f"{side}ForeArm", "Xrotation"] = -14.0 - 8.0 * np.cos(u)
     _arms_down(c)
-    c["Spine1", "Yrotation"] = -3.0 * np.sin(w)
+    w = 2 * np.pi * t / WALK_CYCLE
+    c["Spine", "Xrotation"] = 4.0
+    c["Spine1", "Yrotation"] = -5.0 * np.sin(w)
+    c["Neck", "Xrotation"] = -4.0
 
 
 def _wave(t, c):
@@ -134,6 +205,10 @@ def _wave(t, c):
     c["RightHand", "Zrotation"] = up * 10.0 * np.sin(2 * np.pi * 1.8 * t - 0.6)
     c["Hips", "Yposition"] = HIP_HEIGHT
     c["Head", "Zrotation"] = 6.0 * up
+    _stance(c, ("Left",))
+    # the waving arm in front of the body, not in the shoulders' plane
+    c["RightArm", "Xrotation"] = -18.0 * (1 - up) + 25.0 * up
+    c["RightForeArm", "Xrotation"] = -30.0 * (1 - up) + 10.0 * up
 
 
 def _punch(t, c):
@@ -152,6 +227,13 @@ def _punch(t, c):
     c["Hips", "Yposition"] = HIP_HEIGHT - 3.0 * guard
     c["LeftLeg", "Xrotation"] = 8.0 * guard
     c["RightLeg", "Xrotation"] = 8.0 * guard
+    c["Spine", "Xrotation"] = 5.0 + 4.0 * hit
+    c["Neck", "Xrotation"] = 6.0
+    # the guard's left foot forward, the right back (a fighting stance)
+    c["LeftUpLeg", "Xrotation"] = -14.0 * guard
+    c["LeftLeg", "Xrotation"] = 8.0 * guard + 12.0 * guard
+    c["RightUpLeg", "Xrotation"] = 10.0 * guard
+    c["RightFoot", "Xrotation"] = -10.0 * guard
 
 
 def _kick(t, c):
@@ -164,8 +246,15 @@ def _kick(t, c):
     c["RightLeg", "Xrotation"] = 95.0 * chamber * (1 - extend)
     c["RightFoot", "Xrotation"] = 20.0 * extend
     c["LeftLeg", "Xrotation"] = 10.0 * chamber
-    c["Spine", "Xrotation"] = -10.0 * chamber
+    c["Spine", "Xrotation"] = -10.0 * chamber + 5.0
     c["Hips", "Yposition"] = HIP_HEIGHT - 2.0 * chamber
+    c["Neck", "Xrotation"] = 8.0
+    # arms held in front for balance, the standing knee soft
+    for side in ("Left", "Right"):
+        c[f"{side}Arm", "Xrotation"] = -20.0 - 15.0 * chamber
+        c[f"{side}ForeArm", "Xrotation"] = -35.0
+    c["LeftUpLeg", "Xrotation"] = -6.0
+    c["LeftLeg", "Xrotation"] = 10.0 * chamber + 8.0
 
 
 _MAKERS = {"walk": (_walk, 4.4), "wave": (_wave, 3.6), "punch": (_punch, 3.4), "kick": (_kick, 3.0)}

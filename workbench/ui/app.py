@@ -59,7 +59,7 @@ class Workbench:
         self.panels = [panel(self.state, **options) for panel in PANELS]
         camera, mesh = self.panel("camera"), self.panel("mesh")
         if camera.available and mesh.available:  # the exported page shows the character too
-            camera.page_views.append(mesh.deformed_view.widget)
+            camera.page_views.append(mesh.deformed_view.page_widget)
         self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):

@@ -8,6 +8,13 @@ meshes) share one geometry and one material each and are kept while the skeleton
 stays the same, so a new result only sends new tracks; scrubbing sends one number
 (``AnimationAction.time``). Cameras get ``aspect = width / height``; OrbitControls
 let the user turn the view.
+
+Reading in a class: the result is drawn in dark blue over a light orange ghost
+(``workbench.ui.palette``: different hue and lightness), the ghost a little
+thicker and half transparent, so where the two coincide it shows as an orange
+outline around the blue. The mouse wheel scrolls the page (the orbit controls'
+zoom is off, or every pass over a view on the way down would zoom it); the
+view's "zoom" buttons move the camera instead.
 """
 
 from __future__ import annotations
@@ -16,14 +23,20 @@ import ipywidgets as widgets
 import numpy as np
 import pythreejs as three
 
+from workbench.adaptation.camera import frame_points
+from workbench.ui import palette
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
 
 _TRACK_TYPES = {"vector": three.VectorKeyframeTrack, "quaternion": three.QuaternionKeyframeTrack,
                 "number": three.NumberKeyframeTrack}
-COLOURS = {"x": "#d9480f", "o": "#adb5bd", "trail_x": "#e8590c", "trail_o": "#868e96",
-           "mesh": "#4dabf7", "rest": "#ced4da"}
+COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRAIL,
+          "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
+COLOURS = COLORS  # the older spelling, kept for callers
+GHOST_OPACITY = 0.5
+GHOST_THICKNESS = 1.9  # ghost radius / figure radius: an outline where the two coincide
+ZOOM_STEP = 1.25
 
 
 def make_track(track: dict):
@@ -40,7 +53,7 @@ def make_clip(tracks, duration: float, name: str = "clip"):
 class Stage:
     """Scene, lit camera with the right aspect, OrbitControls, renderer, floor grid."""
 
-    def __init__(self, width: int = 480, height: int = 360, title: str = ""):
+    def __init__(self, width: int = 640, height: int = 480, title: str = ""):
         self.width, self.height = int(width), int(height)
         key_light = three.DirectionalLight(color="white", position=[3, 5, 4], intensity=0.7)
         self.camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40,
@@ -58,10 +71,18 @@ class Stage:
         self.scene = three.Scene(children=[self.world, self.camera,
                                            three.AmbientLight(color="#ffffff", intensity=0.5)],
                                  background="#f8f9fa")
-        self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 0.0, 0.0])
+        self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 0.0, 0.0],
+                                            enableZoom=False)
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
                                        width=self.width, height=self.height, antialias=True)
-        self.title = widgets.HTML(f"<b style='font-size:16px'>{title}</b>")
+        self.title = widgets.HTML(f"<b style='font-size:17px'>{title}</b>")
+        self.zoom_in = widgets.Button(description="zoom in", tooltip="move the camera closer",
+                                      layout={"width": "90px"})
+        self.zoom_out = widgets.Button(description="zoom out", tooltip="move the camera away",
+                                       layout={"width": "90px"})
+        self.zoom_in.on_click(lambda _: self.zoom(1 / ZOOM_STEP))
+        self.zoom_out.on_click(lambda _: self.zoom(ZOOM_STEP))
+        self.zoom_buttons = widgets.HBox([self.zoom_in, self.zoom_out])
         self.mixer = None
         self.action = None
 
@@ -91,20 +112,26 @@ class Stage:
         light = three.DirectionalLight(color="white", position=[3, 5, 4], intensity=0.7)
         camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40, aspect=width / height,
                                          near=0.05, far=200, children=[light])
-        controls = three.OrbitControls(controlling=camera, target=[0.0, 0.0, 0.0])
+        controls = three.OrbitControls(controlling=camera, target=[0.0, 0.0, 0.0], enableZoom=False)
         renderer = three.Renderer(camera=camera, scene=self.scene, controls=[controls], width=int(width),
                                   height=int(height), antialias=True)
         return camera, controls, renderer
 
-    def frame(self, points, direction=(0.3, 0.25, 1.0)):
-        """Aim at the middle of ``points`` (N, 3) from ``direction``, far enough to see them."""
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        low, high = points.min(axis=0), points.max(axis=0)
-        centre = (low + high) / 2
-        radius = max(float(np.linalg.norm(high - low)) / 2, 0.5)
-        distance = radius / np.tan(np.radians(self.camera.fov / 2)) * 1.1
+    def zoom(self, factor: float, view=None):
+        """Move the camera ``factor`` times its distance from the orbit target."""
+        camera, controls = (self.camera, self.controls) if view is None else view[:2]
+        target = np.asarray(controls.target, dtype=np.float64)
+        position = np.asarray(camera.position, dtype=np.float64)
+        camera.position = tuple(float(v) for v in target + (position - target) * float(factor))
+
+    def frame(self, points, direction=(0.3, 0.25, 1.0), margin: float = 0.08):
+        """Look at ``points`` (..., 3), metres, from ``direction`` (towards the camera),
+        as close as keeps every one of them inside the picture (this view's fov
+        and aspect): pass every frame's joints to keep the whole motion in view."""
         direction = np.asarray(direction, dtype=np.float64)
-        self.look(centre + direction / np.linalg.norm(direction) * distance, centre)
+        placement = frame_points(points, -direction, (0.0, 1.0, 0.0), fov_deg=float(self.camera.fov),
+                                 aspect=self.width / self.height, margin=margin, near=0.1)
+        self.look(placement.position, placement.target, placement.up)
 
     def play_clip(self, clip):
         """Replace the animation with ``clip`` (the nodes stay), returning the new action."""
@@ -117,7 +144,7 @@ class Stage:
 
 
 class SkeletonView:
-    """The exaggerated skeleton (orange) over the original (grey ghost), with trails.
+    """The exaggerated skeleton (blue) over the original (orange ghost), with trails.
 
     ``show(positions, frame_time, parents, ghost=..., trail_points=...)`` sends the
     whole clip as tracks; ``seek(seconds)`` scrubs; ``play()`` / ``pause()``.
@@ -125,15 +152,20 @@ class SkeletonView:
     the same scene for a page without a kernel (the action's own buttons).
     """
 
-    def __init__(self, width: int = 480, height: int = 360, title: str = "",
-                 joint_radius: float = 0.03, bone_radius: float = 0.015):
+    def __init__(self, width: int = 640, height: int = 480, title: str = "",
+                 joint_radius: float = 0.035, bone_radius: float = 0.02):
         self.stage = Stage(width, height, title)
-        self._sphere = three.SphereGeometry(radius=joint_radius, widthSegments=10, heightSegments=8)
-        self._cylinder = three.CylinderGeometry(radiusTop=bone_radius, radiusBottom=bone_radius,
-                                                height=1.0, radialSegments=8)
+        self._geometry = {}
+        for prefix, scale in (("x", 1.0), ("o", GHOST_THICKNESS)):
+            self._geometry[prefix] = (
+                three.SphereGeometry(radius=joint_radius * scale, widthSegments=12, heightSegments=8),
+                three.CylinderGeometry(radiusTop=bone_radius * scale, radiusBottom=bone_radius * scale,
+                                       height=1.0, radialSegments=10))
+        # The ghost writes no depth: it never hides the figure, which shows through it.
         self._materials = {
-            "x": three.MeshStandardMaterial(color=COLOURS["x"], roughness=0.6),
-            "o": three.MeshStandardMaterial(color=COLOURS["o"], transparent=True, opacity=0.35)}
+            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.5),
+            "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, transparent=True,
+                                            opacity=GHOST_OPACITY, depthWrite=False)}
         self._parents = None
         self._ghost = None  # (key, ghost positions, track dicts, track widgets, trails)
         self._trails = []
@@ -153,14 +185,16 @@ class SkeletonView:
         # AnimationAction's own play / pause / stop / loop view instead.
         self.action_box = widgets.HBox([])
         self.controls = widgets.HBox([self.play_button, self.pause_button, self.scrub])
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.controls])
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
+                                    widgets.HBox([self.controls, self.stage.zoom_buttons])])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def _nodes(self, prefix: str, parents) -> list:
         material = self._materials[prefix]
-        nodes = [three.Mesh(self._sphere, material, name=f"{prefix}j{i}") for i in range(len(parents))]
+        sphere, cylinder = self._geometry[prefix]
+        nodes = [three.Mesh(sphere, material, name=f"{prefix}j{i}") for i in range(len(parents))]
         for child in np.flatnonzero(np.asarray(parents) >= 0):
-            body = three.Mesh(self._cylinder, material, position=[0.0, 0.5, 0.0])
+            body = three.Mesh(cylinder, material, position=[0.0, 0.5, 0.0])
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 
@@ -188,7 +222,7 @@ class SkeletonView:
             self._ghost = None
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
         widgets_x = [make_track(t) for t in description["tracks"]]
-        trails = [self._trail(positions[:, p], COLOURS["trail_x"]) for p in trail_points]
+        trails = [self._trail(positions[:, p], COLORS["trail_x"]) for p in trail_points]
         ghost_dicts, ghost_widgets, ghost_trails = [], [], []
         if ghost is not None:
             ghost = np.asarray(ghost, dtype=np.float64)
@@ -198,7 +232,7 @@ class SkeletonView:
                     or not np.array_equal(cached[1], ghost):
                 ghost_dicts = skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
                 cached = (key, ghost, ghost_dicts, [make_track(t) for t in ghost_dicts],
-                          [self._trail(ghost[:, p], COLOURS["trail_o"]) for p in trail_points])
+                          [self._trail(ghost[:, p], COLORS["trail_o"]) for p in trail_points])
                 self._ghost = cached
                 changed = True
             _, _, ghost_dicts, ghost_widgets, ghost_trails = cached
@@ -215,7 +249,7 @@ class SkeletonView:
         self.action_box.children = (stage.play_clip(clip),)
         self.scrub.max = max(self.duration, 0.01)
         if frame_camera or (frame_camera is None and changed):
-            stage.frame(positions[:: max(1, len(positions) // 20)])
+            stage.frame(positions if ghost is None else np.concatenate([positions, ghost], axis=1))
         return stage.action
 
     def _pose(self, tracks):
@@ -280,14 +314,18 @@ class MeshView:
     sent as the curve in the track and the factor in the target.
     """
 
-    def __init__(self, width: int = 400, height: int = 360, title: str = "", colour: str = COLOURS["mesh"]):
+    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"],
+                 colour: str | None = None):
         self.stage = Stage(width, height, title)
-        self.colour = colour
+        self.colour = self.color = colour or color
         self.meshes: dict = {}
         self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
         self.action_box = widgets.HBox([])
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
+                                    widgets.HBox([self.action_box, self.stage.zoom_buttons])])
+        # For a page without a kernel: the zoom buttons would need one.
+        self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
         material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,

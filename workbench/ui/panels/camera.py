@@ -20,7 +20,8 @@ from workbench.ui.panels.exaggerate import trail_points
 from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
-VIEW_SIZE = (300, 240)
+VIEW_SIZE = (360, 270)
+MAIN_SIZE = (640, 480)
 
 
 def grounded_result(state):
@@ -58,7 +59,7 @@ class CameraPanel(Panel):
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "m", ["before", "after"],
             colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
-        self.view = SkeletonView(460, 360, "Automatic camera (grey: before the ground constraint)")
+        self.view = SkeletonView(*MAIN_SIZE, "Automatic camera (orange: before the ground constraint)")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -115,17 +116,23 @@ class CameraPanel(Panel):
         result = state.grounded
         scale = float(state.clip.unit_scale)
         window = getattr(result, "window", None)
-        placement = self.camera_module.auto_camera(
+        # Every camera keeps the whole character of every frame of the window in
+        # its picture: a distance too short for that is lengthened.
+        placement = self.camera_module.framed(self.camera_module.auto_camera(
             result.positions, float(result.frame_time), state.body_map, state.order_group, window=window,
-            distance=state.camera_distance / scale, unit_scale=scale)
+            distance=state.camera_distance / scale, unit_scale=scale), result.positions, window,
+            aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
         state.camera = placement
         shown = placement.in_metres()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = self.camera_module.classic_views(result.positions, state.body_map, state.order_group,
                                                  window=window, distance=state.camera_distance / scale,
                                                  unit_scale=scale)
+        self.classic_placements = {}
         for name, view in self.classic.items():
-            p = views[name].in_metres()
+            p = self.camera_module.framed(views[name], result.positions, window,
+                                          aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
+            self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
         self.camera_note.value = f"<span style='font-size:15px'>Automatic camera: {placement.how}</span>"
         return placement
