@@ -54,8 +54,15 @@ def test_the_plot_titles_fit_and_the_row_fits_a_notebook_cell(panel):
         plot_width = _pixels(figure.layout.width) - margin["left"] - margin["right"]
         # a generous 0.6 em per character of the sans-serif title font
         assert len(figure.title) * 0.6 * title_px <= plot_width, figure.title
-    width = _pixels(panel.view.stage.renderer.width) + _pixels(panel.factor_figure.layout.width)
-    assert width <= 860  # the view and the plots side by side in an ~850 px cell
+    from workbench.ui.panels.exaggerate import CONTROLS_WIDTH
+    from workbench.ui.plots import LEGEND_WIDTH
+
+    # A class-sized view (at least 640 x 480) with the order's controls beside it
+    # in a ~1100 px cell (1280 px screen, side bar closed); each plot with its
+    # legend in half of it.
+    assert (panel.view.stage.renderer.width, panel.view.stage.renderer.height) >= (640, 480)
+    assert _pixels(panel.view.stage.renderer.width) + _pixels(CONTROLS_WIDTH) <= 1100
+    assert _pixels(panel.factor_figure.layout.width) + LEGEND_WIDTH <= 640
     assert "relative to the group's root" in panel.plot_note.value  # the detail left the title
 
 

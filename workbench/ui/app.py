@@ -11,6 +11,7 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
+from workbench.ui import plots
 from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
@@ -70,7 +71,7 @@ class Workbench:
         self.back_button.on_click(lambda _: self.go(self.index - 1))
         self.next_button.on_click(lambda _: self.go(self.index + 1))
         self.widget = widgets.VBox([
-            widgets.HTML("<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
+            widgets.HTML(plots.STYLE + "<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
         self.state.observe(lambda _: self.refresh())

@@ -11,9 +11,13 @@ the plots read on a projector.
 
 from __future__ import annotations
 
+import html
 import warnings
 
+import ipywidgets as widgets
 import numpy as np
+
+from workbench.ui import palette
 
 with warnings.catch_warnings():
     # bqscales 0.3 declares a trait the pre-4.1 way; traitlets warns once, at import.
@@ -21,35 +25,75 @@ with warnings.catch_warnings():
                             category=DeprecationWarning)
     import bqplot as bq
 
-__all__ = ["FONT", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "set_lines", "set_matrix"]
+__all__ = ["FONT", "STYLE", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "probability_plot",
+           "set_lines", "set_matrix", "set_probabilities", "boxed", "legend_html"]
 
-FONT = {"title": {"font-size": "20px"}, "tick": {"font-size": "15px"}, "legend": {"font-size": "15px"}}
-PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
-           "#7f7f7f", "#bcbd22", "#17becf"]
+# Read from the back of a room at 1280 x 800: 16 px text, 20 px titles.
+FONT = {"title": {"font-size": "20px"}, "tick": {"font-size": "16px"}, "legend": {"font-size": "16px"}}
+# bqplot has no trait for the axis label's size: a style sheet sets it (and the
+# tick text, whose trait some bqplot versions apply late). Shown once by the app
+# and with every legend.
+STYLE = ("<style>.bqplot text.axislabel, .bqplot .axislabel {font-size: 16px !important; fill: #222;}"
+         " .bqplot .tick text {font-size: 16px;}</style>")
+PALETTE = list(palette.MANY)
+LEGEND_WIDTH = 170
 
 
-def _figure(marks, axes, title, width=520, height=300, legend=False):
+def legend_html(labels, colors) -> str:
+    """An HTML legend: one coloured line and its label per row (beside a figure, never on its data)."""
+    rows = "".join(
+        f"<div style='display:flex;align-items:center;gap:8px;margin:2px 0'>"
+        f"<span style='display:inline-block;width:22px;height:5px;background:{html.escape(str(c))}'></span>"
+        f"<span>{html.escape(str(label))}</span></div>" for label, c in zip(labels, colors))
+    return f"{STYLE}<div style='font-size:16px;line-height:1.3;color:#222'>{rows}</div>"
+
+
+def _figure(marks, axes, title, width=520, height=300, right=20, left=75):
     return bq.Figure(marks=marks, axes=axes, title=title, title_style=FONT["title"],
-                     legend_text=FONT["legend"] if legend else {},
-                     fig_margin={"top": 50, "bottom": 55, "left": 70, "right": 20},
+                     fig_margin={"top": 45, "bottom": 62, "left": left, "right": right},
                      layout={"width": f"{width}px", "height": f"{height}px"})
 
 
 def _axes(x_scale, y_scale, x_label, y_label, **x_options):
-    return [bq.Axis(scale=x_scale, label=x_label, tick_style=FONT["tick"], label_offset="40px", **x_options),
+    # Labels outside the tick labels: below the x ticks, left of the y ticks.
+    return [bq.Axis(scale=x_scale, label=x_label, tick_style=FONT["tick"], label_offset="44px",
+                    num_ticks=6, **x_options),
             bq.Axis(scale=y_scale, label=y_label, orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-50px")]
+                    label_offset="-58px", num_ticks=5)]
 
 
 def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height=300, y_range=None):
-    """A figure with one Lines mark drawing ``len(labels)`` lines; returns (figure, lines)."""
+    """A figure with one Lines mark drawing ``len(labels)`` lines; returns (figure, lines).
+
+    The legend is HTML beside the figure (``figure.legend``; ``boxed(figure)``
+    is the pair), never drawn over the data, and only for two lines or more.
+    """
     x_scale = bq.LinearScale()
     y_scale = bq.LinearScale() if y_range is None else bq.LinearScale(min=y_range[0], max=y_range[1])
+    colors = list(colors or palette.category_colors(len(labels)))
     lines = bq.Lines(x=np.zeros(0), y=np.zeros((len(labels), 0)), scales={"x": x_scale, "y": y_scale},
-                     labels=list(labels), colors=list(colors or PALETTE[:len(labels)]),
-                     display_legend=len(labels) > 1, stroke_width=2.5)
-    return _figure([lines], _axes(x_scale, y_scale, x_label, y_label), title, width, height,
-                   legend=len(labels) > 1), lines
+                     labels=list(labels), colors=colors, display_legend=False, stroke_width=3)
+    figure = _figure([lines], _axes(x_scale, y_scale, x_label, y_label), title, width, height)
+    figure.legend = widgets.HTML("", layout={"width": f"{LEGEND_WIDTH}px"})
+    lines.legend = figure.legend
+    _show_legend(lines)
+    return figure, lines
+
+
+def _show_legend(lines):
+    legend = getattr(lines, "legend", None)
+    if legend is not None:
+        labels = list(lines.labels)
+        shown = len(labels) > 1 and len(np.atleast_2d(lines.y)) > 0
+        legend.value = legend_html(labels, list(lines.colors)[:len(labels)]) if shown else STYLE
+
+
+def boxed(figure):
+    """The figure with its legend beside it (the figure alone when it has none)."""
+    legend = getattr(figure, "legend", None)
+    if legend is None:
+        return figure
+    return widgets.HBox([figure, legend], layout={"align_items": "center"})
 
 
 def set_lines(lines, x, ys, labels=None, colors=None):
@@ -57,11 +101,11 @@ def set_lines(lines, x, ys, labels=None, colors=None):
     with lines.hold_sync():
         if labels is not None:
             lines.labels = list(labels)
-            lines.display_legend = len(labels) > 1
         if colors is not None:
             lines.colors = list(colors)
         lines.x = np.asarray(x, dtype=np.float64)
         lines.y = np.atleast_2d(np.asarray(ys, dtype=np.float64))
+    _show_legend(lines)
 
 
 def bar_plot(title, y_label, *, width=520, height=300):
@@ -69,39 +113,49 @@ def bar_plot(title, y_label, *, width=520, height=300):
     x_scale, y_scale = bq.OrdinalScale(), bq.LinearScale()
     bars = bq.Bars(x=[], y=np.zeros(0), scales={"x": x_scale, "y": y_scale}, colors=[PALETTE[0]],
                    padding=0.2)
-    return _figure([bars], _axes(x_scale, y_scale, "", y_label, tick_rotate=-30), title, width, height), bars
+    return _figure([bars], _axes(x_scale, y_scale, "", y_label), title, width, height), bars
 
 
 def scatter_plot(title, x_label, y_label, *, width=420, height=340):
-    """A figure with one Scatter mark coloured by category; returns (figure, scatter)."""
+    """A figure with one Scatter mark coloured by category; returns (figure, scatter).
+    Give ``scatter.scales["color"].colors`` the categories' colours (``palette.gesture_colors``)."""
     x_scale, y_scale = bq.LinearScale(), bq.LinearScale()
-    colour_scale = bq.OrdinalColorScale(colors=PALETTE)
+    color_scale = bq.OrdinalColorScale(colors=PALETTE)
     scatter = bq.Scatter(x=np.zeros(0), y=np.zeros(0), color=np.zeros(0, dtype=np.int64),
-                         scales={"x": x_scale, "y": y_scale, "color": colour_scale},
+                         scales={"x": x_scale, "y": y_scale, "color": color_scale},
                          default_size=40, stroke="white")
-    return _figure([scatter], _axes(x_scale, y_scale, x_label, y_label), title, width, height), scatter
+    figure = _figure([scatter], _axes(x_scale, y_scale, x_label, y_label), title, width, height)
+    figure.legend = widgets.HTML(STYLE, layout={"width": f"{LEGEND_WIDTH}px"})
+    return figure, scatter
 
 
-def matrix_plot(title, *, width=420, height=380):
-    """A confusion-matrix heat map with counts; returns (figure, heatmap)."""
+def matrix_plot(title, *, width=520, height=460):
+    """A confusion-matrix heat map with counts and a colour key; returns (figure, heatmap).
+
+    Nothing is drawn until ``set_matrix`` gives it a matrix: an empty grid of
+    zeros would read as a result.
+    """
     x_scale, y_scale = bq.OrdinalScale(), bq.OrdinalScale(reverse=True)
-    colour_scale = bq.ColorScale(scheme="Blues", min=0)
+    color_scale = bq.ColorScale(scheme="Blues", min=0)
     # bqplot squeezes the colour array, so a 1 x 1 grid cannot be drawn: the
-    # heat map starts as an empty 2 x 2 grid and set_matrix() fills it.
+    # heat map starts as a hidden 2 x 2 grid and set_matrix() fills and shows it.
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
-                             font_style={"font-size": "15px"},
-                             scales={"row": y_scale, "column": x_scale, "color": colour_scale})
-    axes = [bq.Axis(scale=x_scale, label="recognised as", tick_style=FONT["tick"], tick_rotate=-30,
-                    label_offset="45px"),
+                             font_style={"font-size": "16px"}, visible=False,
+                             scales={"row": y_scale, "column": x_scale, "color": color_scale})
+    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-40,
+                    label_offset="80px", visible=False),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-70px")]
+                    label_offset="-120px", visible=False),
+            bq.ColorAxis(scale=color_scale, orientation="vertical", side="right", label="count",
+                         tick_style=FONT["tick"], visible=False)]
     figure = _figure([heatmap], axes, title, width, height)
-    figure.fig_margin = {"top": 50, "bottom": 90, "left": 110, "right": 20}
+    figure.fig_margin = {"top": 45, "bottom": 110, "left": 140, "right": 90}
     return figure, heatmap
 
 
-def set_matrix(heatmap, labels, matrix):
-    """Show an (L, L) count matrix with L >= 2 labels in one message."""
+def set_matrix(heatmap, labels, matrix, figure=None):
+    """Show an (L, L) count matrix with L >= 2 labels in one message (and, with
+    ``figure``, its axes and key, the margins made room for the longest label)."""
     matrix = np.asarray(matrix, dtype=np.float64)
     labels = [str(label) for label in labels]
     if matrix.shape != (len(labels), len(labels)) or len(labels) < 2:
@@ -111,3 +165,44 @@ def set_matrix(heatmap, labels, matrix):
         heatmap.color = matrix
         heatmap.row = labels
         heatmap.column = labels
+        heatmap.visible = True
+    if figure is not None:
+        longest = max(len(label) for label in labels)
+        with figure.hold_sync():
+            # 16 px text is about 9 px per character; the x labels are turned 40 degrees
+            figure.fig_margin = {"top": 45, "bottom": int(30 + 6.5 * longest), "left": int(40 + 9.5 * longest),
+                                 "right": 90}
+            for axis in figure.axes:
+                axis.visible = True
+            figure.axes[0].label_offset = f"{int(12 + 6.5 * longest)}px"
+            figure.axes[1].label_offset = f"-{int(20 + 9.5 * longest)}px"
+
+
+def probability_plot(title="How sure the recognizer is", *, width=560, height=340):
+    """Horizontal bars of each gesture's probability (0 to 1), winner on top,
+    with the rejection threshold as a dashed line; returns (figure, bars, threshold line)."""
+    x_scale, y_scale = bq.LinearScale(min=0.0, max=1.0), bq.OrdinalScale(reverse=True)
+    bars = bq.Bars(x=[], y=np.zeros(0), scales={"x": y_scale, "y": x_scale}, orientation="horizontal",
+                   colors=[palette.NEUTRAL], padding=0.25)
+    threshold = bq.Lines(x=[0.5, 0.5], y=[0.0, 1.0], scales={"x": x_scale, "y": bq.LinearScale(min=0, max=1)},
+                         colors=["#222222"], line_style="dashed", stroke_width=2, visible=False)
+    axes = [bq.Axis(scale=x_scale, label="probability", tick_style=FONT["tick"], label_offset="44px",
+                    tick_format=".0%", num_ticks=5),
+            bq.Axis(scale=y_scale, orientation="vertical", tick_style=FONT["tick"])]
+    figure = _figure([bars, threshold], axes, title, width, height, right=30, left=150)
+    return figure, bars, threshold
+
+
+def set_probabilities(bars, threshold, probabilities: dict, colors: dict, winner=None, limit=None):
+    """Draw ``probabilities`` (label -> 0..1), largest first (on top); the winner in
+    its gesture colour, the others grey; ``limit`` (0..1 or None) as the threshold line."""
+    ordered = sorted(probabilities, key=lambda label: -probabilities[label])
+    with bars.hold_sync():
+        bars.x = ordered
+        bars.y = np.array([probabilities[label] for label in ordered], dtype=np.float64)
+        bars.colors = [colors.get(label, palette.NEUTRAL) if label == winner else palette.NEUTRAL
+                       for label in ordered]
+    with threshold.hold_sync():
+        threshold.visible = limit is not None
+        if limit is not None:
+            threshold.x = [float(limit), float(limit)]

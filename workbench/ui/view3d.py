@@ -35,7 +35,7 @@ COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRA
           "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
 COLOURS = COLORS  # the older spelling, kept for callers
 GHOST_OPACITY = 0.5
-GHOST_THICKNESS = 1.9  # ghost radius / figure radius: an outline where the two coincide
+GHOST_THICKNESS = 1.7  # ghost radius / figure radius: an outline where the two coincide
 ZOOM_STEP = 1.25
 
 
@@ -161,9 +161,11 @@ class SkeletonView:
                 three.SphereGeometry(radius=joint_radius * scale, widthSegments=12, heightSegments=8),
                 three.CylinderGeometry(radiusTop=bone_radius * scale, radiusBottom=bone_radius * scale,
                                        height=1.0, radialSegments=10))
-        # The ghost writes no depth: it never hides the figure, which shows through it.
+        # Drawing order: the ghost first, writing no depth, then the figure over
+        # it (both in three.js's transparent pass, ordered by renderOrder), so the
+        # figure is never tinted by the ghost and the ghost shows around it.
         self._materials = {
-            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.5),
+            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.5, transparent=True, opacity=1.0),
             "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, transparent=True,
                                             opacity=GHOST_OPACITY, depthWrite=False)}
         self._parents = None
@@ -192,9 +194,11 @@ class SkeletonView:
     def _nodes(self, prefix: str, parents) -> list:
         material = self._materials[prefix]
         sphere, cylinder = self._geometry[prefix]
-        nodes = [three.Mesh(sphere, material, name=f"{prefix}j{i}") for i in range(len(parents))]
+        order = 2 if prefix == "x" else 1
+        nodes = [three.Mesh(sphere, material, name=f"{prefix}j{i}", renderOrder=order)
+                 for i in range(len(parents))]
         for child in np.flatnonzero(np.asarray(parents) >= 0):
-            body = three.Mesh(cylinder, material, position=[0.0, 0.5, 0.0])
+            body = three.Mesh(cylinder, material, position=[0.0, 0.5, 0.0], renderOrder=order)
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 

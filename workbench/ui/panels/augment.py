@@ -5,10 +5,12 @@ from __future__ import annotations
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.ui import plots
+from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel, stage
 
 AXES = ("ax", "ay", "az")
+
+COPY = "#b0b0b0"  # the noisy copies, behind the recording
 
 
 def gesture_samples(recording) -> np.ndarray:
@@ -34,14 +36,15 @@ class AugmentPanel(Panel):
         self.sample = widgets.Dropdown(description="gesture")
         self.axis = widgets.ToggleButtons(options=[(a, i) for i, a in enumerate(AXES)],
                                           value=0, style={"button_width": "50px"})
-        self.figure, self.lines = plots.line_plot("Original (bold) over its noisy copies", "sample", "g",
-                                                  ["copies", "original"], height=300)
+        self.figure, self.lines = plots.line_plot("The recording and its noisy copies", "sample",
+                                                  "acceleration (g)", ["copies", "original"], width=560,
+                                                  height=320)
         for widget in (self.kind, self.snr, self.copies, self.sample, self.axis):
             widget.observe(lambda _: self.run(self.update), "value")
         state.observe(lambda _: self._refresh_samples(), "vocabulary")
         self._refresh_samples()
         return [widgets.HBox([self.kind, self.snr, self.copies]), widgets.HBox([self.sample, self.axis]),
-                self.figure]
+                plots.boxed(self.figure)]
 
     def locked_reason(self):
         return None if self.state.vocabulary else "record a gesture (or add the bundled vocabulary) first"
@@ -72,10 +75,10 @@ class AugmentPanel(Panel):
         copies = self.copies_of(recording) if self.state.n_copies else np.zeros((0,) + original.shape)
         axis = self.axis.value
         ys = np.vstack([copies[:, :, axis], original[None, :, axis]])
-        colours = ["#adb5bd"] * copies.shape[0] + ["#1864ab"]
+        colours = [COPY] * copies.shape[0] + [palette.FIGURE]
         plots.set_lines(self.lines, np.arange(original.shape[0]), ys,
                         labels=[f"copy {i + 1}" for i in range(copies.shape[0])] + ["original"], colors=colours)
+        self.figure.legend.value = plots.legend_html(["noisy copies", "the recording"], [COPY, palette.FIGURE])
         with self.lines.hold_sync():
-            self.lines.display_legend = False
             self.lines.opacities = [0.6] * copies.shape[0] + [1.0]
         return copies

@@ -14,7 +14,7 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.ui import plots
+from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.panels.exaggerate import trail_points
 from workbench.ui.panels.record import default_recordings_dir
@@ -57,8 +57,8 @@ class CameraPanel(Panel):
         self.distance = self.bound("camera_distance", widgets.FloatSlider(
             min=0.5, max=10.0, step=0.1, description="distance (m)", continuous_update=False))
         self.height_figure, self.height_lines = plots.line_plot(
-            "Lowest point above the floor", "time (s)", "m", ["before", "after"],
-            colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
+            "Lowest point above the floor", "time (s)", "height (m)", ["before", "after"],
+            colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
         self.view = SkeletonView(*MAIN_SIZE, "Automatic camera (orange: before the ground constraint)")
         self.classic = {}
         boxes = []
@@ -83,7 +83,7 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.run(self.update), ["result", "ground"])
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
         return [widgets.HBox([self.ground, self.distance]), self.camera_note,
-                widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
+                widgets.HBox([self.view.widget, plots.boxed(self.height_figure)], layout={"flex_flow": "row wrap"}), widgets.HBox(boxes),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
 
     def locked_reason(self):

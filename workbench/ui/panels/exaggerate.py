@@ -11,18 +11,19 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.motion.bodymap import GROUP_NAMES
-from workbench.ui import plots
+from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.view3d import SkeletonView
 
 MAX_SECONDS = 30.0
-# The 3D view and the two plots beside it fit a ~850 px notebook cell (the row
-# wraps, plots under the view, when it is narrower); the titles are short enough
-# for their figures at the 20 px title font, the details are in the caption.
-VIEW_SIZE = (440, 360)
-PLOT_SIZE = (400, 240)
-FACTOR_TITLE = "F(t) at the end point"
-SPEED_TITLE = "End-point speed"
+# The 640 x 480 view sits beside the order's controls, so at 1280 x 800 it is
+# on screen with the step's heading (the row wraps, controls under the view,
+# in a narrower cell); the two plots follow, side by side, below.
+VIEW_SIZE = (640, 480)
+PLOT_SIZE = (460, 280)
+CONTROLS_WIDTH = "380px"
+FACTOR_TITLE = "Spacing curve F(t)"
+SPEED_TITLE = "Speed of the limb's end"
 METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth"),
                  ("Cartoon Animation Filter", "caf"))
 
@@ -68,10 +69,10 @@ def run_order(state):
 class ExaggeratePanel(Panel):
     key = "exaggerate"
     title = "6. Exaggerate a motion"
-    explanation = ("Inside the order's window the selected limbs move faster along their own path: "
-                   "the velocity is multiplied by F(t), which rises from 1 to the magnitude B and back.<br>"
-                   "Compare with the Cartoon Animation Filter, which adds an inverted, smoothed copy of "
-                   "the acceleration (anticipation and follow-through).")
+    explanation = ("In the window the chosen limb keeps its path but covers it faster: its spacing "
+                   "(how far it goes each frame) is multiplied by F(t), which eases in from 1 to the "
+                   "magnitude B and out again.<br>The Cartoon Animation Filter instead adds anticipation "
+                   "and follow-through.")
     requires = ("workbench.exaggeration.velocity", "workbench.motion.bvh", "workbench.motion.kinematics")
 
     def build(self):
@@ -98,25 +99,36 @@ class ExaggeratePanel(Panel):
                                          continuous_update=False)
         self.duration = widgets.FloatSlider(min=0.05, max=MAX_SECONDS, step=0.01, description="duration (s)",
                                             continuous_update=False)
-        self.method = widgets.ToggleButtons(options=METHOD_LABELS, style={"button_width": "190px"})
+        self.method = widgets.ToggleButtons(options=METHOD_LABELS, style={"button_width": "250px"})
         for widget, name in ((self.group, "order_group"), (self.magnitude, "order_magnitude"),
                              (self.start, "order_start"), (self.duration, "order_duration"),
                              (self.method, "method")):
             self.bound(name, widget)
         self.factor_figure, self.factor_lines = plots.line_plot(
-            FACTOR_TITLE, "time (s)", "F", ["x", "y", "z"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
+            FACTOR_TITLE, "time (s)", "F (times faster)", ["x", "y", "z"], width=PLOT_SIZE[0],
+            height=PLOT_SIZE[1])
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
-            colors=["#868e96", "#d9480f"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
+            colors=[palette.GHOST, palette.FIGURE], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
         self.plot_note = widgets.HTML("", layout={"width": f"{PLOT_SIZE[0]}px"})
-        self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (grey)")
+        self.view = SkeletonView(*VIEW_SIZE, "")
+        self.view.stage.title.layout.display = "none"  # the caption is beside the view
+        self.caption = widgets.HTML(
+            f"<div style='font-size:16px;line-height:1.4'><b style='color:{palette.FIGURE}'>"
+            f"{palette.FIGURE_NAME}</b>: exaggerated<br><b style='color:{palette.GHOST_TRAIL}'>"
+            f"{palette.GHOST_NAME}</b>: the original motion<br>lines: the paths of the limb's ends</div>")
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
                                                        "order_duration", "method", "clip"])
-        return [widgets.HBox([self.clip_choice, self.path, self.load_button]),
-                widgets.HBox([self.group, self.magnitude]), widgets.HBox([self.start, self.duration]),
-                self.method, widgets.HBox([self.view.widget, widgets.VBox([self.factor_figure, self.speed_figure,
-                                                                           self.plot_note])],
-                                          layout={"flex_flow": "row wrap"})]
+        for slider in (self.magnitude, self.start, self.duration):
+            slider.layout.width = CONTROLS_WIDTH
+        controls = widgets.VBox([self.caption, self.clip_choice, self.group, self.magnitude, self.start, self.duration,
+                                 self.method, widgets.HBox([self.path], layout={"width": CONTROLS_WIDTH}),
+                                 self.load_button], layout={"width": CONTROLS_WIDTH})
+        self.path.layout.width = CONTROLS_WIDTH
+        return [widgets.HBox([self.view.widget, controls], layout={"flex_flow": "row wrap"}),
+                widgets.HBox([plots.boxed(self.factor_figure), plots.boxed(self.speed_figure)],
+                             layout={"flex_flow": "row wrap"}),
+                self.plot_note]
 
     def locked_reason(self):
         return None
@@ -151,8 +163,7 @@ class ExaggeratePanel(Panel):
         motion, positions, body_map = load_clip(path)
         state = self.state
         duration = motion.duration
-        self.loaded = (f"Loaded {path}: {motion.n_frames} frames at {motion.fps:.0f} fps, "
-                       f"{motion.skeleton.n_points} points, body map by {body_map.how}.")
+        self.loaded = f"{Path(str(path)).stem}: {duration:.1f} s at {motion.fps:.0f} frames per second."
         with state.hold_trait_notifications():
             state.body_map = body_map
             state.clip_positions = positions
@@ -171,13 +182,31 @@ class ExaggeratePanel(Panel):
         result = run_order(state)
         state.result = result
         self.draw(result)
-        fallbacks = list(getattr(result, "fallbacks", []) or [])
-        self.say(f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
-                 f"{state.order_start:.2f} s for {state.order_duration:.2f} s ({state.method})"
-                 + (f"; {len(fallbacks)} coordinates kept as they were ("
-                    + ", ".join(sorted({str(f.get("reason", "?")) for f in fallbacks})) + ")"
-                    if fallbacks else ""))
+        self.say(self.summary(result), *self._message_color(result))
         return result
+
+    def _message_color(self, result):
+        return () if not self.barely_moves(result) else ("#b35900",)
+
+    @staticmethod
+    def barely_moves(result) -> bool:
+        """True when F stays at 1 for every coordinate of the limb: nothing to exaggerate."""
+        factor = np.asarray(getattr(result, "factor", np.ones(1)))
+        return bool(factor.size and np.allclose(factor, 1.0))
+
+    def summary(self, result) -> str:
+        """One plain sentence on what was done, or what to do instead."""
+        state = self.state
+        group = state.order_group.replace("_", " ")
+        if self.barely_moves(result):
+            return (f"The {group} barely moves from {state.order_start:.2f} s to "
+                    f"{state.order_start + state.order_duration:.2f} s, so there is nothing to "
+                    f"exaggerate: choose another window (start, duration) or another limb.")
+        fallbacks = list(getattr(result, "fallbacks", []) or [])
+        held = (f" Parts of the limb that hardly move in the window ({len(fallbacks)} of its coordinates) "
+                "keep their own timing." if fallbacks else "")
+        return (f"{getattr(self, 'loaded', '')} The {group} goes up to {state.order_magnitude:.2f} times "
+                f"faster from {state.order_start:.2f} s for {state.order_duration:.2f} s.{held}")
 
     def draw(self, result):
         state = self.state
@@ -197,8 +226,10 @@ class ExaggeratePanel(Panel):
         plots.set_lines(self.speed_lines, t, np.stack(pair) * scale)
         names = state.clip.skeleton.names
         self.plot_note.value = (
-            f"<span style='font-size:14px;color:#444'>End point of {html.escape(state.order_group)}: "
-            f"<code>{html.escape(str(names[end]))}</code>; F(t) per coordinate and its speed"
-            f"{relative}, original (grey) and exaggerated (orange).</span>")
+            f"<span style='font-size:16px;color:#444'>Left: the spacing curve F(t) of the limb's end "
+            f"(<code>{html.escape(str(names[end]))}</code>), one line per direction: 1 is the original "
+            f"timing, B at the peak. Right: how fast that end moves{relative}, original "
+            f"({palette.GHOST_NAME}) and exaggerated ({palette.FIGURE_NAME}): ease in, a faster middle, "
+            f"ease out.</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
                        ghost=np.asarray(result.original) * scale, trail_points=ends)

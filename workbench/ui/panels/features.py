@@ -6,6 +6,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
+from workbench.ui.palette import gesture_colors
 from workbench.ui.panels.augment import gesture_samples
 from workbench.ui.panels.base import Panel, stage
 
@@ -23,18 +24,19 @@ class FeaturesPanel(Panel):
         self.n_components = self.bound("n_components", widgets.IntSlider(
             min=0, max=3, description="components (0 = all)"))
         self.gesture = widgets.Dropdown(description="gesture")
-        self.time_figure, self.time_lines = plots.line_plot("PCA features over time", "frame", "feature",
-                                                            ["PC1", "PC2", "PC3"], width=460, height=280)
-        self.scatter_figure, self.scatter = plots.scatter_plot("Frames in PCA space (colour = gesture)",
-                                                               "PC1", "PC2", width=420, height=320)
-        self.variance_figure, self.variance = plots.bar_plot("Explained variance", "fraction",
-                                                             width=300, height=280)
+        self.time_figure, self.time_lines = plots.line_plot("Features over time", "frame", "value",
+                                                            ["PC1", "PC2", "PC3"], width=460, height=300)
+        self.scatter_figure, self.scatter = plots.scatter_plot("Every frame, by gesture",
+                                                               "PC1", "PC2", width=460, height=380)
+        self.variance_figure, self.variance = plots.bar_plot("Share of the movement", "fraction",
+                                                             width=320, height=300)
         for widget in (self.n_frames, self.n_components, self.gesture):
             widget.observe(lambda _: self.run(self.update), "value")
         self.state.observe(lambda _: self._refresh(), "vocabulary")
         self._refresh()
         return [widgets.HBox([self.n_frames, self.n_components, self.gesture]),
-                widgets.HBox([self.time_figure, self.variance_figure]), self.scatter_figure]
+                widgets.HBox([plots.boxed(self.time_figure), self.variance_figure], layout={"flex_flow": "row wrap"}),
+                plots.boxed(self.scatter_figure)]
 
     def locked_reason(self):
         return None if self.state.vocabulary else "record a gesture (or add the bundled vocabulary) first"
@@ -66,6 +68,9 @@ class FeaturesPanel(Panel):
         plots.set_lines(self.time_lines, np.arange(projected.shape[1]), projected[first].T,
                         labels=[f"PC{i + 1}" for i in range(k)])
         points = projected.reshape(-1, k)
+        colors = gesture_colors(vocabulary)
+        self.scatter.scales["color"].colors = [colors[label] for label in labels]
+        self.scatter_figure.legend.value = plots.legend_html(labels, [colors[label] for label in labels])
         with self.scatter.hold_sync():
             self.scatter.x = points[:, 0]
             self.scatter.y = points[:, 1] if k > 1 else np.zeros(points.shape[0])

@@ -100,8 +100,8 @@ class RecordPanel(Panel):
         self.record_button.observe(self._on_toggle, "value")
         # The label follows the simulated gesture until the user types another one.
         self.gesture.observe(lambda change: self._follow_gesture(change["old"], change["new"]), "value")
-        self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)", "g",
-                                                     ["ax", "ay", "az"], height=260)
+        self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)",
+                                                     "acceleration (g)", ["x", "y", "z"], height=300)
         self.pad = self._make_pad()
         self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
@@ -118,7 +118,7 @@ class RecordPanel(Panel):
         self._refresh_vocabulary()
         return [widgets.HBox([self.source, self.label]), self.source_options,
                 widgets.HBox([self.record_button, self.bundled_button]),
-                widgets.HBox([self.live, self.pad]),
+                widgets.HBox([plots.boxed(self.live), self.pad]),
                 widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
                 self.vocabulary_box]
 

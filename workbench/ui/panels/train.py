@@ -17,7 +17,8 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.ui import plots
+from workbench.ui import palette, plots
+from workbench.ui.palette import gesture_colors
 from workbench.ui.panels.base import Panel, stage
 
 SAVED_NAME = "recognizer.npz"
@@ -91,15 +92,19 @@ class TrainPanel(Panel):
         self.train_button = widgets.Button(description="Train", icon="cogs", button_style="primary")
         self.train_button.on_click(lambda _: self.train())
         self.progress = widgets.IntProgress(value=0, min=0, max=1, description="progress")
-        self.curve_figure, self.curves = plots.line_plot("Log-likelihood per iteration", "iteration",
-                                                         "log-likelihood", ["-"], width=520, height=300)
-        self.matrix_figure, self.matrix = plots.matrix_plot("Confusion on test repetitions")
+        self.curve_figure, self.curves = plots.line_plot("How well each model fits", "training round",
+                                                         "log-likelihood", ["-"], width=540, height=340)
+        self.matrix_figure, self.matrix = plots.matrix_plot("Test performances")
+        self.matrix_note = widgets.HTML("<div style='font-size:16px;color:#555;width:480px'>The table of "
+                                        "answers (the confusion matrix) appears here after training: one "
+                                        "row per gesture performed, one column per answer.</div>")
         self.thread = None
         self.state.observe(lambda _: self.refresh_lock(), "vocabulary")
         self._reload()
         return [widgets.HBox([self.config, self.n_states, self.n_mixtures, self.n_iterations]),
                 widgets.HBox([self.train_button, self.progress]),
-                widgets.HBox([self.curve_figure, self.matrix_figure])]
+                widgets.HBox([plots.boxed(self.curve_figure), widgets.VBox([self.matrix_note, self.matrix_figure])],
+                             layout={"flex_flow": "row wrap"})]
 
     def saved_path(self) -> Path | None:
         return Path(self.state.recordings_dir) / SAVED_NAME if self.state.recordings_dir else None
@@ -164,7 +169,10 @@ class TrainPanel(Panel):
         test = dict(state.test_vocabulary) or vocabulary
         result = confusion(recognizer, {label: recs for label, recs in test.items() if label in labels})
         if len(result["labels"]) >= 2:
-            plots.set_matrix(self.matrix, result["labels"], result["matrix"])
+            plots.set_matrix(self.matrix, result["labels"], result["matrix"], figure=self.matrix_figure)
+            self.matrix_note.value = ("<div style='font-size:16px;color:#555;width:480px'>Each row: the "
+                                      "gesture performed; each column: what it was recognized as. The "
+                                      "diagonal counts the right answers.</div>")
         with state.hold_trait_notifications():
             state.training_curves = curves
             state.confusion = result
@@ -193,5 +201,6 @@ class TrainPanel(Panel):
             xs[row, len(curve):] = len(curve)
         if len(labels) <= 1 or (xs == xs[0]).all():
             xs = xs[0] if len(labels) else xs[0:0].ravel()  # one shared x
+        colors = gesture_colors(self.state.vocabulary)
         plots.set_lines(self.curves, xs, ys, labels=labels,
-                        colors=(plots.PALETTE * 3)[:len(labels)])
+                        colors=[colors.get(label, palette.NEUTRAL) for label in labels])
