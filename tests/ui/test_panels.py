@@ -317,3 +317,31 @@ def test_sliders_follow_the_session_beyond_their_range(bench):
     assert bench.panel("features").n_frames.value == 200 and bench.state.n_frames == 200
     bench.state.n_copies = 0
     assert bench.panel("augment").copies.value == 0
+
+
+def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
+    """Bundled walk, right leg exaggerated: the ground step makes both of its
+    corrections, and the automatic and classic cameras see every joint of every
+    frame of the window (perspective projection with the views' fov and aspect)."""
+    import numpy as np
+
+    from workbench.adaptation.camera import project
+    from workbench.ui.app import default_sample_data
+    from workbench.ui.panels.camera import MAIN_SIZE, VIEW_SIZE
+
+    bench = Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
+    state = bench.state
+    state.order_group, state.order_magnitude = "right_leg", 2.5
+    state.order_start, state.order_duration = 0.5, 1.5
+    state.camera_distance = 0.5  # too close: every camera moves back as far as needed
+    bench.panel("exaggerate").load(default_sample_data() / "clips" / "walk.bvh")
+    panel = bench.panel("camera")
+    assert panel.last_error is None
+    assert "frames corrected" in panel.status.value and "under the floor" in panel.status.value
+    first, stop = state.grounded.window
+    joints = np.asarray(state.grounded.positions)[first:stop] * state.clip.unit_scale
+    views = {"automatic": (state.camera.in_metres(), MAIN_SIZE)}
+    views.update({name: (p, VIEW_SIZE) for name, p in panel.classic_placements.items()})
+    for name, (placement, (width, height)) in views.items():
+        ndc = project(placement, joints, width / height)
+        assert (ndc[..., 2] > 0).all() and np.abs(ndc[..., :2]).max() <= 1.0, name

@@ -7,6 +7,7 @@ into the directory the notebook runs in."""
 
 from __future__ import annotations
 
+import html
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -41,13 +42,39 @@ def lowest_height(positions, unit_scale: float) -> np.ndarray:
     return np.asarray(positions)[..., 1].min(axis=1) * unit_scale
 
 
+def ground_summary(fixed, scale: float) -> str:
+    """The ground step's two corrections in plain words."""
+    under = int(fixed.penetrating_before)
+    if fixed.frames_corrected == 0:
+        return ("Nothing to correct: the feet stay where they were planted and nothing goes under the floor. "
+                "Exaggerate a leg (for example the walk's right leg) to see the ground step work.")
+    before = -fixed.lowest_before * scale * 100
+    sink = (f"in {under} frames a foot went {before:.1f} cm under the floor and is lifted back"
+            if under else "no point went under the floor")
+    return (f"{fixed.frames_corrected} frames corrected: supporting feet are kept where they were planted, "
+            f"and {sink}.")
+
+
+def camera_summary(how: str) -> str:
+    """What the automatic camera did, plain words first, then the method's own terms."""
+    if how.startswith("fallback"):
+        plain = ("The limb barely moves in the window, so the camera looks from the front: choose another "
+                 "window or limb to let it find a better view.")
+    elif how.startswith("principal"):
+        plain = "The camera looks straight at the plane the limb swings back and forth in."
+    else:
+        plain = "The camera looks straight at the plane the limb sweeps through."
+    return (f"<div style='font-size:16px'>{plain} All cameras keep the whole character in view.</div>"
+            f"<div style='font-size:14px;color:#666'>Method: {html.escape(how)}</div>")
+
+
 class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
-    explanation = ("The ground constraint keeps supporting feet where they were and every joint above "
-                   "the floor; the automatic camera looks across the exaggerated motion so it is seen "
-                   "best.<br>Export the result as BVH (any animation tool), glTF (with the mesh) or an "
-                   "HTML page that plays without Python.")
+    explanation = ("The ground step keeps a supporting foot where it was planted and every joint above "
+                   "the floor; the automatic camera stages the shot: it looks across the exaggerated "
+                   "motion, where it shows best.<br>Export the result as BVH (any animation tool), glTF "
+                   "(with the mesh) or an HTML page that plays without Python.")
     requires = ("workbench.adaptation.ground",)
 
     def build(self):
@@ -104,8 +131,7 @@ class CameraPanel(Panel):
                        state.clip.skeleton.parents, ghost=before,
                        trail_points=trail_points(state.body_map, state.order_group))
         if fixed is not None:
-            self.say(f"Ground constraint ({fixed.case}): {fixed.frames_corrected} frames corrected; lowest "
-                     f"point {fixed.lowest_before * scale:+.3f} m before, {fixed.lowest_after * scale:+.3f} m after")
+            self.say(ground_summary(fixed, scale))
         self.place_cameras()
         return result
 
@@ -134,7 +160,7 @@ class CameraPanel(Panel):
                                           aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
             self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
-        self.camera_note.value = f"<span style='font-size:15px'>Automatic camera: {placement.how}</span>"
+        self.camera_note.value = camera_summary(placement.how)
         return placement
 
     def export(self, kind: str, folder=None):

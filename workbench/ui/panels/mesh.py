@@ -96,9 +96,11 @@ def show_still(view, animation, frame_camera: bool, window=None, weights=None):
 class MeshPanel(Panel):
     key = "mesh"
     title = "7. Deform the character's mesh"
-    explanation = ("Each of the 16 body parts follows its bone: the distal half slides so the limb "
-                   "stretches with the motion, and it swells along its normals.<br>The swelling grows "
-                   "down the selected limb, MS_i = B + i * F: F (1.2 to 3.3 looks right) sets how fast.")
+    explanation = ("Each of the 16 body parts follows its bone: the limb stretches as it speeds up "
+                   "and swells, more the further down the limb (the paper's MS_i = B + i &middot; F).<br>"
+                   "F, the expansion factor (1.2 to 3.3 looks right), sets how fast the swelling grows "
+                   "towards the hand or foot. Unlike squash and stretch, the volume is not kept: the "
+                   "limb gets thicker as it gets longer.")
     requires = ("workbench.mesh.character", "workbench.mesh.deform", "workbench.mesh.animation")
 
     def build(self):
@@ -106,15 +108,46 @@ class MeshPanel(Panel):
         low, high = getattr(deform, "EXPANSION_RANGE", (1.2, 3.3))
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
-        self.deformed_view = MeshView(460, 420, "Deformed (the result)")
-        self.rest_view = MeshView(460, 420, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        self.deformed_view = MeshView(520, 440, "Deformed (the result)")
+        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        self.figure8_button = widgets.Button(description="Show the grid of B and F", icon="th",
+                                             tooltip="the paper's Figure 8: the deformed limb for three "
+                                                     "magnitudes and three expansion factors")
+        self.figure8_button.on_click(lambda _: self.run(self.show_figure8))
+        self.figure8_box = widgets.VBox([])
         self.character = None
         self._clip = None
         self._transforms = None
         self._deformed = None
         self.state.observe(lambda _: self.run(self.update), ["result"])
         self.state.observe(lambda _: self.run(self.reweight), ["expansion"])
-        return [self.expansion, widgets.HBox([self.deformed_view.widget, self.rest_view.widget])]
+        return [self.expansion, widgets.HBox([self.deformed_view.widget, self.rest_view.widget],
+                                             layout={"flex_flow": "row wrap"}),
+                widgets.HTML("<div style='font-size:16px;margin-top:8px'><b>Magnitude and expansion "
+                             "together</b> (the paper's Figure 8): the limb at the peak of the "
+                             "exaggeration, B down the rows, F across the columns, over the "
+                             "undeformed limb in grey.</div>"),
+                self.figure8_button, self.figure8_box]
+
+    def show_figure8(self):
+        """Draw the grid of magnitudes x expansion factors for the session's order."""
+        from workbench.ui.figure8 import figure8_grid, limb_outlines
+
+        state = self.state
+        if state.result is None or self.character is None:
+            raise ValueError("exaggerate a clip first: the grid shows the exaggerated limb")
+        velocity = stage("workbench.exaggeration.velocity")
+
+        def exaggerate(magnitude):
+            order = velocity.ExaggerationOrder(group=state.order_group, magnitude=magnitude,
+                                               start=float(state.order_start),
+                                               duration=float(state.order_duration))
+            return velocity.exaggerate(state.clip_positions, float(state.clip.frame_time), state.body_map, order)
+
+        cells = limb_outlines(self.character, state.body_map, exaggerate,
+                              unit_scale=float(state.clip.unit_scale))
+        self.figure8_box.children = (figure8_grid(cells),)
+        return cells
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
