@@ -26,7 +26,7 @@ with warnings.catch_warnings():
     import bqplot as bq
 
 __all__ = ["FONT", "STYLE", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "probability_plot",
-           "set_lines", "set_matrix", "set_probabilities", "boxed", "legend_html"]
+           "set_lines", "set_matrix", "set_probabilities", "boxed", "legend_html", "span_marks", "set_spans"]
 
 # Read from the back of a room at 1280 x 800: 16 px text, 20 px titles.
 FONT = {"title": {"font-size": "20px"}, "tick": {"font-size": "16px"}, "legend": {"font-size": "16px"}}
@@ -206,3 +206,25 @@ def set_probabilities(bars, threshold, probabilities: dict, colors: dict, winner
         threshold.visible = limit is not None
         if limit is not None:
             threshold.x = [float(limit), float(limit)]
+
+
+def span_marks(lines, label: str, color: str = "#c92a2a"):
+    """A Lines mark on the scales of ``lines`` that draws time spans as thick bars
+    on y = 0 (``set_spans``); add it to the figure's marks."""
+    return bq.Lines(x=np.zeros((1, 2)), y=np.zeros((1, 2)), scales=lines.scales, colors=[color],
+                    labels=[label], stroke_width=8, opacities=[0.0], display_legend=False)
+
+
+def set_spans(marks, spans):
+    """Show ``spans`` [[start, end], ...] (x units) as bars on y = 0; none hides the mark."""
+    spans = np.asarray(spans, dtype=np.float64).reshape(-1, 2)
+    with marks.hold_sync():
+        if len(spans):
+            marks.x = spans
+            marks.y = np.zeros_like(spans)
+            marks.colors = [marks.colors[0]] * len(spans)
+            marks.opacities = [0.85] * len(spans)
+        else:
+            marks.x = np.zeros((1, 2))
+            marks.y = np.zeros((1, 2))
+            marks.opacities = [0.0]

@@ -1,6 +1,11 @@
 """Exaggerate: a clip, an order (group, magnitude, start, duration), the paper's
 velocity-curve exaggeration or the Cartoon Animation Filter, and a 3D view of the
-result over the original (a ghost) with trails."""
+result over the original (a ghost) with trails.
+
+The step runs ``workbench.pipeline.core.run`` (exaggeration, then the ground
+constraint when it is on) and puts the final result in ``state.result``: the
+Mesh and Camera steps read that same result. Where the paper's F(t) falls below
+0 the F(t) plot is marked and the status line offers the smoothed variant."""
 
 from __future__ import annotations
 
@@ -12,7 +17,8 @@ import numpy as np
 
 from workbench.motion.bodymap import GROUP_NAMES
 from workbench.ui import palette, plots
-from workbench.ui.panels.base import Panel, stage
+from workbench.pipeline import core as pipeline
+from workbench.ui.panels.base import Panel
 from workbench.ui.view3d import SkeletonView
 
 MAX_SECONDS = 30.0
@@ -28,17 +34,6 @@ METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth
                  ("Cartoon Animation Filter", "caf"))
 
 
-def load_clip(path):
-    """(Motion, positions (F, P, 3) in file units, BodyMap) of a BVH file."""
-    from workbench.motion.bodymap import body_map
-    from workbench.motion.bvh import load_bvh
-    from workbench.motion.kinematics import forward_kinematics
-
-    motion = load_bvh(path)
-    positions = forward_kinematics(motion)
-    return motion, positions, body_map(motion.skeleton, rest_positions=positions[0])
-
-
 def trail_points(body_map, group: str) -> list[int]:
     """The end point of each chain of a limb group (hands, feet, head)."""
     return sorted({int(chain[-1]) for chain in body_map.groups[group].chains if len(chain)})
@@ -49,21 +44,27 @@ def speeds(positions, frame_time: float) -> np.ndarray:
     return np.linalg.norm(np.gradient(np.asarray(positions), frame_time, axis=0), axis=-1)
 
 
-def run_order(state):
-    """Apply the session's order to its clip with its method -> ExaggerationResult."""
-    velocity = stage("workbench.exaggeration.velocity")
-    order = velocity.ExaggerationOrder(group=state.order_group, magnitude=float(state.order_magnitude),
-                                       start=float(state.order_start), duration=float(state.order_duration),
-                                       smooth=state.method == "smooth")
-    frame_time = float(state.clip.frame_time)
-    if state.method == "caf":
-        caf = stage("workbench.exaggeration.caf")
-        if caf is None:
-            raise ValueError("the Cartoon Animation Filter (workbench.exaggeration.caf) is not available yet")
-        # The filter has its own amplitude A (0: no change); B - 1 keeps "1 = unchanged".
-        return caf.cartoon_filter(state.clip_positions, frame_time, state.body_map, order,
-                                  amplitude=float(state.order_magnitude) - 1.0)
-    return velocity.exaggerate(state.clip_positions, frame_time, state.body_map, order)
+def session_clip(state) -> pipeline.Clip:
+    """The session's clip as the pipeline's Clip."""
+    return pipeline.Clip(state.clip, state.clip_positions, state.body_map)
+
+
+def run_order(state) -> pipeline.Outcome:
+    """Apply the session's order to its clip with its method, then the ground
+    constraint when it is on -> the pipeline's Outcome (no camera: the Camera step
+    places it with its own settings)."""
+    order = pipeline.make_order(state.order_group, state.order_magnitude, state.order_start,
+                                state.order_duration, state.method)
+    return pipeline.run(session_clip(state), order, state.method, ground=state.ground, camera=False)
+
+
+def negative_factor_note(negative) -> str:
+    """The status line's warning where the paper's F(t) < 0 ('' when it is not)."""
+    if not negative:
+        return ""
+    spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in negative.spans_seconds)
+    return (f"F(t) falls below 0 over {spans} (lowest {negative.minimum:.2f}): the limb runs backwards "
+            f"along its path there. The smoothed variant keeps F between 2 - B and B.")
 
 
 class ExaggeratePanel(Panel):
@@ -71,9 +72,10 @@ class ExaggeratePanel(Panel):
     title = "6. Exaggerate a motion"
     explanation = ("In the window the chosen limb keeps its path but covers it faster: its spacing "
                    "(how far it goes each frame) is multiplied by F(t), which eases in from 1 to the "
-                   "magnitude B and out again.<br>The Cartoon Animation Filter instead adds anticipation "
-                   "and follow-through.")
-    requires = ("workbench.exaggeration.velocity", "workbench.motion.bvh", "workbench.motion.kinematics")
+                   "magnitude B. The paper's F keeps the distance travelled, so after its peak it slows "
+                   "the limb (below 1) and, on long windows, runs it backwards (below 0); the smoothed "
+                   "variant eases out to 1 instead.<br>The Cartoon Animation Filter adds anticipation "
+                   "and follow-through instead.")
 
     def build(self):
         state = self.state
@@ -107,6 +109,11 @@ class ExaggeratePanel(Panel):
         self.factor_figure, self.factor_lines = plots.line_plot(
             FACTOR_TITLE, "time (s)", "F (times faster)", ["x", "y", "z"], width=PLOT_SIZE[0],
             height=PLOT_SIZE[1])
+        self.negative_marks = plots.span_marks(self.factor_lines, "F < 0")
+        self.factor_figure.marks = [*self.factor_figure.marks, self.negative_marks]
+        self.smooth_button = widgets.Button(description="Use the smoothed variant", icon="magic",
+                                            button_style="warning", layout={"display": "none"})
+        self.smooth_button.on_click(lambda _: setattr(self.state, "method", "smooth"))
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
             colors=[palette.GHOST, palette.FIGURE], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
@@ -118,13 +125,13 @@ class ExaggeratePanel(Panel):
             f"{palette.FIGURE_NAME}</b>: exaggerated<br><b style='color:{palette.GHOST_TRAIL}'>"
             f"{palette.GHOST_NAME}</b>: the original motion<br>lines: the paths of the limb's ends</div>")
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
-                                                       "order_duration", "method", "clip"])
+                                                       "order_duration", "method", "clip", "ground"])
         for slider in (self.magnitude, self.start, self.duration):
             slider.layout.width = CONTROLS_WIDTH
-        controls = widgets.VBox([self.caption, self.clip_choice, self.group, self.magnitude, self.start, self.duration,
-                                 self.method, widgets.HBox([self.path], layout={"width": CONTROLS_WIDTH}),
-                                 self.load_button], layout={"width": CONTROLS_WIDTH})
         self.path.layout.width = CONTROLS_WIDTH
+        controls = widgets.VBox([self.caption, self.clip_choice, self.group, self.magnitude, self.start,
+                                 self.duration, self.method, self.smooth_button, self.path, self.load_button],
+                                layout={"width": CONTROLS_WIDTH})
         return [widgets.HBox([self.view.widget, controls], layout={"flex_flow": "row wrap"}),
                 widgets.HBox([plots.boxed(self.factor_figure), plots.boxed(self.speed_figure)],
                              layout={"flex_flow": "row wrap"}),
@@ -160,7 +167,8 @@ class ExaggeratePanel(Panel):
         path = path or self.path.value.strip() or self.clip_choice.value
         if not path:
             raise ValueError("choose a bundled clip or give the path of a BVH file")
-        motion, positions, body_map = load_clip(path)
+        clip = pipeline.load_clip(path)
+        motion, positions, body_map = clip.motion, clip.positions, clip.body_map
         state = self.state
         duration = motion.duration
         self.loaded = f"{Path(str(path)).stem}: {duration:.1f} s at {motion.fps:.0f} frames per second."
@@ -179,14 +187,24 @@ class ExaggeratePanel(Panel):
         state = self.state
         if state.clip is None or state.clip_positions is None:
             return None
-        result = run_order(state)
-        state.result = result
-        self.draw(result)
-        self.say(self.summary(result), *self._message_color(result))
+        outcome = run_order(state)
+        result = outcome.result
+        with state.hold_trait_notifications():
+            state.exaggerated = outcome.exaggerated
+            state.ground_result = outcome.ground
+            state.negative_factor = outcome.negative
+            state.result = result
+        self.draw(result, outcome.negative)
+        message = self.summary(result)
+        warning = negative_factor_note(outcome.negative)
+        if warning:
+            self.say(f"{message} Warning: {warning}", color="#c92a2a")
+        elif self.barely_moves(result):
+            self.say(message, color="#b35900")
+        else:
+            self.say(message)
+        self.smooth_button.layout.display = None if warning else "none"
         return result
-
-    def _message_color(self, result):
-        return () if not self.barely_moves(result) else ("#b35900",)
 
     @staticmethod
     def barely_moves(result) -> bool:
@@ -208,7 +226,7 @@ class ExaggeratePanel(Panel):
         return (f"{getattr(self, 'loaded', '')} The {group} goes up to {state.order_magnitude:.2f} times "
                 f"faster from {state.order_start:.2f} s for {state.order_duration:.2f} s.{held}")
 
-    def draw(self, result):
+    def draw(self, result, negative):
         state = self.state
         scale = float(state.clip.unit_scale)
         frame_time = float(result.frame_time)
@@ -216,7 +234,8 @@ class ExaggeratePanel(Panel):
         t = np.arange(result.positions.shape[0]) * frame_time
         end = ends[0] if ends else 0
         plots.set_lines(self.factor_lines, t, np.asarray(result.factor)[:, end].T)  # one curve per coordinate
-        if result.velocities_original is not None and result.velocities_exaggerated is not None:
+        plots.set_spans(self.negative_marks, negative.spans_seconds)
+        if result.velocities_exaggerated is not None:
             pair = [np.linalg.norm(np.asarray(v)[:, end], axis=-1)
                     for v in (result.velocities_original, result.velocities_exaggerated)]
             relative = ", relative to the group's root"
@@ -230,6 +249,8 @@ class ExaggeratePanel(Panel):
             f"(<code>{html.escape(str(names[end]))}</code>), one line per direction: 1 is the original "
             f"timing, B at the peak. Right: how fast that end moves{relative}, original "
             f"({palette.GHOST_NAME}) and exaggerated ({palette.FIGURE_NAME}): ease in, a faster middle, "
-            f"ease out.</span>")
+            f"ease out"
+            + ("; the red bars on F = 0 mark where F(t) &lt; 0 for some joint of the group" if negative else "")
+            + ".</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
                        ghost=np.asarray(result.original) * scale, trail_points=ends)
