@@ -4,7 +4,7 @@
 
 Runs notebook 00 in a JupyterLab started as the browser tests start it, opens
 every unlocked step, scrolls the app's top to the top of the notebook and
-saves what a 1280 x 800 screen shows (``stepN.png``), then the app alone
+saves what a 1280 x 800 screen shows with the side bar closed (``stepN.png``), then the app alone
 (``app-stepN.png``); each further notebook is run and saved whole
 (``NAME.png``). For looking at the pages, and for the README's pictures.
 """
@@ -35,6 +35,8 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as base, start_lab(Path(base)) as server, launch_chromium() as browser:
         with recorded_page(browser, 1280, 800) as page:
             lab.run_notebook(page, server, session.NOTEBOOK, out)
+            page.evaluate("() => window.jupyterapp.shell.collapseLeft()")  # a presenter's screen
+            page.wait_for_timeout(500)
             buttons = session.step_buttons(page)
             for number, title in enumerate(buttons.all_inner_texts(), start=1):
                 if not buttons.nth(number - 1).is_enabled():

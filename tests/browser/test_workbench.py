@@ -144,7 +144,7 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     recordings = int(lab.kernel_eval(page, "print(len(app.state.recordings))"))
     source = page.locator(".widget-dropdown:visible", has=page.locator(".widget-label", has_text="source"))
     source.locator("select").select_option(label="Simulated remote")
-    _click(page, "Record (hold B)")
+    _click(page, "Record a simulated gesture")  # B only for a Wii Remote
     assert ask("print(len(app.state.recordings))", str(recordings + 1), 30) == str(recordings + 1)
 
     session.open_step(page, "Train the hidden Markov models")

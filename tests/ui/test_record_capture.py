@@ -67,3 +67,15 @@ def test_a_disconnect_mid_recording_saves_the_samples_so_far(tmp_path, monkeypat
     assert 40 <= recording.n_samples <= cut + 1 and recording.pressed().any()
     again = load_recording(saved[0])  # the file says so too
     assert again.metadata["partial"] is True and again.n_samples == recording.n_samples
+
+
+def test_the_record_button_speaks_of_b_only_for_a_wii_remote_and_the_label_is_announced(tmp_path):
+    from workbench.ui.app import Workbench
+
+    panel = Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("record")
+    panel.source.value = "simulated"
+    assert "B" not in panel.record_button.description.replace("Record", "")
+    panel.label.value = "circle"
+    panel.source.value = "replay"
+    assert panel.record_button.description == "Replay the file"
+    assert "circle" in panel.status.value and "change the label" in panel.status.value

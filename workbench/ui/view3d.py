@@ -35,7 +35,7 @@ COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRA
           "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
 COLOURS = COLORS  # the older spelling, kept for callers
 GHOST_OPACITY = 0.5
-GHOST_THICKNESS = 1.7  # ghost radius / figure radius: an outline where the two coincide
+GHOST_THICKNESS = 1.5  # ghost radius / figure radius: an outline where the two coincide
 ZOOM_STEP = 1.25
 
 
@@ -208,13 +208,14 @@ class SkeletonView:
         return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool | None = None):
+             max_fps: float | None = 30.0, frame_camera: bool | None = None, window=None):
         """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, and the ghost's tracks and trails while the ghost
         and the trail points are. The camera is framed on a new skeleton or
-        ghost (``frame_camera`` forces it either way).
+        ghost (``frame_camera`` forces it either way), so that every joint of
+        every frame of ``window`` (first, stop), default the whole clip, is seen.
         """
         parents = np.asarray(parents, dtype=np.int64)
         positions = np.asarray(positions, dtype=np.float64)
@@ -253,7 +254,9 @@ class SkeletonView:
         self.action_box.children = (stage.play_clip(clip),)
         self.scrub.max = max(self.duration, 0.01)
         if frame_camera or (frame_camera is None and changed):
-            stage.frame(positions if ghost is None else np.concatenate([positions, ghost], axis=1))
+            both = positions if ghost is None else np.concatenate([positions, ghost], axis=1)
+            first, stop = (0, len(both)) if window is None else (int(window[0]), int(window[1]))
+            stage.frame(both[first:stop] if stop > first else both)
         return stage.action
 
     def _pose(self, tracks):

@@ -24,7 +24,7 @@ from workbench.adaptation.camera import framed
 from workbench.pipeline import core as pipeline
 from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel
-from workbench.ui.panels.exaggerate import session_clip, trail_points
+from workbench.ui.panels.exaggerate import peak_time, session_clip, trail_points
 from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
@@ -67,9 +67,9 @@ class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
     explanation = ("The ground step keeps a supporting foot where it was planted and every joint above "
-                   "the floor; the automatic camera stages the shot: it looks across the exaggerated "
-                   "motion, where it shows best.<br>Export the result as BVH (any animation tool), glTF "
-                   "(with the mesh) or an HTML page that plays without Python.")
+                   "the floor; the automatic camera stages the shot, looking across the motion.<br>"
+                   "Export the result as BVH (any animation tool), glTF (with the mesh) or an HTML page "
+                   "that plays without Python.")
 
     def build(self):
         state = self.state
@@ -85,7 +85,12 @@ class CameraPanel(Panel):
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "height (m)", ["before", "after"],
             colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
-        self.view = SkeletonView(*MAIN_SIZE, f"Automatic camera ({palette.GHOST_NAME}: before the ground step)")
+        self.view = SkeletonView(*MAIN_SIZE, "")
+        self.view.stage.title.layout.display = "none"  # the caption is beside the view
+        caption = widgets.HTML(
+            f"<div style='font-size:16px;line-height:1.4'><b>The automatic camera</b><br>"
+            f"<b style='color:{palette.FIGURE}'>{palette.FIGURE_NAME}</b>: after the ground step<br>"
+            f"<b style='color:{palette.GHOST_TRAIL}'>{palette.GHOST_NAME}</b>: before it</div>")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -107,9 +112,11 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.run(self.update), ["result"])
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance", "camera_weighted",
                                                                "camera_side"])
-        return [widgets.HBox([self.ground, self.distance, self.weighted]), self.side, self.camera_note,
-                widgets.HBox([self.view.widget, plots.boxed(self.height_figure)], layout={"flex_flow": "row wrap"}),
-                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}),
+        self.side.style.button_width = "200px"
+        settings = widgets.VBox([caption, self.ground, self.distance, self.weighted, self.side, self.camera_note],
+                                layout={"width": "420px"})
+        return [widgets.HBox([self.view.widget, settings], layout={"flex_flow": "row wrap"}),
+                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}), plots.boxed(self.height_figure),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
 
     def locked_reason(self):
@@ -128,7 +135,8 @@ class CameraPanel(Panel):
         before = None if fixed is None else np.asarray(before.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
                        state.clip.skeleton.parents, ghost=before,
-                       trail_points=trail_points(state.body_map, state.order_group))
+                       trail_points=trail_points(state.body_map, state.order_group), window=result.window)
+        self.view.seek(peak_time(result))
         if fixed is not None:
             self.say(ground_summary(fixed, scale))
         self.place_cameras()

@@ -34,6 +34,12 @@ METHOD_LABELS = (("Paper: velocity curve", "paper"), ("Paper, smoothed", "smooth
                  ("Cartoon Animation Filter", "caf"))
 
 
+def peak_time(result) -> float:
+    """Seconds at which the exaggeration is strongest (F's peak): the still picture to show."""
+    fade = np.asarray(getattr(result, "fade", np.zeros(1)))
+    return float(np.argmax(fade)) * float(result.frame_time) if fade.size and fade.max() > 0 else 0.0
+
+
 def trail_points(body_map, group: str) -> list[int]:
     """The end point of each chain of a limb group (hands, feet, head)."""
     return sorted({int(chain[-1]) for chain in body_map.groups[group].chains if len(chain)})
@@ -71,11 +77,12 @@ class ExaggeratePanel(Panel):
     key = "exaggerate"
     title = "6. Exaggerate a motion"
     explanation = ("In the window the chosen limb keeps its path but covers it faster: its spacing "
-                   "(how far it goes each frame) is multiplied by F(t), which eases in from 1 to the "
-                   "magnitude B. The paper's F keeps the distance travelled, so after its peak it slows "
+                   "(how far it goes each frame) is multiplied by F(t), up to the magnitude B.<br>"
+                   "<details><summary>More: easing, and the Cartoon Animation Filter</summary>F(t) eases "
+                   "in from 1 to B. The paper's F keeps the distance travelled, so after its peak it slows "
                    "the limb (below 1) and, on long windows, runs it backwards (below 0); the smoothed "
-                   "variant eases out to 1 instead.<br>The Cartoon Animation Filter adds anticipation "
-                   "and follow-through instead.")
+                   "variant eases out to 1 instead. The Cartoon Animation Filter adds anticipation and "
+                   "follow-through instead.</details>")
 
     def build(self):
         state = self.state
@@ -171,7 +178,7 @@ class ExaggeratePanel(Panel):
         motion, positions, body_map = clip.motion, clip.positions, clip.body_map
         state = self.state
         duration = motion.duration
-        self.loaded = f"{Path(str(path)).stem}: {duration:.1f} s at {motion.fps:.0f} frames per second."
+        self.loaded = f"{Path(str(path)).stem} ({duration:.1f} s):"
         with state.hold_trait_notifications():
             state.body_map = body_map
             state.clip_positions = positions
@@ -221,10 +228,9 @@ class ExaggeratePanel(Panel):
                     f"{state.order_start + state.order_duration:.2f} s, so there is nothing to "
                     f"exaggerate: choose another window (start, duration) or another limb.")
         fallbacks = list(getattr(result, "fallbacks", []) or [])
-        held = (f" Parts of the limb that hardly move in the window ({len(fallbacks)} of its coordinates) "
-                "keep their own timing." if fallbacks else "")
-        return (f"{getattr(self, 'loaded', '')} The {group} goes up to {state.order_magnitude:.2f} times "
-                f"faster from {state.order_start:.2f} s for {state.order_duration:.2f} s.{held}")
+        held = (f" ({len(fallbacks)} directions that hardly move keep their timing)" if fallbacks else "")
+        return (f"{getattr(self, 'loaded', '')} The {group} moves up to {state.order_magnitude:.2f} times "
+                f"faster from {state.order_start:.2f} s for {state.order_duration:.2f} s{held}.")
 
     def draw(self, result, negative):
         state = self.state
@@ -253,4 +259,5 @@ class ExaggeratePanel(Panel):
             + ("; the red bars on F = 0 mark where F(t) &lt; 0 for some joint of the group" if negative else "")
             + ".</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
-                       ghost=np.asarray(result.original) * scale, trail_points=ends)
+                       ghost=np.asarray(result.original) * scale, trail_points=ends, window=result.window)
+        self.view.seek(peak_time(result))

@@ -63,6 +63,18 @@ def _find_remotes() -> list:
     except (OSError, ImportError):
         return []
 
+# What the record button and the status line say, by source: B is a Wii Remote button.
+RECORD_WORDS = {
+    "wiimote": ("Record (hold B)", "Pressed: listening; the gesture is what happens while B is held. "
+                "Click again to stop early.", "Recording: hold B while you move, release it to end."),
+    "simulated": ("Record a simulated gesture", "The simulated remote performs the chosen gesture once.",
+                  "Recording: the simulated remote is performing the gesture..."),
+    "replay": ("Replay the file", "Plays the recording file as if it were performed now.",
+               "Replaying the file..."),
+    "drawing": ("Record (draw on the pad)", "Draw on the pad: pen down starts, pen up ends.",
+                "Recording: draw the gesture on the pad."),
+}
+
 
 class RecordPanel(Panel):
     key = "record"
@@ -141,6 +153,14 @@ class RecordPanel(Panel):
 
     def _show_source_options(self):
         kind = self.source.value
+        description, tooltip, _ = RECORD_WORDS.get(kind, RECORD_WORDS["wiimote"])
+        with self.record_button.hold_sync():
+            self.record_button.description = description
+            self.record_button.tooltip = tooltip
+        if kind != "drawing" and self.label.value:
+            # Never carry the label over silently: a new source is often a new gesture.
+            self.say(f"The next recording will be labelled \u201c{self.label.value}\u201d: change the label "
+                     "first if you will perform another gesture.", "#1864ab")
         children = {"simulated": [self.gesture, self.seed], "replay": [self.path]}.get(kind, [])
         self.source_options.children = children
         self.pad.layout.display = None if kind == "drawing" else "none"
@@ -196,7 +216,7 @@ class RecordPanel(Panel):
         self.capture_thread = threading.Thread(target=self._wait_for_release, args=(source,),
                                                name="workbench-record", daemon=True)
         self.capture_thread.start()
-        self.say("Recording: hold B while you move, release it to end.", "#c92a2a")
+        self.say(RECORD_WORDS.get(self.source.value, RECORD_WORDS["wiimote"])[2], "#c92a2a")
 
     def _claim(self, source) -> bool:
         """Whether the caller (the waiting thread or ``stop``) is the one that keeps
