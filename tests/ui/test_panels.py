@@ -173,7 +173,11 @@ def test_train_and_recognise(bench):
     recognise.go.click()
     assert recognise.last_error is None
     prediction = bench.state.prediction
-    assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    assert sorted(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    shown = np.asarray(recognise.bars.y)
+    assert (np.diff(shown) <= 0).all() and 0.0 <= shown.min() and shown.sum() <= 1.0 + 1e-9  # best on top
+    assert (recognise.bars.x[0] == prediction.best_label) and recognise.threshold_line.visible
+    assert (shown[0] > recognise.threshold_line.x[0]) == prediction.accepted  # the line decides
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
     assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
@@ -183,6 +187,13 @@ def test_train_and_recognise(bench):
     assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
     replayed = again.panel("recognise").recognise(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
+    # live: a recording that ends is recognised at once, without a click
+    from workbench.capture.simulated import simulate_gesture
+
+    recognise.live.value = True
+    performed = simulate_gesture("circle", seed=7)
+    bench.state.add_recording(performed)
+    assert recognise.last_error is None and bench.state.performed is performed
 
 
 @pytest.fixture

@@ -9,6 +9,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from workbench.ui import plots
+from workbench.ui.palette import gesture_colors
 from workbench.capture import measure
 from workbench.capture import simulated
 from workbench.ui.panels.base import Panel
@@ -16,13 +17,40 @@ from workbench.ui.panels.base import Panel
 WINNER, OTHER = "#2b8a3e", "#74c0fc"
 
 
+def confidences(prediction) -> tuple[dict, float | None]:
+    """How sure the recogniser is: label -> probability, and the rejection line.
+
+    From the per-frame log-likelihoods l_i = log P(O | lambda_i) / T (T frames:
+    the Forward score grows with the length, the per-frame one does not),
+    ``p_i = exp(l_i) / Z`` over every gesture and one more "unknown" choice whose
+    score is the best gesture's rejection threshold. The best gesture is accepted
+    exactly when its probability is above the unknown's, which is returned as
+    the line to draw (None when the recogniser has no threshold).
+    """
+    log_likelihoods = {label: float(value) for label, value in prediction.log_likelihoods.items()}
+    best = log_likelihoods.get(prediction.best_label, float("nan"))
+    per_frame = float(prediction.per_frame)
+    frames = best / per_frame if np.isfinite(best) and np.isfinite(per_frame) and per_frame != 0 else 1.0
+    scores = {label: value / frames for label, value in log_likelihoods.items() if np.isfinite(value)}
+    threshold = float(prediction.threshold)
+    extra = [threshold] if np.isfinite(threshold) else []
+    values = np.array(list(scores.values()) + extra, dtype=np.float64)
+    if not len(values):
+        return {label: 0.0 for label in log_likelihoods}, None
+    weights = np.exp(values - values.max())
+    weights /= weights.sum()
+    probabilities = dict(zip(scores, (float(w) for w in weights[:len(scores)])))
+    probabilities.update({label: 0.0 for label in log_likelihoods if label not in scores})
+    return probabilities, (float(weights[-1]) if extra else None)
+
+
 class RecognisePanel(Panel):
     key = "recognise"
     title = "5. Recognise a gesture"
-    explanation = ("The performed gesture is scored by every gesture's HMM (log-likelihood: higher is "
-                   "more likely); the best wins unless it is implausible for all, then it is unknown.<br>"
-                   "How far and how long the hand moved become the magnitude and the duration of the "
-                   "exaggeration order.")
+    explanation = ("Perform a gesture: every gesture's model says how likely it is (the bars, best on "
+                   "top); the best wins if its bar passes the dashed line, else the answer is unknown.<br>"
+                   "How far and how long the hand moved become the order: how much (the magnitude B) and "
+                   "for how long to exaggerate.")
 
     def build(self):
         options = [("the simulated remote", "simulated"), ("a test repetition", "test"),
@@ -34,16 +62,29 @@ class RecognisePanel(Panel):
         self.test_choice = widgets.Dropdown(description="repetition")
         self.go = widgets.Button(description="Recognise", icon="search", button_style="primary")
         self.go.on_click(lambda _: self.run(self.recognise))
-        self.figure, self.bars = plots.bar_plot("Log-likelihood of each gesture", "log-likelihood",
-                                                width=560, height=300)
+        # Live, as in Teachable Machine: each recording is recognised the moment it ends.
+        self.live = widgets.ToggleButton(value=False, description="Live: recognise each new recording",
+                                         icon="bolt", layout={"width": "300px"},
+                                         tooltip="every recording made in the Record step is recognised "
+                                                 "as soon as it ends")
+        self._seen = len(self.state.recordings)
+        self.state.observe(self._on_recordings, "recordings")
+        self.figure, self.bars, self.threshold_line = plots.probability_plot(width=560, height=360)
         self.verdict = widgets.HTML("")
         self.source.observe(lambda _: self._show_options(), "value")
         self.options_box = widgets.HBox([])
         self.state.observe(lambda _: self._refresh(), ["recognizer", "test_vocabulary", "recordings"])
         self._refresh()
         self._show_options()
-        return [widgets.HBox([self.source, self.go]), self.options_box,
+        return [widgets.HBox([self.source, self.go, self.live]), self.options_box,
                 widgets.HBox([self.figure, self.verdict])]
+
+    def _on_recordings(self, change):
+        recordings = change["new"]
+        new = len(recordings) > self._seen
+        self._seen = len(recordings)
+        if new and self.live.value and self.state.recognizer is not None:
+            self.run(self.recognise, recordings[-1])
 
     def locked_reason(self):
         return None if self.state.recognizer is not None else "train the recogniser first"
@@ -80,13 +121,10 @@ class RecognisePanel(Panel):
         state = self.state
         prediction = state.recognizer.predict(recording)
         measurement = measure.measure(recording)
-        labels = sorted(prediction.log_likelihoods)
-        values = np.array([prediction.log_likelihoods[label] for label in labels], dtype=np.float64)
-        with self.bars.hold_sync():
-            self.bars.x = labels
-            self.bars.y = np.where(np.isfinite(values), values, np.nan)
-            self.bars.colors = [WINNER if label == prediction.best_label else OTHER for label in labels]
+        probabilities, limit = confidences(prediction)
         winner = prediction.label if prediction.accepted else None
+        plots.set_probabilities(self.bars, self.threshold_line, probabilities,
+                                gesture_colors(state.vocabulary or probabilities), winner=winner, limit=limit)
         with state.hold_trait_notifications():
             state.performed = recording
             state.prediction = prediction
