@@ -41,7 +41,12 @@ def main(argv=None) -> int:
             for number, title in enumerate(buttons.all_inner_texts(), start=1):
                 if not buttons.nth(number - 1).is_enabled():
                     continue
-                session.open_step(page, title, settle_ms=2000)
+                try:
+                    session.open_step(page, title, settle_ms=2000)
+                except Exception as error:  # a slow kernel: wait, then take the picture anyway
+                    print(f"step {number}: {type(error).__name__}; waiting", flush=True)
+                    lab.wait_kernel_idle(page, 120)
+                    page.wait_for_timeout(3000)
                 _scroll_app_to_top(page)
                 page.screenshot(path=str(out / f"step{number}.png"))
                 session.save_app_screenshot(page, out / f"app-step{number}.png")

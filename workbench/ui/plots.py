@@ -59,7 +59,7 @@ def _axes(x_scale, y_scale, x_label, y_label, **x_options):
     return [bq.Axis(scale=x_scale, label=x_label, tick_style=FONT["tick"], label_offset="44px",
                     num_ticks=6, **x_options),
             bq.Axis(scale=y_scale, label=y_label, orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-58px", num_ticks=5)]
+                    label_offset="58px", num_ticks=5)]
 
 
 def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height=300, y_range=None):
@@ -84,7 +84,7 @@ def _show_legend(lines):
     legend = getattr(lines, "legend", None)
     if legend is not None:
         labels = list(lines.labels)
-        shown = len(labels) > 1 and len(np.atleast_2d(lines.y)) > 0
+        shown = len(labels) > 1 and np.asarray(lines.y).size > 0  # no legend before there is data
         legend.value = legend_html(labels, list(lines.colors)[:len(labels)]) if shown else STYLE
 
 
@@ -145,7 +145,7 @@ def matrix_plot(title, *, width=520, height=460):
     axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-40,
                     label_offset="80px", visible=False),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-120px", visible=False),
+                    label_offset="120px", visible=False),
             bq.ColorAxis(scale=color_scale, orientation="vertical", side="right", label="count",
                          tick_style=FONT["tick"], visible=False)]
     figure = _figure([heatmap], axes, title, width, height)
@@ -175,7 +175,7 @@ def set_matrix(heatmap, labels, matrix, figure=None):
             for axis in figure.axes:
                 axis.visible = True
             figure.axes[0].label_offset = f"{int(12 + 6.5 * longest)}px"
-            figure.axes[1].label_offset = f"-{int(20 + 9.5 * longest)}px"
+            figure.axes[1].label_offset = f"{int(20 + 9.5 * longest)}px"
 
 
 def probability_plot(title="How sure the recognizer is", *, width=560, height=340):

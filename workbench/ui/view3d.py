@@ -208,7 +208,8 @@ class SkeletonView:
         return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool | None = None, window=None):
+             max_fps: float | None = 30.0, frame_camera: bool | None = None, window=None,
+             still_time: float = 0.0):
         """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
 
         Only what changed goes to the browser: the nodes are kept while the
@@ -216,6 +217,9 @@ class SkeletonView:
         and the trail points are. The camera is framed on a new skeleton or
         ghost (``frame_camera`` forces it either way), so that every joint of
         every frame of ``window`` (first, stop), default the whole clip, is seen.
+        The still picture (before Play) is the pose at ``still_time`` seconds:
+        set as the nodes' own transforms, so the action is not started (a
+        running action, even frozen, sends its time to the kernel every frame).
         """
         parents = np.asarray(parents, dtype=np.int64)
         positions = np.asarray(positions, dtype=np.float64)
@@ -248,7 +252,7 @@ class SkeletonView:
         self._trails = trails + ghost_trails
         self.tracks = list(description["tracks"]) + list(ghost_dicts)
         self.duration = description["duration"]
-        self._pose(self.tracks)
+        self._pose(self.tracks, still_time)
         clip = three.AnimationClip(name="clip", tracks=widgets_x + ghost_widgets,
                                    duration=float(max(self.duration, 1e-3)))
         self.action_box.children = (stage.play_clip(clip),)
@@ -259,15 +263,18 @@ class SkeletonView:
             stage.frame(both[first:stop] if stop > first else both)
         return stage.action
 
-    def _pose(self, tracks):
-        """Put every node at its first keyframe, so the still picture is right
-        before the animation runs (and in a page without a kernel)."""
+    def _pose(self, tracks, seconds: float = 0.0):
+        """Put every node at its keyframe nearest ``seconds``, so the still picture
+        is right before the animation runs (and in a page without a kernel)."""
         nodes = {node.name: node for node in self.stage.root.children}
         poses: dict = {}
         for track in tracks:
             name, prop = track["name"].split(".", 1)
             width = 4 if track["kind"] == "quaternion" else 3
-            poses.setdefault(name, {})[prop] = tuple(float(v) for v in track["values"][:width])
+            times = np.asarray(track["times"], dtype=np.float64)
+            k = int(np.argmin(np.abs(times - float(seconds)))) if times.size else 0
+            values = np.asarray(track["values"], dtype=np.float64)[k * width:(k + 1) * width]
+            poses.setdefault(name, {})[prop] = tuple(float(v) for v in values)
         for name, values in poses.items():
             with nodes[name].hold_sync():
                 for prop, value in values.items():

@@ -135,8 +135,8 @@ class CameraPanel(Panel):
         before = None if fixed is None else np.asarray(before.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
                        state.clip.skeleton.parents, ghost=before,
-                       trail_points=trail_points(state.body_map, state.order_group), window=result.window)
-        self.view.seek(peak_time(result))
+                       trail_points=trail_points(state.body_map, state.order_group), window=result.window,
+                       still_time=peak_time(result))
         if fixed is not None:
             self.say(ground_summary(fixed, scale))
         self.place_cameras()

@@ -259,5 +259,5 @@ class ExaggeratePanel(Panel):
             + ("; the red bars on F = 0 mark where F(t) &lt; 0 for some joint of the group" if negative else "")
             + ".</span>")
         self.view.show(np.asarray(result.positions) * scale, frame_time, state.clip.skeleton.parents,
-                       ghost=np.asarray(result.original) * scale, trail_points=ends, window=result.window)
-        self.view.seek(peak_time(result))
+                       ghost=np.asarray(result.original) * scale, trail_points=ends, window=result.window,
+                       still_time=peak_time(result))
