@@ -22,7 +22,7 @@ from .server import launch_chromium, recorded_page, start_lab
 def _scroll_app_to_top(page) -> None:
     page.evaluate("""() => {
         const out = [...document.querySelectorAll('.jp-OutputArea-output')]
-            .find(o => o.querySelector('.widget-button') && o.innerText.includes('Record a gesture'));
+            .find(o => o.querySelector('.widget-button') && o.innerText.includes('Record'));
         if (out) out.scrollIntoView({block: 'start'});
     }""")
     page.wait_for_timeout(500)

@@ -11,10 +11,13 @@ from . import lab
 
 NOTEBOOK = "00_workbench.ipynb"
 
-# Step button texts (workbench.ui.app: each panel's title without its number).
-MESH_STEP = "Deform the character's mesh"
-EXAGGERATE_STEP = "Exaggerate a motion"
-RECORD_STEP = "Record a gesture"
+# Step button texts (workbench.ui.app.step_label: the first word of each panel's title).
+MESH_STEP = "Deform"
+EXAGGERATE_STEP = "Exaggerate"
+RECORD_STEP = "Record"
+TRAIN_STEP = "Train"
+RECOGNIZE_STEP = "Recognise"
+CAMERA_STEP = "Ground"
 
 
 def step_buttons(page):

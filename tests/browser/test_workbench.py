@@ -147,12 +147,12 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     _click(page, "Record a simulated gesture")  # B only for a Wii Remote
     assert ask("print(len(app.state.recordings))", str(recordings + 1), 30) == str(recordings + 1)
 
-    session.open_step(page, "Train the hidden Markov models")
+    session.open_step(page, session.TRAIN_STEP)
     _click(page, "Train")
     assert ask("print(app.state.recognizer is not None)", "True", 120) == "True"
     lab.wait_kernel_idle(page)
 
-    session.open_step(page, "Recognise a gesture")
+    session.open_step(page, session.RECOGNIZE_STEP)
     _click(page, "Recognise")
     assert ask("print(app.state.prediction is not None)", "True") == "True"
     session.save_app_screenshot(page, artifacts / "workbench-recognised.png")
@@ -163,7 +163,7 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     _click(page, "Load clip")
     assert ask("print(app.state.clip.source.endswith('kick.bvh'))", "True") == "True"
 
-    session.open_step(page, "Ground, camera and export")
+    session.open_step(page, session.CAMERA_STEP)
     for label in ("Export BVH", "Export glTF (.glb)", "Export HTML page"):
         _click(page, label)
         lab.wait_kernel_idle(page)

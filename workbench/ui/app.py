@@ -33,6 +33,12 @@ def default_sample_data() -> Path:
     return Path(__file__).resolve().parents[2] / "sample_data"
 
 
+def step_label(title: str) -> str:
+    """The step button's text: the first word of the panel's title ("6. Exaggerate a motion" -> "Exaggerate")."""
+    words = title.split(". ", 1)[-1].split()
+    return words[0].rstrip(",") if words else title
+
+
 class Workbench:
     """The guided workbench.
 
@@ -61,7 +67,9 @@ class Workbench:
         # The exported page shows the deformed character too (its view without
         # the zoom buttons, which need a kernel).
         self.panel("camera").page_views.append(self.panel("mesh").deformed_view.page_widget)
-        self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
+        # One word per step (the first of its title) keeps the step bar on one row
+        # at 1280 px, so the step's 3D view stays on screen; the tooltip has the title.
+        self.step_buttons = [widgets.Button(description=step_label(p.title), layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):
             button.on_click(lambda _, index=index: self.go(index))
@@ -71,7 +79,7 @@ class Workbench:
         self.back_button.on_click(lambda _: self.go(self.index - 1))
         self.next_button.on_click(lambda _: self.go(self.index + 1))
         self.widget = widgets.VBox([
-            widgets.HTML(plots.STYLE + "<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
+            widgets.HTML(plots.STYLE),  # the notebook's own heading names the workbench
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
         self.state.observe(lambda _: self.refresh())

@@ -35,7 +35,7 @@ COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRA
           "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
 COLOURS = COLORS  # the older spelling, kept for callers
 GHOST_OPACITY = 0.5
-GHOST_THICKNESS = 1.5  # ghost radius / figure radius: an outline where the two coincide
+GHOST_THICKNESS = 1.4  # ghost radius / figure radius: an outline where the two coincide
 ZOOM_STEP = 1.25
 
 
@@ -153,7 +153,7 @@ class SkeletonView:
     """
 
     def __init__(self, width: int = 640, height: int = 480, title: str = "",
-                 joint_radius: float = 0.035, bone_radius: float = 0.02):
+                 joint_radius: float = 0.035, bone_radius: float = 0.024):
         self.stage = Stage(width, height, title)
         self._geometry = {}
         for prefix, scale in (("x", 1.0), ("o", GHOST_THICKNESS)):
@@ -165,8 +165,9 @@ class SkeletonView:
         # it (both in three.js's transparent pass, ordered by renderOrder), so the
         # figure is never tinted by the ghost and the ghost shows around it.
         self._materials = {
-            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.5, transparent=True, opacity=1.0),
-            "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, transparent=True,
+            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.6, metalness=0.0, transparent=True,
+                                            opacity=1.0),
+            "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, metalness=0.0, transparent=True,
                                             opacity=GHOST_OPACITY, depthWrite=False)}
         self._parents = None
         self._ghost = None  # (key, ghost positions, track dicts, track widgets, trails)

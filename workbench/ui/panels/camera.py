@@ -66,10 +66,9 @@ def camera_summary(how: str) -> str:
 class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
-    explanation = ("The ground step keeps a supporting foot where it was planted and every joint above "
-                   "the floor; the automatic camera stages the shot, looking across the motion.<br>"
-                   "Export the result as BVH (any animation tool), glTF (with the mesh) or an HTML page "
-                   "that plays without Python.")
+    explanation = ("The ground step keeps a planted foot where it was and every joint above the floor; "
+                   "the automatic camera stages the shot, looking across the motion.<br>"
+                   "Export as BVH (any animation tool), glTF (with the mesh) or an HTML page.")
 
     def build(self):
         state = self.state
