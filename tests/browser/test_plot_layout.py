@@ -64,6 +64,10 @@ def check_geometry(geometry) -> list[str]:
             if text["axislabel"] and figure["area"] and _overlap(text["box"], figure["area"]):
                 problems.append(f"{name}: the axis label {text['text']!r} is inside the plotting area")
             smallest = 14 if text["tick"] else 16
+            crowded = [other["text"] for other in figure["texts"] if other is not text and other["tick"]
+                       and text["tick"] and _overlap(text["box"], other["box"], slack=2.0)]
+            if crowded:
+                problems.append(f"{name}: the tick label {text['text']!r} runs into {crowded[0]!r}")
             if text["size"] < smallest:
                 problems.append(f"{name}: {text['text']!r} is {text['size']} px (< {smallest})")
     return problems
@@ -82,7 +86,10 @@ def test_the_geometry_check_finds_overlaps_and_clipping():
         {"text": "3.5", "box": [440, 310, 470, 325], "size": 16, "axislabel": False, "tick": True}]}],
         "htmlLegends": [[380, 120, 500, 200]]}
     found = "\n".join(check_geometry(bad))
-    for expected in ("HTML legend", "bqplot legend", "inside the plotting area", "12 px", "cut by"):
+    bad["figures"][0]["texts"].append(
+        {"text": "3.7", "box": [441, 312, 471, 327], "size": 16, "axislabel": False, "tick": True})
+    found = "\n".join(check_geometry(bad))
+    for expected in ("HTML legend", "bqplot legend", "inside the plotting area", "12 px", "cut by", "runs into"):
         assert expected in found
 
 

@@ -75,7 +75,7 @@ def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height
                      labels=list(labels), colors=colors, display_legend=False, stroke_width=3)
     figure = _figure([lines], _axes(x_scale, y_scale, x_label, y_label), title, width, height)
     figure.legend = widgets.HTML("", layout={"width": f"{LEGEND_WIDTH}px"})
-    lines.legend = figure.legend
+    lines.legend, lines.figure = figure.legend, figure
     _show_legend(lines)
     return figure, lines
 
@@ -84,8 +84,14 @@ def _show_legend(lines):
     legend = getattr(lines, "legend", None)
     if legend is not None:
         labels = list(lines.labels)
-        shown = len(labels) > 1 and np.asarray(lines.y).size > 0  # no legend before there is data
+        has_data = np.asarray(lines.y).size > 0
+        shown = len(labels) > 1 and has_data  # no legend before there is data
         legend.value = legend_html(labels, list(lines.colors)[:len(labels)]) if shown else STYLE
+    figure = getattr(lines, "figure", None)
+    if figure is not None:  # empty axes with made-up ticks would look like a result
+        for axis in figure.axes:
+            if axis.visible != has_data:
+                axis.visible = has_data
 
 
 def boxed(figure):
@@ -129,7 +135,7 @@ def scatter_plot(title, x_label, y_label, *, width=420, height=340):
     return figure, scatter
 
 
-def matrix_plot(title, *, width=520, height=460):
+def matrix_plot(title, *, width=600, height=600):
     """A confusion-matrix heat map with counts and a colour key; returns (figure, heatmap).
 
     Nothing is drawn until ``set_matrix`` gives it a matrix: an empty grid of
@@ -142,12 +148,13 @@ def matrix_plot(title, *, width=520, height=460):
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
                              font_style={"font-size": "16px"}, visible=False,
                              scales={"row": y_scale, "column": x_scale, "color": color_scale})
-    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-40,
+    # Column labels turned upright: at 16 px they never run into each other.
+    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-90,
                     label_offset="80px", visible=False),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
                     label_offset="120px", visible=False),
             bq.ColorAxis(scale=color_scale, orientation="vertical", side="right", label="count",
-                         tick_style=FONT["tick"], visible=False)]
+                         tick_style=FONT["tick"], tick_format="d", num_ticks=4, visible=False)]
     figure = _figure([heatmap], axes, title, width, height)
     figure.fig_margin = {"top": 45, "bottom": 110, "left": 140, "right": 90}
     return figure, heatmap
@@ -169,12 +176,12 @@ def set_matrix(heatmap, labels, matrix, figure=None):
     if figure is not None:
         longest = max(len(label) for label in labels)
         with figure.hold_sync():
-            # 16 px text is about 9 px per character; the x labels are turned 40 degrees
-            figure.fig_margin = {"top": 45, "bottom": int(30 + 6.5 * longest), "left": int(40 + 9.5 * longest),
+            # 16 px text is about 9.5 px per character; the column labels stand upright
+            figure.fig_margin = {"top": 45, "bottom": int(45 + 9.5 * longest), "left": int(40 + 9.5 * longest),
                                  "right": 90}
             for axis in figure.axes:
                 axis.visible = True
-            figure.axes[0].label_offset = f"{int(12 + 6.5 * longest)}px"
+            figure.axes[0].label_offset = f"{int(25 + 9.5 * longest)}px"
             figure.axes[1].label_offset = f"{int(20 + 9.5 * longest)}px"
 
 

@@ -227,7 +227,8 @@ class SkeletonView:
         stage = self.stage
         changed = self._parents is None or not np.array_equal(parents, self._parents)
         if changed:
-            stage.root.children = tuple(self._nodes("x", parents) + self._nodes("o", parents))
+            # the ghost first: drawn before the figure whether or not the renderer sorts
+            stage.root.children = tuple(self._nodes("o", parents) + self._nodes("x", parents))
             self._parents = parents
             self._ghost = None
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
