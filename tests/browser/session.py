@@ -16,7 +16,7 @@ MESH_STEP = "Deform"
 EXAGGERATE_STEP = "Exaggerate"
 RECORD_STEP = "Record"
 TRAIN_STEP = "Train"
-RECOGNIZE_STEP = "Recognise"
+RECOGNIZE_STEP = "Recognize"
 CAMERA_STEP = "Ground"
 
 

@@ -153,7 +153,7 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, art
     lab.wait_kernel_idle(page)
 
     session.open_step(page, session.RECOGNIZE_STEP)
-    _click(page, "Recognise")
+    _click(page, "Recognize")
     assert ask("print(app.state.prediction is not None)", "True") == "True"
     session.save_app_screenshot(page, artifacts / "workbench-recognised.png")
 

@@ -20,14 +20,14 @@ continuous at its edges. The convolution reads the whole clip (``mode="nearest"`
 at the clip's ends), so the filter near the window's edges sees the real motion
 around it.
 
-Written by hand: no open implementation of the filter exists that we know of;
-scipy.ndimage provides the Gaussian-derivative convolution.
+scipy.ndimage provides the Gaussian-derivative convolution. Why this is written here rather than taken from a library: docs/design.md.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from workbench.checks import check_positions
 from workbench.exaggeration.velocity import ExaggerationOrder, ExaggerationResult, _group, window_frames
 
 __all__ = ["cartoon_filter", "dominant_frequency"]
@@ -82,9 +82,7 @@ def cartoon_filter(positions, frame_time: float, body_map, order: ExaggerationOr
     """
     from scipy.ndimage import gaussian_filter1d
 
-    original = np.asarray(positions, dtype=np.float64)
-    if original.ndim != 3 or original.shape[2] != 3:
-        raise ValueError(f"positions must have shape (F, P, 3), got {original.shape}")
+    original = check_positions(positions)
     if not np.isfinite(amplitude):
         raise ValueError(f"the amplitude must be finite, got {amplitude!r}")
     group = _group(body_map, order.group)

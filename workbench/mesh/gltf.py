@@ -1,13 +1,9 @@
 """glTF 2.0 binary (.glb) export of the deformed character, and its validation.
 
-Written by hand with ``struct`` and ``json``: the file is small and fixed in
-shape (16 meshes, their two morph targets, one animation, a camera), the
-runtime dependencies are fixed (numpy, scipy, ...) and the maintained Python
-glTF writers (pygltflib, trimesh) would add a dependency for a few dozen lines.
-The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
+Written with ``struct`` and ``json`` (why: docs/design.md). The Khronos glTF validator (npm ``gltf-validator``, installed into ``.node/``
 by ``make node-tools``) checks what is written.
 
-What the file holds (units: metres, Y up, as glTF wants)
+What the file holds (units: meters, Y up, as glTF wants)
 ---------------------------------------------------------
 - one node per segment under a root node ``character``; each segment node's
   mesh is the segment in its local frame (see ``workbench.mesh.character``)
@@ -29,8 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.mesh.animation import keyframes
 from workbench.mesh.character import Character, build_character
 from workbench.mesh.deform import DEFAULT_EXPANSION, deform, morph_targets
+from workbench.motion.rotations import look_at_quaternion
 
 __all__ = ["export_glb", "glb_document", "read_glb", "validate_glb", "look_at_quaternion",
            "ValidatorUnavailable", "VALIDATOR_DIR", "GLB_MAGIC"]
@@ -90,26 +88,6 @@ class _Buffer:
     def bytes(self) -> bytes:
         data = b"".join(self.chunks)
         return data + b"\0" * ((-len(data)) % 4)
-
-
-def look_at_quaternion(position, target, up) -> np.ndarray:
-    """Rotation (x, y, z, w) of a glTF camera at ``position`` looking at ``target``.
-
-    A glTF camera looks down its local -Z with +Y up.
-    """
-    from scipy.spatial.transform import Rotation
-
-    position, target, up = (np.asarray(v, dtype=np.float64) for v in (position, target, up))
-    back = position - target
-    if np.linalg.norm(back) < 1e-12:
-        raise ValueError("camera: position and target coincide")
-    back /= np.linalg.norm(back)
-    side = np.cross(up, back)
-    if np.linalg.norm(side) < 1e-9:  # up along the view: any side will do
-        side = np.cross([0.0, 0.0, 1.0] if abs(back[1]) > 0.9 else [0.0, 1.0, 0.0], back)
-    side /= np.linalg.norm(side)
-    true_up = np.cross(back, side)
-    return Rotation.from_matrix(np.stack([side, true_up, back], axis=1)).as_quat()
 
 
 def _camera_fields(camera) -> tuple:
@@ -230,7 +208,7 @@ def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXP
         ``order`` (group, magnitude).
     body_map : BodyMap
     character : Character or float
-        The character, or the unit scale (metres per file unit): the character is
+        The character, or the unit scale (meters per file unit): the character is
         then built from the first original frame.
     expansion : float
         The expansion factor F of the mesh scale.
@@ -245,8 +223,7 @@ def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXP
     deformed = deform(character, result, body_map, expansion)
     frames = None
     if max_fps is not None:
-        step = max(1, int(round(1.0 / (deformed.frame_time * max_fps))))
-        frames = np.unique(np.append(np.arange(0, deformed.n_frames, step), deformed.n_frames - 1))
+        frames = keyframes(deformed.n_frames, deformed.frame_time, max_fps)
     doc, data = glb_document(deformed, camera=camera, frames=frames)
     _write_glb(path, doc, data)
     return path

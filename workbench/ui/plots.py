@@ -1,12 +1,9 @@
 """The 2-D plots of the workbench, as bqplot widgets that update in place.
 
-Why bqplot: its marks are widgets whose ``x``/``y``/``color`` arrays are traits,
-so a plot is updated by assigning new arrays (binary buffers, only the changed
-trait goes to the browser) — the live accelerometer trace and the growing
-log-likelihood curve stay cheap, and a test can read the arrays back without a
-browser. ipympl would redraw a whole matplotlib canvas as an image per update
-and needs a matplotlib backend in the kernel. Fonts are set large (16-20 px) so
-the plots read on a projector.
+A plot is updated by assigning new arrays to its marks (only the changed trait
+goes to the browser), and a test can read the arrays back without a browser
+(why bqplot: docs/design.md). Fonts are set large (16-20 px) so the plots read
+on a projector.
 """
 
 from __future__ import annotations
@@ -124,7 +121,7 @@ def bar_plot(title, y_label, *, width=520, height=300):
 
 def scatter_plot(title, x_label, y_label, *, width=420, height=340):
     """A figure with one Scatter mark coloured by category; returns (figure, scatter).
-    Give ``scatter.scales["color"].colors`` the categories' colours (``palette.gesture_colors``)."""
+    Give ``scatter.scales["color"].colors`` the categories' colors (``palette.gesture_colors``)."""
     x_scale, y_scale = bq.LinearScale(), bq.LinearScale()
     color_scale = bq.OrdinalColorScale(colors=PALETTE)
     scatter = bq.Scatter(x=np.zeros(0), y=np.zeros(0), color=np.zeros(0, dtype=np.int64),
@@ -136,14 +133,14 @@ def scatter_plot(title, x_label, y_label, *, width=420, height=340):
 
 
 def matrix_plot(title, *, width=600, height=600):
-    """A confusion-matrix heat map with counts and a colour key; returns (figure, heatmap).
+    """A confusion-matrix heat map with counts and a color key; returns (figure, heatmap).
 
     Nothing is drawn until ``set_matrix`` gives it a matrix: an empty grid of
     zeros would read as a result.
     """
     x_scale, y_scale = bq.OrdinalScale(), bq.OrdinalScale(reverse=True)
     color_scale = bq.ColorScale(scheme="Blues", min=0)
-    # bqplot squeezes the colour array, so a 1 x 1 grid cannot be drawn: the
+    # bqplot squeezes the color array, so a 1 x 1 grid cannot be drawn: the
     # heat map starts as a hidden 2 x 2 grid and set_matrix() fills and shows it.
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
                              font_style={"font-size": "16px"}, visible=False,
@@ -202,7 +199,7 @@ def probability_plot(title="How sure the recognizer is", *, width=560, height=34
 
 def set_probabilities(bars, threshold, probabilities: dict, colors: dict, winner=None, limit=None):
     """Draw ``probabilities`` (label -> 0..1), largest first (on top); the winner in
-    its gesture colour, the others grey; ``limit`` (0..1 or None) as the threshold line."""
+    its gesture color, the others gray; ``limit`` (0..1 or None) as the threshold line."""
     ordered = sorted(probabilities, key=lambda label: -probabilities[label])
     with bars.hold_sync():
         bars.x = ordered

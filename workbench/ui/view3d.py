@@ -1,6 +1,6 @@
 """pythreejs views: a skeleton over its ghost with trails, and the segment character.
 
-Efficiency (see ../shared/notes/3d-stack.md): a clip is sent to the browser once,
+Efficiency (the reasons: docs/design.md): a clip is sent to the browser once,
 as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by an
 ``AnimationMixer`` / ``AnimationAction`` there, at the display's rate, with no
 kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
@@ -25,6 +25,7 @@ import pythreejs as three
 
 from workbench.adaptation.camera import frame_points
 from workbench.ui import palette
+from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
@@ -33,7 +34,6 @@ _TRACK_TYPES = {"vector": three.VectorKeyframeTrack, "quaternion": three.Quatern
                 "number": three.NumberKeyframeTrack}
 COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRAIL,
           "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
-COLOURS = COLORS  # the older spelling, kept for callers
 GHOST_OPACITY = 0.5
 GHOST_THICKNESS = 1.4  # ghost radius / figure radius: an outline where the two coincide
 ZOOM_STEP = 1.25
@@ -65,7 +65,7 @@ class Stage:
         # OrbitControls start orbiting the origin whatever their target says (the
         # target is not applied when the view is created, in JupyterLab as in a
         # standalone page), so the world is moved instead: ``world.position`` is
-        # minus the centre of view and the controls orbit (0, 0, 0).
+        # minus the center of view and the controls orbit (0, 0, 0).
         self.world = three.Group(children=[self.root, self.grid])
         self.offset = np.zeros(3)
         self.scene = three.Scene(children=[self.world, self.camera,
@@ -87,7 +87,7 @@ class Stage:
         self.action = None
 
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
-        """Place the camera (metres) and aim the orbit controls at ``target``.
+        """Place the camera (meters) and aim the orbit controls at ``target``.
         ``view`` is a (camera, controls, renderer) from ``add_view`` (default: the main one)."""
         position, target = np.asarray(position, dtype=np.float64), np.asarray(target, dtype=np.float64)
         if view is None:
@@ -203,15 +203,15 @@ class SkeletonView:
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 
-    def _trail(self, path, colour):
+    def _trail(self, path, color):
         geometry = three.BufferGeometry(attributes={
             "position": three.BufferAttribute(np.asarray(path, dtype=np.float32))})
-        return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+        return three.Line(geometry, three.LineBasicMaterial(color=color, linewidth=2))
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool | None = None, window=None,
+             max_fps: float | None = DEFAULT_MAX_FPS, frame_camera: bool | None = None, window=None,
              still_time: float = 0.0):
-        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
+        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in meters.
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, and the ghost's tracks and trails while the ghost
@@ -330,10 +330,9 @@ class MeshView:
     sent as the curve in the track and the factor in the target.
     """
 
-    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"],
-                 colour: str | None = None):
+    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"]):
         self.stage = Stage(width, height, title)
-        self.colour = self.color = colour or color
+        self.color = color
         self.meshes: dict = {}
         self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
@@ -344,7 +343,7 @@ class MeshView:
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
-        material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
+        material = three.MeshStandardMaterial(color=self.color, roughness=0.55, morphTargets=True,
                                               side="DoubleSide")
         meshes, self._targets, self.target_scales = {}, {}, {}
         for segment in segments:

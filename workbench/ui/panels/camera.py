@@ -153,12 +153,12 @@ class CameraPanel(Panel):
                                                  weighted=state.camera_weighted, side=state.camera_side),
                            result.positions, result.window, aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
         state.camera = placement
-        shown = placement.in_metres()
+        shown = placement.in_meters()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
         self.classic_placements = {}
         for name, view in self.classic.items():
-            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
+            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_meters()
             self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
         self.camera_note.value = camera_summary(placement.how)

@@ -25,7 +25,7 @@ from workbench.pipeline import core as pipeline
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
-from workbench.ui.view3d import COLOURS, MeshView, make_track
+from workbench.ui.view3d import COLORS, MeshView, make_track
 
 
 def undeformed(result):
@@ -110,7 +110,7 @@ class MeshPanel(Panel):
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
         self.deformed_view = MeshView(520, 440, "Deformed (the result)")
-        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", color=COLORS["rest"])
         self.figure8_button = widgets.Button(description="Show the grid of B and F", icon="th",
                                              tooltip="the paper's Figure 8: the deformed limb for three "
                                                      "magnitudes and three expansion factors")
@@ -155,7 +155,7 @@ class MeshPanel(Panel):
     def _animation(self, result):
         deformed = pipeline.deform_character(self.character, result, session_clip(self.state),
                                              expansion=self.state.expansion)
-        return deformed, character_animation(self.character, deformed, max_fps=30.0)
+        return deformed, character_animation(self.character, deformed)
 
     def update(self):
         """A new (final) result: (re)build the character when the clip changed, send all tracks."""

@@ -1,4 +1,4 @@
-"""Recognise: a performed or replayed gesture -> every model's log-likelihood,
+"""Recognize: a performed or replayed gesture -> every model's log-likelihood,
 the winner (or "unknown"), and its magnitude and duration as the exaggeration order."""
 
 from __future__ import annotations
@@ -44,9 +44,9 @@ def confidences(prediction) -> tuple[dict, float | None]:
     return probabilities, (float(weights[-1]) if extra else None)
 
 
-class RecognisePanel(Panel):
-    key = "recognise"
-    title = "5. Recognise a gesture"
+class RecognizePanel(Panel):
+    key = "recognize"
+    title = "5. Recognize a gesture"
     explanation = ("Perform a gesture: every gesture's model says how likely it is (the bars, best on "
                    "top); the best wins if its bar passes the dashed line, else the answer is unknown.<br>"
                    "How far and how long the hand moved become the order: how much (the magnitude B) and "
@@ -60,10 +60,10 @@ class RecognisePanel(Panel):
         self.seed = widgets.IntText(value=100, description="seed", layout={"width": "160px"})
         self.size = widgets.FloatSlider(value=1.0, min=0.3, max=2.0, step=0.05, description="size")
         self.test_choice = widgets.Dropdown(description="repetition")
-        self.go = widgets.Button(description="Recognise", icon="search", button_style="primary")
-        self.go.on_click(lambda _: self.run(self.recognise))
-        # Live, as in Teachable Machine: each recording is recognised the moment it ends.
-        self.live = widgets.ToggleButton(value=False, description="Live: recognise each new recording",
+        self.go = widgets.Button(description="Recognize", icon="search", button_style="primary")
+        self.go.on_click(lambda _: self.run(self.recognize))
+        # Live, as in Teachable Machine: each recording is recognized the moment it ends.
+        self.live = widgets.ToggleButton(value=False, description="Live: recognize each new recording",
                                          icon="bolt", layout={"width": "300px"},
                                          tooltip="every recording made in the Record step is recognised "
                                                  "as soon as it ends")
@@ -84,10 +84,10 @@ class RecognisePanel(Panel):
         new = len(recordings) > self._seen
         self._seen = len(recordings)
         if new and self.live.value and self.state.recognizer is not None:
-            self.run(self.recognise, recordings[-1])
+            self.run(self.recognize, recordings[-1])
 
     def locked_reason(self):
-        return None if self.state.recognizer is not None else "train the recogniser first"
+        return None if self.state.recognizer is not None else "train the recognizer first"
 
     def _refresh(self):
         tests = [(f"{label} #{i + 1}", (label, i)) for label in sorted(self.state.test_vocabulary)
@@ -102,7 +102,7 @@ class RecognisePanel(Panel):
                                      "test": [self.test_choice]}.get(self.source.value, [])
 
     def performance(self):
-        """The Recording to recognise, from the selected source."""
+        """The Recording to recognize, from the selected source."""
         kind = self.source.value
         if kind == "simulated":
             return simulated.simulate_gesture(self.gesture.value, seed=int(self.seed.value),
@@ -116,7 +116,7 @@ class RecognisePanel(Panel):
             raise ValueError("nothing recorded yet")
         return self.state.recordings[-1]
 
-    def recognise(self, recording=None):
+    def recognize(self, recording=None):
         recording = self.performance() if recording is None else recording
         state = self.state
         prediction = state.recognizer.predict(recording)
@@ -137,7 +137,7 @@ class RecognisePanel(Panel):
         name = (f"<b style='color:{WINNER}'>{html.escape(winner)}</b>" if winner else
                 f"<b style='color:#c92a2a'>unknown</b> (closest: {html.escape(prediction.best_label)})")
         self.verdict.value = (
-            f"<div style='font-size:17px;line-height:1.6'>Recognised: {name}<br>"
+            f"<div style='font-size:17px;line-height:1.6'>Recognized: {name}<br>"
             f"magnitude B = {measurement.magnitude:.2f}<br>"
             f"hand moved {measurement.displacement_m:.2f} m<br>"
             f"duration {measurement.duration_s:.2f} s<br>"
