@@ -127,6 +127,11 @@ class ExaggerationResult:
         return np.arange(self.positions.shape[0]) * self.frame_time
 
 
+# Far beyond any cartoon (the measured gestures give 1 to 5): a larger B only
+# overflows the positions.
+MAGNITUDE_LIMIT = 100.0
+
+
 def window_frames(n_frames: int, frame_time: float, start: float, duration: float) -> tuple[int, int]:
     """The frames (first, stop) of the window [start, start + duration], clipped to the clip.
 
@@ -135,8 +140,11 @@ def window_frames(n_frames: int, frame_time: float, start: float, duration: floa
     if not (np.isfinite(start) and np.isfinite(duration)) or duration <= 0:
         raise ValueError(f"the window needs a finite start and a positive duration, got "
                          f"start={start}, duration={duration}")
-    first = max(0, int(round(start / frame_time)))
-    last = min(n_frames - 1, int(round((start + duration) / frame_time)))
+    # Clipped as floats first: a huge start or duration (1e308) overflows to
+    # infinity, which no integer holds.
+    with np.errstate(over="ignore"):
+        first = int(round(float(np.clip(start / frame_time, 0, n_frames))))
+        last = int(round(float(np.clip((start + duration) / frame_time, -1, n_frames - 1))))
     if last - first + 1 < 3:
         raise ValueError(f"the window [{start:g} s, {start + duration:g} s] holds {max(0, last - first + 1)} "
                          f"frame(s) of a {n_frames * frame_time:g} s clip ({n_frames} frames); "
@@ -217,8 +225,9 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
 
     original = check_positions(positions)
     B = float(order.magnitude)
-    if not (np.isfinite(B) and B > 0):
-        raise ValueError(f"the magnitude must be a positive number, got {order.magnitude!r}")
+    if not (np.isfinite(B) and 0 < B <= MAGNITUDE_LIMIT):
+        raise ValueError(f"the magnitude must be a positive number up to {MAGNITUDE_LIMIT:g}, "
+                         f"got {order.magnitude!r}")
     group = _group(body_map, order.group)
     n_frames, n_points, _ = original.shape
     first, stop = window_frames(n_frames, frame_time, order.start, order.duration)

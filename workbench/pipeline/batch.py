@@ -22,11 +22,12 @@ function is submitted to ``distributed.Client``).
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+
+from workbench.storage import atomic_write
 
 __all__ = ["BatchJob", "find_clips", "run_one", "run_batch", "summary_table"]
 
@@ -45,12 +46,7 @@ def find_clips(folder) -> list[Path]:
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        temporary.write_bytes(data)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
+    atomic_write(path, data, what="batch summary")
 
 
 class BatchJob:
