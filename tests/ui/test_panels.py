@@ -148,7 +148,8 @@ def test_train_and_recognize(bench):
 
     for trait, setting in (("n_states", "n_states"), ("n_mixtures", "n_mix"), ("n_frames", "n_frames"),
                            ("n_copies", "n_copies"), ("snr", "snr")):
-        assert getattr(bench.state, trait) == CONFIGS["default"][setting], trait  # no slider clamped it
+        if CONFIGS["default"][setting] is not None:    # None: a setting the recipe does not use
+            assert getattr(bench.state, trait) == CONFIGS["default"][setting], trait  # not clamped
     train.n_iterations.value = 5
     train.train_button.click()
     # the click returns at once: training runs in a thread, the kernel keeps serving widgets
@@ -194,6 +195,26 @@ def test_train_and_recognize(bench):
     assert again.state.recognizer is not None and not again.panel("recognize").refresh_lock()
     replayed = again.panel("recognize").recognize(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
+    # "wrong, it was ...": the performance is learned under the chosen gesture and saved at once
+    panel = again.panel("recognize")
+    assert not panel.wrong.disabled and prediction.label not in panel.correct_label.options
+    chosen = "swipe_up" if prediction.label != "swipe_up" else panel.correct_label.options[0]
+    panel.correct_label.value = chosen
+    before = len(again.state.recognizer.templates_[chosen])
+    panel.wrong.click()
+    assert panel.last_error is None
+    assert len(again.state.recognizer.templates_[chosen]) == before + 1
+    assert panel.right.disabled and panel.wrong.disabled        # one answer per recognition
+    saved = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
+    assert len(saved.state.recognizer.templates_[chosen]) == before + 1
+    # "right" learns the recognised label
+    panel.recognize(bench.state.performed)
+    if not panel.right.disabled:
+        label = again.state.prediction.label
+        count = len(again.state.recognizer.templates_[label])
+        panel.right.click()
+        assert panel.last_error is None
+        assert len(again.state.recognizer.templates_[label]) == min(count + 1, 10)
     # live: a recording that ends is recognised at once, without a click
     from workbench.capture.simulated import simulate_gesture
 
