@@ -174,7 +174,11 @@ def test_train_and_recognize(bench):
     recognize.go.click()
     assert recognize.last_error is None
     prediction = bench.state.prediction
-    assert list(recognize.bars.x) == sorted(prediction.log_likelihoods)
+    assert sorted(recognize.bars.x) == sorted(prediction.log_likelihoods)
+    shown = np.asarray(recognize.bars.y)
+    assert (np.diff(shown) <= 0).all() and 0.0 <= shown.min() and shown.sum() <= 1.0 + 1e-9  # best on top
+    assert (recognize.bars.x[0] == prediction.best_label) and recognize.threshold_line.visible
+    assert (shown[0] > recognize.threshold_line.x[0]) == prediction.accepted  # the line decides
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
     # A simulated swipe up, recognized by a vocabulary trained on simulated gestures
@@ -211,6 +215,13 @@ def test_train_and_recognize(bench):
         panel.right.click()
         assert panel.last_error is None
         assert len(again.state.recognizer.templates_[label]) == min(count + 1, 10)
+    # live: a recording that ends is recognised at once, without a click
+    from workbench.capture.simulated import simulate_gesture
+
+    recognize.live.value = True
+    performed = simulate_gesture("circle", seed=7)
+    bench.state.add_recording(performed)
+    assert recognize.last_error is None and bench.state.performed is performed
 
 
 @pytest.fixture
@@ -336,6 +347,32 @@ def test_sliders_follow_the_session_beyond_their_range(bench):
     assert bench.panel("augment").copies.value == 0
 
 
+def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
+    """Bundled walk, right leg exaggerated: the ground step makes both of its
+    corrections, and the automatic and classic cameras see every joint of every
+    frame of the window (perspective projection with the views' fov and aspect)."""
+    import numpy as np
+
+    from workbench.adaptation.camera import project
+    from workbench.ui.app import default_sample_data
+    from workbench.ui.panels.camera import MAIN_SIZE, VIEW_SIZE
+
+    bench = Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
+    state = bench.state
+    state.order_group, state.order_magnitude = "right_leg", 2.5
+    state.order_start, state.order_duration = 0.5, 1.5
+    state.camera_distance = 0.5  # too close: every camera moves back as far as needed
+    bench.panel("exaggerate").load(default_sample_data() / "clips" / "walk.bvh")
+    panel = bench.panel("camera")
+    assert panel.last_error is None
+    assert "frames corrected" in panel.status.value and "under the floor" in panel.status.value
+    first, stop = state.result.window  # the final result, after the ground step
+    joints = np.asarray(state.result.positions)[first:stop] * state.clip.unit_scale
+    views = {"automatic": (state.camera.in_meters(), MAIN_SIZE)}
+    views.update({name: (p, VIEW_SIZE) for name, p in panel.classic_placements.items()})
+    for name, (placement, (width, height)) in views.items():
+        ndc = project(placement, joints, width / height)
+        assert (ndc[..., 2] > 0).all() and np.abs(ndc[..., :2]).max() <= 1.0, name
 def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(exaggerated):
     bench = exaggerated
     panel, state = bench.panel("exaggerate"), bench.state

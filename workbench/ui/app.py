@@ -12,6 +12,7 @@ from pathlib import Path
 import ipywidgets as widgets
 
 from workbench.storage import default_recordings_dir
+from workbench.ui import plots
 from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
@@ -31,6 +32,12 @@ PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, 
 def default_sample_data() -> Path:
     """sample_data/ of this checkout (beside the workbench package)."""
     return Path(__file__).resolve().parents[2] / "sample_data"
+
+
+def step_label(title: str) -> str:
+    """The step button's text: the first word of the panel's title ("6. Exaggerate a motion" -> "Exaggerate")."""
+    words = title.split(". ", 1)[-1].split()
+    return words[0].rstrip(",") if words else title
 
 
 class Workbench:
@@ -59,9 +66,12 @@ class Workbench:
         options = {"recordings_dir": recordings_dir, "sample_data": Path(sample_data or default_sample_data()),
                    "realtime": realtime}
         self.panels = [panel(self.state, **options) for panel in PANELS]
-        # The exported page shows the deformed character too.
-        self.panel("camera").page_views.append(self.panel("mesh").deformed_view.widget)
-        self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
+        # The exported page shows the deformed character too (its view without
+        # the zoom buttons, which need a kernel).
+        self.panel("camera").page_views.append(self.panel("mesh").deformed_view.page_widget)
+        # One word per step (the first of its title) keeps the step bar on one row
+        # at 1280 px, so the step's 3D view stays on screen; the tooltip has the title.
+        self.step_buttons = [widgets.Button(description=step_label(p.title), layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):
             button.on_click(lambda _, index=index: self.go(index))
@@ -71,7 +81,7 @@ class Workbench:
         self.back_button.on_click(lambda _: self.go(self.index - 1))
         self.next_button.on_click(lambda _: self.go(self.index + 1))
         self.widget = widgets.VBox([
-            widgets.HTML("<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
+            widgets.HTML(plots.STYLE),  # the notebook's own heading names the workbench
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
         self.state.observe(lambda _: self.refresh())

@@ -20,14 +20,16 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
+from workbench.adaptation.camera import framed
 from workbench.pipeline import core as pipeline
 from workbench.storage import default_recordings_dir
-from workbench.ui import plots
+from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel
-from workbench.ui.panels.exaggerate import session_clip, trail_points
+from workbench.ui.panels.exaggerate import peak_time, session_clip, trail_points
 from workbench.ui.view3d import SkeletonView
 
-VIEW_SIZE = (300, 240)
+VIEW_SIZE = (360, 270)
+MAIN_SIZE = (640, 480)
 
 
 def lowest_height(positions, unit_scale: float) -> np.ndarray:
@@ -35,13 +37,38 @@ def lowest_height(positions, unit_scale: float) -> np.ndarray:
     return np.asarray(positions)[..., 1].min(axis=1) * unit_scale
 
 
+def ground_summary(fixed, scale: float) -> str:
+    """The ground step's two corrections in plain words."""
+    under = int(fixed.penetrating_before)
+    if fixed.frames_corrected == 0:
+        return ("Nothing to correct: the feet stay where they were planted and nothing goes under the floor. "
+                "Exaggerate a leg (for example the walk's right leg) to see the ground step work.")
+    before = -fixed.lowest_before * scale * 100
+    sink = (f"in {under} frames a foot went {before:.1f} cm under the floor and is lifted back"
+            if under else "no point went under the floor")
+    return (f"{fixed.frames_corrected} frames corrected: supporting feet are kept where they were planted, "
+            f"and {sink}.")
+
+
+def camera_summary(how: str) -> str:
+    """What the automatic camera did, plain words first, then the method's own terms."""
+    if how.startswith("fallback"):
+        plain = ("The limb barely moves in the window, so the camera looks from the front: choose another "
+                 "window or limb to let it find a better view.")
+    elif how.startswith("principal"):
+        plain = "The camera looks straight at the plane the limb swings back and forth in."
+    else:
+        plain = "The camera looks straight at the plane the limb sweeps through."
+    return (f"<div style='font-size:16px'>{plain} All cameras keep the whole character in view.</div>"
+            f"<div style='font-size:14px;color:#666'>Method: {html.escape(how)}</div>")
+
+
 class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
-    explanation = ("The ground constraint keeps supporting feet where they were and every joint above "
-                   "the floor; the automatic camera looks across the exaggerated motion so it is seen "
-                   "best.<br>Export the result as BVH (any animation tool), glTF (with the mesh) or an "
-                   "HTML page that plays without Python.")
+    explanation = ("The ground step keeps a planted foot where it was and every joint above the floor; "
+                   "the automatic camera stages the shot, looking across the motion.<br>"
+                   "Export as BVH (any animation tool), glTF (with the mesh) or an HTML page.")
 
     def build(self):
         state = self.state
@@ -55,9 +82,14 @@ class CameraPanel(Panel):
                 "the camera on the side of the motion plane the character faces",
                 "the paper's view direction as the sum of the normals gives it")))
         self.height_figure, self.height_lines = plots.line_plot(
-            "Lowest point above the floor", "time (s)", "m", ["before", "after"],
-            colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
-        self.view = SkeletonView(460, 360, "Automatic camera (gray: before the ground constraint)")
+            "Lowest point above the floor", "time (s)", "height (m)", ["before", "after"],
+            colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
+        self.view = SkeletonView(*MAIN_SIZE, "")
+        self.view.stage.title.layout.display = "none"  # the caption is beside the view
+        caption = widgets.HTML(
+            f"<div style='font-size:16px;line-height:1.4'><b>The automatic camera</b><br>"
+            f"<b style='color:{palette.FIGURE}'>{palette.FIGURE_NAME}</b>: after the ground step<br>"
+            f"<b style='color:{palette.GHOST_TRAIL}'>{palette.GHOST_NAME}</b>: before it</div>")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -79,8 +111,11 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.run(self.update), ["result"])
         state.observe(lambda _: self.run(self.place_cameras), ["camera_distance", "camera_weighted",
                                                                "camera_side"])
-        return [widgets.HBox([self.ground, self.distance, self.weighted]), self.side, self.camera_note,
-                widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
+        self.side.style.button_width = "200px"
+        settings = widgets.VBox([caption, self.ground, self.distance, self.weighted, self.side, self.camera_note],
+                                layout={"width": "420px"})
+        return [widgets.HBox([self.view.widget, settings], layout={"flex_flow": "row wrap"}),
+                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}), plots.boxed(self.height_figure),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
 
     def locked_reason(self):
@@ -99,10 +134,10 @@ class CameraPanel(Panel):
         before = None if fixed is None else np.asarray(before.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
                        state.clip.skeleton.parents, ghost=before,
-                       trail_points=trail_points(state.body_map, state.order_group))
+                       trail_points=trail_points(state.body_map, state.order_group), window=result.window,
+                       still_time=peak_time(result))
         if fixed is not None:
-            self.say(f"Ground constraint ({fixed.case}): {fixed.frames_corrected} frames corrected; lowest "
-                     f"point {fixed.lowest_before * scale:+.3f} m before, {fixed.lowest_after * scale:+.3f} m after")
+            self.say(ground_summary(fixed, scale))
         self.place_cameras()
         return result
 
@@ -112,16 +147,21 @@ class CameraPanel(Panel):
             return None
         result, clip = state.result, session_clip(state)
         group = result.order.group
-        placement = pipeline.place_camera(result, clip, group, distance_m=state.camera_distance,
-                                          weighted=state.camera_weighted, side=state.camera_side)
+        # Every camera keeps the whole character of every frame of the window in
+        # its picture: a distance too short for that is lengthened.
+        placement = framed(pipeline.place_camera(result, clip, group, distance_m=state.camera_distance,
+                                                 weighted=state.camera_weighted, side=state.camera_side),
+                           result.positions, result.window, aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
         state.camera = placement
         shown = placement.in_meters()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
+        self.classic_placements = {}
         for name, view in self.classic.items():
-            p = views[name].in_meters()
+            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_meters()
+            self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
-        self.camera_note.value = f"<span style='font-size:15px'>Automatic camera: {placement.how}</span>"
+        self.camera_note.value = camera_summary(placement.how)
         return placement
 
     def export(self, kind: str, folder=None):
