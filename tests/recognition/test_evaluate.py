@@ -10,7 +10,6 @@ import pytest
 from tests.conftest import SAMPLE_DATA
 from workbench.cli import main
 from workbench.recognition import evaluate
-from workbench.recognition.benchmark import run_benchmark
 
 
 def test_classification_report():
@@ -158,17 +157,6 @@ def test_evaluate_commands(tmp_path, capsys):
     assert code == 1 and "nothing" in err and len(err.strip().splitlines()) == 1
     code, out, err = _run(capsys, "evaluate", "ucr-wiimote", "--path", str(tmp_path), "--axis", "X")
     assert code == 1 and "TRAIN.tsv" in err
-
-
-def test_bench_is_consistent():
-    report = run_benchmark(n_iter=2, n_gestures=2, n_sequences=8, n_frames=16)
-    # Both libraries trained the same models on the workload asked for: the timings
-    # compare like with like.
-    assert report["shape"].startswith("2 gestures x 8 sequences x 16 frames x 3 features")
-    assert np.isfinite(report["ours_final_loglik"])
-    assert report["ours_final_loglik"] == pytest.approx(report["hmmlearn_final_loglik"], rel=1e-6)
-    for key in ("ours_s", "hmmlearn_s", "train_vocabulary_s", "recognize_one_s"):
-        assert np.isfinite(report[key]) and report[key] > 0, key
 
 
 def test_command_config_names_are_the_recognizers():

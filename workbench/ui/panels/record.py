@@ -54,6 +54,18 @@ def _find_remotes() -> list:
     except (OSError, ImportError):
         return []
 
+# What the record button and the status line say, by source: B is a Wii Remote button.
+RECORD_WORDS = {
+    "wiimote": ("Record (hold B)", "Pressed: listening; the gesture is what happens while B is held. "
+                "Click again to stop early.", "Recording: hold B while you move, release it to end."),
+    "simulated": ("Record a simulated gesture", "The simulated remote performs the chosen gesture once.",
+                  "Recording: the simulated remote is performing the gesture..."),
+    "replay": ("Replay the file", "Plays the recording file as if it were performed now.",
+               "Replaying the file..."),
+    "drawing": ("Record (draw on the pad)", "Draw on the pad: pen down starts, pen up ends.",
+                "Recording: draw the gesture on the pad."),
+}
+
 
 class RecordPanel(Panel):
     key = "record"
@@ -87,13 +99,13 @@ class RecordPanel(Panel):
         self.record_button.observe(self._on_toggle, "value")
         # The label follows the simulated gesture until the user types another one.
         self.gesture.observe(lambda change: self._follow_gesture(change["old"], change["new"]), "value")
-        self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)", "g",
-                                                     ["ax", "ay", "az"], height=260)
+        self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)",
+                                                     "acceleration (g)", ["x", "y", "z"], height=300)
         self.pad = self._make_pad()
         self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
         self.vocabulary_box = widgets.VBox([])
-        self.source.observe(lambda _: self._show_source_options(), "value")
+        self.source.observe(lambda _: self._show_source_options(announce=True), "value")
         self.source_options = widgets.HBox([])
         self._capture = None
         self._capture_lock = threading.Lock()
@@ -105,7 +117,7 @@ class RecordPanel(Panel):
         self._refresh_vocabulary()
         return [widgets.HBox([self.source, self.label]), self.source_options,
                 widgets.HBox([self.record_button, self.bundled_button]),
-                widgets.HBox([self.live, self.pad]),
+                widgets.HBox([plots.boxed(self.live), self.pad]),
                 widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
                 self.vocabulary_box]
 
@@ -130,8 +142,16 @@ class RecordPanel(Panel):
         if self.label.value in ("", old):
             self.label.value = new
 
-    def _show_source_options(self):
+    def _show_source_options(self, announce: bool = False):
         kind = self.source.value
+        description, tooltip, _ = RECORD_WORDS.get(kind, RECORD_WORDS["wiimote"])
+        with self.record_button.hold_sync():
+            self.record_button.description = description
+            self.record_button.tooltip = tooltip
+        if announce and kind != "drawing" and self.label.value:
+            # Never carry the label over silently: a new source is often a new gesture.
+            self.say(f"The next recording will be labelled \u201c{self.label.value}\u201d: change the label "
+                     "first if you will perform another gesture.", "#1864ab")
         children = {"simulated": [self.gesture, self.seed], "replay": [self.path]}.get(kind, [])
         self.source_options.children = children
         self.pad.layout.display = None if kind == "drawing" else "none"
@@ -190,7 +210,7 @@ class RecordPanel(Panel):
         self.capture_thread = threading.Thread(target=self._wait_for_release, args=(source,),
                                                name="workbench-record", daemon=True)
         self.capture_thread.start()
-        self.say("Recording: hold B while you move, release it to end.", "#c92a2a")
+        self.say(RECORD_WORDS.get(self.source.value, RECORD_WORDS["wiimote"])[2], "#c92a2a")
 
     def _claim(self, source) -> bool:
         """Whether the caller (the waiting thread or ``stop``) is the one that keeps
