@@ -42,9 +42,11 @@ Rejection
 Scores are compared per frame (log-likelihood / T). ``threshold_rule="own"``
 (the default recipe): a gesture's threshold is ``rejection_slack`` nats per
 frame below the worst score of its own kept samples under its templates (each
-sample's best template, its own included). On one person's repetitions a
-known gesture stays within about 1.3 nats per frame of its sample, another
-gesture falls more than 1.6 below. ``threshold_rule="calibrated"`` (the
+sample's best template, its own included). On one simulated person's
+repetitions a known gesture stays within about 1.3 nats per frame of its
+sample and another gesture falls 1.6 or more below, but people and the
+bundled vocabulary's tilted performances differ (the README's numbers): 2.0
+trades rejecting unknown gestures for accepting known ones. ``threshold_rule="calibrated"`` (the
 ``paper`` and ``resampled`` recipes): for each gesture c the
 training originals give *positives* (samples of c under c's models; a sample's
 own template is left out when c has others) and *negatives* (samples of the
@@ -90,7 +92,7 @@ _DEFAULTS = dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-ri
                  n_components=None, standardize=False, normalize="none", derivatives=False,
                  trim=True, n_copies=10, snr=4.0, noise="gaussian", time_warp=0.3, rotation=10.0,
                  amplitude=0.2, augment_space="raw", templates="sample", max_templates=10,
-                 threshold_rule="own", rejection=0.5, rejection_slack=1.5, random_state=0)
+                 threshold_rule="own", rejection=0.5, rejection_slack=2.0, random_state=0)
 RECIPES: dict[str, dict] = {
     "paper": dict(_DEFAULTS, n_states=3, n_mix=3, covariance_type="full", topology="ergodic",
                   max_skip=0, end_state=False, n_iter=20, min_covar=1e-3, n_frames=40,
@@ -232,7 +234,7 @@ class GestureRecognizer:
                  trim=True, n_copies=10, snr=4.0, noise="gaussian",
                  time_warp=0.3, rotation=10.0, amplitude=0.2, augment_space="raw",
                  templates="sample", max_templates=10, threshold_rule="own", rejection=0.5,
-                 rejection_slack=1.5,
+                 rejection_slack=2.0,
                  random_state=0):
         self.n_states = n_states
         self.n_mix = n_mix
