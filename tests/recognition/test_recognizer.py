@@ -66,7 +66,7 @@ def test_exposes_models_history_and_pipeline(one_sample_vocabulary):
     for label, history in recognizer.training_history.items():
         assert history == [ll for name, _, ll in calls if name == label]
         assert len(history) == 4 and np.all(np.diff(history) >= -1e-6 * abs(history[0]))
-    features = recognizer.pipeline.transform([one_sample_vocabulary["push"][0].trimmed().accel])
+    features = recognizer.features([one_sample_vocabulary["push"][0]])
     # the default keeps the gesture's duration: one frame per frame_step samples of its moving part
     moving = trim_still_ends(one_sample_vocabulary["push"][0].trimmed().accel)
     frames = int(np.ceil(moving.shape[0] / recognizer.frame_step))
