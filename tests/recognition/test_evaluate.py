@@ -49,7 +49,11 @@ def test_ucr_loader_and_protocols(tmp_path):
         report = evaluate.evaluate_ucr(tmp_path, "Y", protocol)
         assert report["accuracy"] == 1.0 and report["dtw_accuracy"] == 1.0
         assert report["n_train"] == (8 if protocol == "A" else 2)
-        assert set(report) >= {"accuracy", "dtw_accuracy", "per_class", "confusion", "config"}
+        assert set(report) >= {"accuracy", "accepted_accuracy", "dtw_accuracy", "dtw", "config"}
+        if protocol == "A":
+            assert set(report) >= {"per_class", "confusion"}
+        else:
+            assert report["rotations"] == 4 and report["rows"] == [0, 1, 2, 3]
     bad = tmp_path / "X" / "TEST.tsv"
     bad.write_text("1\t0.5\t0.2\nx\t0.1\n")
     with pytest.raises(ValueError, match=r"TEST.tsv, line 2"):
