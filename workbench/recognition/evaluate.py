@@ -369,6 +369,7 @@ def evaluate_uwave(folder, *, recipe: str = "default", params=None, adapt: bool 
     (with ``adapt``: in the order performed, each adapted after it is scored)."""
     users = load_uwave(folder)
     per_user = {}
+    pooled_true, pooled_predicted = [], []
     for user, samples in users.items():
         # Day 1, repetition 1 of each gesture (the earliest one the folder has).
         train: dict[str, list] = {}
@@ -389,6 +390,8 @@ def evaluate_uwave(folder, *, recipe: str = "default", params=None, adapt: bool 
         per_user[str(user)] = {key: report[key] for key in
                                ("accuracy", "accepted_accuracy", "rejected", "dtw_accuracy",
                                 "dtw", "n_test")}
+        pooled_true += [row[2] for row in tests]
+        pooled_predicted += report["_predicted"]
     accuracies = [u["accuracy"] for u in per_user.values()]
     summary = {"dataset": "uwave", "adapt": bool(adapt), "per_user": per_user,
                "accuracy": float(np.mean(accuracies)), "worst_user": float(np.min(accuracies)),
@@ -397,6 +400,10 @@ def evaluate_uwave(folder, *, recipe: str = "default", params=None, adapt: bool 
                "dtw_accuracy": float(np.mean([u["dtw_accuracy"] for u in per_user.values()])),
                "config": _config_summary(make_recognizer(recipe, params))}
     if not adapt:
+        labels = sorted(set(pooled_true) | set(pooled_predicted), key=_natural)
+        pooled = classification_report(pooled_true, pooled_predicted, labels)
+        summary.update(per_class=pooled["per_class"], confusion=pooled["confusion"],
+                       labels=labels, pooled_accuracy=pooled["accuracy"])
         summary["rejected"] = float(np.mean([u["rejected"] for u in per_user.values()]))
         summary["dtw"] = {name: float(np.mean([u["dtw"][name] for u in per_user.values()]))
                           for name in next(iter(per_user.values()))["dtw"]}

@@ -110,7 +110,8 @@ RECIPES: dict[str, dict] = {
 # The default with the movement's size normalised away (features "rms"): a
 # gesture performed at half or twice the size scores like the original, at
 # the cost of the amplitude cues that tell people's gestures apart on the UCR set.
-RECIPES["size-invariant"] = dict(RECIPES["default"], normalize="rms")
+# (No cut of the still ends: where the movement starts depends on its size.)
+RECIPES["size-invariant"] = dict(RECIPES["default"], normalize="rms", trim=False)
 CONFIGS = RECIPES  # the name the app's settings menu uses
 TEMPLATE_MODES = ("class", "sample")
 VARIANCE_FLOORS = ("fixed", "noise")
