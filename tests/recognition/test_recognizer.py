@@ -201,7 +201,7 @@ def test_adapt_adds_bounded_templates_and_keeps_the_training_sample(one_sample_v
     for seed in (40, 41, 42, 43):
         performance = simulated.simulate_gesture("push", seed=seed)
         assert recognizer.adapt(performance, "push") is recognizer
-        seen.append(performance.trimmed().accel)
+        seen.append(trim_still_ends(performance.trimmed().accel))  # what the default keeps
         assert len(recognizer.templates_["push"]) == min(1 + len(seen), 3)
     kept = recognizer.samples_["push"]
     # the training sample stays, the oldest adapted ones made room for the latest
