@@ -78,7 +78,7 @@ def test_baum_welch_history_matches_hmmlearn(covariance_type):
     # hmmlearn centres the covariance update on the E-step means ("previous")
     # and never floors inside the M-step: a tiny floor keeps ours identical.
     ours = GaussianMixtureHMM.from_parameters(
-        **params, n_iter=n_iter, tol=-np.inf, covariance_centre="previous", min_covar=1e-8).fit(X)
+        **params, n_iter=n_iter, tol=-np.inf, covariance_center="previous", min_covar=1e-8).fit(X)
     ref = _reference(params, covariance_type, n_iter)
     _quiet(lambda: ref.fit(X.reshape(-1, X.shape[2]), [X.shape[1]] * X.shape[0]))
     ours_history = np.array(ours.history_)
@@ -95,7 +95,7 @@ def test_baum_welch_history_matches_hmmlearn(covariance_type):
 def test_em_never_decreases(covariance_type, centre, topology):
     X = _sequences(n=8, T=24, d=3, seed=2)
     model = GaussianMixtureHMM(3, 3, covariance_type, n_iter=15, tol=-np.inf,
-                               covariance_centre=centre, topology=topology).fit(X)
+                               covariance_center=centre, topology=topology).fit(X)
     history = np.array(model.history_)
     assert history.shape == (15,)
     assert np.all(np.diff(history) >= -1e-8 * np.abs(history[1:]))

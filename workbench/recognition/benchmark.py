@@ -8,7 +8,7 @@
    models. The three are run in turn ``runs`` times (the order rotating each
    round, so a burst of load on the machine hits all of them), and the
    medians and the ratios hmmlearn / ours are reported. All compute the same
-   updates (``covariance_centre="previous"`` is hmmlearn's), so the final
+   updates (``covariance_center="previous"`` is hmmlearn's), so the final
    log-likelihoods are reported too and must agree. BLAS is held to
    ``threads`` threads for all three (the arrays are small; on a shared
    machine extra BLAS threads only contend).
@@ -67,7 +67,7 @@ def _trainers(data, starts, n_iter, n_states, n_mix):
 
     def ours():
         models = [GaussianMixtureHMM.from_parameters(**p, n_iter=n_iter, tol=-np.inf,
-                                                     covariance_centre="previous").fit(gesture)
+                                                     covariance_center="previous").fit(gesture)
                   for p, gesture in zip(starts, data)]
         return float(sum(m.history_[-1] for m in models))
 

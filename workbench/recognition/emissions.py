@@ -164,12 +164,12 @@ class MixtureStatistics:
 
 
 def update_mixtures(stats: MixtureStatistics, weights, means, covars, *, covariance_type: str,
-                    min_covar: float, centre_on_previous: bool = False):
+                    min_covar: float, center_on_previous: bool = False):
     """The M-step for the mixtures: new (weights, means, covars).
 
     Components (or whole states) that received no frames keep their previous
     parameters. The covariances are centred on the new means (maximum
-    likelihood) or, with ``centre_on_previous``, on ``means`` (hmmlearn
+    likelihood) or, with ``center_on_previous``, on ``means`` (hmmlearn
     0.3's GMMHMM), and floored at ``min_covar``.
     """
     occupancy = stats.occupancy
@@ -182,7 +182,7 @@ def update_mixtures(stats: MixtureStatistics, weights, means, covars, *, covaria
     mean_offset = stats.first / safe[..., None]                         # new mean - reference
     new_means = np.where(visited[..., None], stats.reference + mean_offset, means)
     # sum_f g (x - c)(x - c)^T / occ with c the centre, all about the reference.
-    c = (means - stats.reference) if centre_on_previous else mean_offset
+    c = (means - stats.reference) if center_on_previous else mean_offset
     full = covariance_type == "full"
     if full:
         outer = lambda a, b: a[..., :, None] * b[..., None, :]  # noqa: E731

@@ -82,7 +82,7 @@ def resample_many(sequences, n_frames: int) -> np.ndarray:
     return np.stack([resample(sequence, n_frames) for sequence in sequences])
 
 
-def _normalise(sequence: np.ndarray, how: str) -> np.ndarray:
+def _normalize(sequence: np.ndarray, how: str) -> np.ndarray:
     if how == "none":
         return sequence
     mean = sequence.mean(axis=0)
@@ -154,7 +154,7 @@ class FeaturePipeline:
             raise ValueError(f"normalize must be one of {NORMALIZATIONS}, got {self.normalize!r}")
         if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
             sequences = [sequences]
-        normalised = [_normalise(_as_sequence(seq), self.normalize) for seq in sequences]
+        normalised = [_normalize(_as_sequence(seq), self.normalize) for seq in sequences]
         if not normalised:
             raise ValueError("no gestures given")
         if self.n_frames is None:

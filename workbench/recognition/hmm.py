@@ -31,6 +31,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from workbench.checks import NotFittedError
 from workbench.recognition.emissions import (COVARIANCE_TYPES, MixtureStatistics,
                                              component_log_densities, emission_terms,
                                              floor_covariances, mixture_log_likelihood,
@@ -71,7 +72,7 @@ class GaussianMixtureHMM:
         Floor on the variances (diag) or on the eigenvalues (full) of every
         covariance, applied at initialisation and inside every M-step. It only
         changes a covariance whose variance would fall below it.
-    covariance_centre : {"updated", "previous"}
+    covariance_center : {"updated", "previous"}
         Centre the covariance update on the means of this M-step ("updated":
         textbook maximum likelihood) or on the means of the E-step
         ("previous": what hmmlearn 0.3's GMMHMM does; kept so that the two can
@@ -103,7 +104,7 @@ class GaussianMixtureHMM:
 
     def __init__(self, n_states: int = 3, n_mix: int = 3, covariance_type: str = "full", *,
                  n_iter: int = 20, tol: float = 1e-2, topology: str = "ergodic",
-                 min_covar: float = 1e-3, covariance_centre: str = "updated",
+                 min_covar: float = 1e-3, covariance_center: str = "updated",
                  init_params: str = "stmcw", random_state: int | None = 0):
         self.n_states = n_states
         self.n_mix = n_mix
@@ -112,7 +113,7 @@ class GaussianMixtureHMM:
         self.tol = tol
         self.topology = topology
         self.min_covar = min_covar
-        self.covariance_centre = covariance_centre
+        self.covariance_center = covariance_center
         self.init_params = init_params
         self.random_state = random_state
 
@@ -139,9 +140,9 @@ class GaussianMixtureHMM:
                              f"got {self.covariance_type!r}")
         if self.topology not in TOPOLOGIES:
             raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
-        if self.covariance_centre not in ("updated", "previous"):
-            raise ValueError("covariance_centre must be 'updated' or 'previous', "
-                             f"got {self.covariance_centre!r}")
+        if self.covariance_center not in ("updated", "previous"):
+            raise ValueError("covariance_center must be 'updated' or 'previous', "
+                             f"got {self.covariance_center!r}")
         if int(self.n_states) < 1 or int(self.n_mix) < 1:
             raise ValueError(f"n_states and n_mix must be >= 1, got {self.n_states}, {self.n_mix}")
         if self.min_covar < 0:
@@ -155,7 +156,7 @@ class GaussianMixtureHMM:
         names = ("startprob_", "transmat_", "weights_", "means_", "covars_")
         missing = [name for name in names if not hasattr(self, name)]
         if missing:
-            raise ValueError(f"model is not fitted: missing {', '.join(missing)}")
+            raise NotFittedError(f"model is not fitted: missing {', '.join(missing)}")
         d = self.means_.shape[-1]
         expected = {"startprob_": (S,), "transmat_": (S, S), "weights_": (S, M),
                     "means_": (S, M, d),
@@ -344,7 +345,7 @@ class GaussianMixtureHMM:
         self.weights_, self.means_, self.covars_ = update_mixtures(
             mixtures, self.weights_, self.means_, self.covars_,
             covariance_type=self.covariance_type, min_covar=self.min_covar,
-            centre_on_previous=self.covariance_centre == "previous")
+            center_on_previous=self.covariance_center == "previous")
 
     def fit(self, X, on_iteration: Callable[[int, float], None] | None = None):
         """Baum-Welch (EM) training.

@@ -74,6 +74,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.checks import NotFittedError
 from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
 from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
@@ -529,7 +530,7 @@ class GestureRecognizer:
 
     def _check_fitted(self):
         if not hasattr(self, "templates_"):
-            raise ValueError("GestureRecognizer is not fitted: call fit() or load() first")
+            raise NotFittedError("GestureRecognizer is not fitted: call fit() or load() first")
 
     # --------------------------------------------------------------- scoring
     def _template_scores(self, features) -> dict[str, np.ndarray]:
