@@ -35,6 +35,7 @@ dependencies:
   - pyyaml>=6
   - packaging>=23
   - setuptools>=77
+  - distributed>=2024.1
   - pip:
       # The Cython binding of hidapi (modules `hid` and `hidraw`) is on PyPI only.
       - hidapi>=0.14,<0.16

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
+import sys
 
 import numpy as np
 import pytest
@@ -89,8 +89,27 @@ def test_a_folder_without_clips(tmp_path):
         find_clips(tmp_path)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("distributed") is not None, reason="Dask is installed here")
-def test_scheduler_without_dask_says_what_to_install(clips, tmp_path):
+def test_scheduler_without_dask_says_what_to_install(clips, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if Dask were not installed
     with pytest.raises(ValueError, match=r"pip install 'cartoon-motion-workbench\[dask\]'"):
         run_batch(BatchJob("right_arm", 2.0, 0.5, 1.0), clips, tmp_path / "out", scheduler="tcp://127.0.0.1:1",
                   progress=None)
+
+
+def test_a_dask_cluster_runs_the_same_jobs(clips, tmp_path):
+    """A real scheduler and worker talking TCP on 127.0.0.1 (the worker in this process, so the
+    run leaves no process behind): the same rows and files as one process."""
+    from distributed import LocalCluster
+
+    job = BatchJob("right_arm", 3.0, 1.0, 1.0, method="smooth")
+    alone = run_batch(job, clips, tmp_path / "alone", jobs=1, progress=None)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+                      host="127.0.0.1", dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        rows = run_batch(job, clips, tmp_path / "cluster", scheduler=cluster.scheduler_address,
+                         progress=None)
+    assert [(r["clip"], r["status"]) for r in rows] == [(r["clip"], r["status"]) for r in alone]
+    for name in ("wave", "punch"):
+        ours = load_bvh(next((tmp_path / "cluster").glob(f"{name}*.bvh")))
+        reference = load_bvh(next((tmp_path / "alone").glob(f"{name}*.bvh")))
+        np.testing.assert_allclose(ours.values, reference.values, atol=1e-9)
