@@ -159,8 +159,8 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     sent = Sent(monkeypatch)
     view.scrub.value = 0.5
     assert action.time == pytest.approx(0.5) and action.timeScale == 0.0 and not action.paused
-    # one state update (time scale and time together), then play: nothing else
-    assert [sorted(state) for state in sent.updates(action)] == [["time", "timeScale"]]
+    # one state update (the time; the time scale is already 0: the view is held), then play
+    assert [sorted(state) for state in sent.updates(action)] == [["time"]]
     customs = [msg["content"] for w, msg, _ in sent.messages if w is action and msg["method"] == "custom"]
     assert customs == [{"type": "play"}]
     assert all(w is action or w is view.scrub for w, _, _ in sent.messages)

@@ -16,6 +16,7 @@ import ipywidgets as widgets
 import numpy as np
 import pythreejs as three
 
+from workbench.ui.playhead import Playhead, sync_action
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
@@ -135,26 +136,29 @@ class SkeletonView:
             "x": three.MeshStandardMaterial(color=COLOURS["x"], roughness=0.6),
             "o": three.MeshStandardMaterial(color=COLOURS["o"], transparent=True, opacity=0.35)}
         self._parents = None
-        self._ghost = None  # (key, ghost positions, track dicts, track widgets, trails)
-        self._trails = []
+        self._track_widgets: dict = {}  # track name -> (times, values, widget) last sent
+        self._trails: dict = {}  # (prefix, point) -> Line whose positions are updated in place
         self.duration = 0.0
         self.tracks: list[dict] = []
-        # Plain-text buttons: icon fonts would be fetched from files a standalone page lacks.
-        self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
-        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
-        self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.01, description="time (s)",
-                                         continuous_update=True, layout={"width": "60%"})
-        self.play_button.on_click(lambda _: self.play())
-        self.pause_button.on_click(lambda _: self.pause())
-        self.scrub.observe(lambda change: self.seek(change["new"]), "value")
-        # One set of controls each: in the notebook the kernel's Play / Pause and
-        # the time scrub (they agree on the time scale the scrub freezes);
-        # ``page_widget``, for a standalone page without a kernel, the
-        # AnimationAction's own play / pause / stop / loop view instead.
+        # Play, Pause and the time slider are the playhead's (one per step: a
+        # step with several views gives them the same one, ``use_playhead``).
+        self.playhead = None
+        self.use_playhead(Playhead())
+        # One set of controls each: in the notebook the playhead's Play / Pause
+        # and time slider; ``page_widget``, for a standalone page without a
+        # kernel, the AnimationAction's own play / pause / stop / loop view.
         self.action_box = widgets.HBox([])
         self.controls = widgets.HBox([self.play_button, self.pause_button, self.scrub])
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.controls])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
+
+    def use_playhead(self, playhead) -> None:
+        """Follow ``playhead`` (its buttons and slider become this view's)."""
+        if self.playhead is not None and self in self.playhead.views:
+            self.playhead.views.remove(self)
+        self.play_button, self.pause_button = playhead.play_button, playhead.pause_button
+        self.scrub = playhead.scrub
+        playhead.attach(self)
 
     def _nodes(self, prefix: str, parents) -> list:
         material = self._materials[prefix]
@@ -164,19 +168,44 @@ class SkeletonView:
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 
-    def _trail(self, path, colour):
-        geometry = three.BufferGeometry(attributes={
-            "position": three.BufferAttribute(np.asarray(path, dtype=np.float32))})
-        return three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+    def _trail(self, key, path, colour):
+        """The trail of one point: a Line kept from one result to the next, whose
+        positions are replaced in place (one array message) when they change."""
+        path = np.ascontiguousarray(path, dtype=np.float32)
+        line = self._trails.get(key)
+        if line is not None:
+            attribute = line.geometry.attributes["position"]
+            if attribute.array.shape == path.shape:
+                if not np.array_equal(attribute.array, path):
+                    attribute.array = path
+                return line
+        geometry = three.BufferGeometry(attributes={"position": three.BufferAttribute(path)})
+        line = three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+        self._trails[key] = line
+        return line
+
+    def _track_widget(self, track: dict):
+        """The widget of a track dict: the one already in the browser when its
+        keyframes are the same, else a new one."""
+        cached = self._track_widgets.get(track["name"])
+        if cached is not None and np.array_equal(cached[0], track["times"]) \
+                and np.array_equal(cached[1], track["values"]):
+            return cached[2], False
+        widget = make_track(track)
+        self._track_widgets[track["name"]] = (track["times"], track["values"], widget)
+        return widget, True
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
              max_fps: float | None = 30.0, frame_camera: bool | None = None):
         """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
 
         Only what changed goes to the browser: the nodes are kept while the
-        skeleton is the same, and the ghost's tracks and trails while the ghost
-        and the trail points are. The camera is framed on a new skeleton or
-        ghost (``frame_camera`` forces it either way).
+        skeleton is the same, a keyframe track whose keyframes did not change
+        is the widget already there (a new clip and action refer to it), and a
+        trail's positions are replaced in place. The new action starts at the
+        playhead's time, playing if it was (no jump back to frame 0). The
+        camera is framed on a new skeleton or ghost (``frame_camera`` forces it
+        either way).
         """
         parents = np.asarray(parents, dtype=np.int64)
         positions = np.asarray(positions, dtype=np.float64)
@@ -185,35 +214,35 @@ class SkeletonView:
         if changed:
             stage.root.children = tuple(self._nodes("x", parents) + self._nodes("o", parents))
             self._parents = parents
-            self._ghost = None
+            self._track_widgets, self._trails = {}, {}
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
-        widgets_x = [make_track(t) for t in description["tracks"]]
-        trails = [self._trail(positions[:, p], COLOURS["trail_x"]) for p in trail_points]
-        ghost_dicts, ghost_widgets, ghost_trails = [], [], []
+        tracks = list(description["tracks"])
         if ghost is not None:
             ghost = np.asarray(ghost, dtype=np.float64)
-            key = (tuple(trail_points), float(frame_time), max_fps)
-            cached = self._ghost
-            if cached is None or cached[0] != key or cached[1].shape != ghost.shape \
-                    or not np.array_equal(cached[1], ghost):
-                ghost_dicts = skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
-                cached = (key, ghost, ghost_dicts, [make_track(t) for t in ghost_dicts],
-                          [self._trail(ghost[:, p], COLOURS["trail_o"]) for p in trail_points])
-                self._ghost = cached
-                changed = True
-            _, _, ghost_dicts, ghost_widgets, ghost_trails = cached
+            tracks += skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
+        track_widgets = []
+        for track in tracks:
+            widget, new = self._track_widget(track)
+            track_widgets.append(widget)
+            changed = changed or (new and track["name"].startswith("o"))
+        trails = [self._trail(("x", p), positions[:, p], COLOURS["trail_x"]) for p in trail_points]
+        if ghost is not None:
+            trails += [self._trail(("o", p), ghost[:, p], COLOURS["trail_o"]) for p in trail_points]
         for node in stage.root.children:
             if node.name.startswith("o"):
                 node.visible = ghost is not None
-        stage.world.children = (stage.root, stage.grid, *trails, *ghost_trails)
-        self._trails = trails + ghost_trails
-        self.tracks = list(description["tracks"]) + list(ghost_dicts)
-        self.duration = description["duration"]
+        children = (stage.root, stage.grid, *trails)
+        if tuple(stage.world.children) != children:
+            stage.world.children = children
+        self.tracks = tracks
+        duration = description["duration"]
         self._pose(self.tracks)
-        clip = three.AnimationClip(name="clip", tracks=widgets_x + ghost_widgets,
-                                   duration=float(max(self.duration, 1e-3)))
+        clip = three.AnimationClip(name="clip", tracks=track_widgets, duration=float(max(duration, 1e-3)))
         self.action_box.children = (stage.play_clip(clip),)
-        self.scrub.max = max(self.duration, 0.01)
+        if duration != self.duration or self.playhead.duration != duration:
+            self.duration = duration
+            self.playhead.set_duration(duration)
+        self.playhead.sync(self)
         if frame_camera or (frame_camera is None and changed):
             stage.frame(positions[:: max(1, len(positions) // 20)])
         return stage.action
@@ -232,31 +261,20 @@ class SkeletonView:
                 for prop, value in values.items():
                     setattr(nodes[name], prop, value)
 
-    # Pausing is a time scale of 0: pythreejs's play() always unpauses, and a
-    # paused three.js action does not apply a new time to the pose, so a frozen
-    # action (running at speed 0) is what lets the scrub show any frame.
+    def sync_to(self, playing: bool, seconds: float) -> None:
+        """Called by the playhead: the action at ``seconds``, running or held."""
+        if self.stage.action is not None:
+            sync_action(self.stage.action, playing, min(max(seconds, 0.0), self.duration))
+
     def play(self):
-        action = self.stage.action
-        if action is not None:
-            with action.hold_sync():
-                action.paused = False
-                action.timeScale = 1.0
-            action.play()
+        self.playhead.play()
 
     def pause(self):
-        action = self.stage.action
-        if action is not None:
-            action.timeScale = 0.0
+        self.playhead.pause()
 
     def seek(self, seconds: float):
-        """Show the frame at ``seconds`` and hold it there."""
-        action = self.stage.action
-        if action is not None:
-            with action.hold_sync():
-                action.paused = False
-                action.timeScale = 0.0
-                action.time = float(min(max(seconds, 0.0), self.duration))
-            action.play()
+        """Show the frame at ``seconds`` (every view of the playhead)."""
+        self.playhead.seek(seconds)
 
 
 class MeshView:
@@ -286,6 +304,8 @@ class MeshView:
         self.meshes: dict = {}
         self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
+        self.duration = 0.0
+        self.playhead = None  # set by Playhead.attach: a new action starts at its time
         self.action_box = widgets.HBox([])
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
@@ -354,4 +374,12 @@ class MeshView:
                                    duration=float(max(duration, 1e-3)))
         action = self.stage.play_clip(clip)
         self.action_box.children = (action,)
+        self.duration = float(max(duration, 1e-3))
+        if self.playhead is not None:
+            self.playhead.sync(self)
         return action
+
+    def sync_to(self, playing: bool, seconds: float) -> None:
+        """Called by the playhead: the action at ``seconds``, running or held."""
+        if self.stage.action is not None:
+            sync_action(self.stage.action, playing, min(max(seconds, 0.0), self.duration))

@@ -1,0 +1,217 @@
+"""One playhead per step: Play, Pause and a time slider that drive every 3D view
+of the step and a cursor on every time plot.
+
+How the kernel knows the browser's playback time
+------------------------------------------------
+The browser plays each view's AnimationAction on its own (three.js advances it
+by the wall-clock time between frames), so nothing is sent per frame. The
+kernel is the one that starts, stops and moves the action, so it keeps the
+clip-time arithmetic: when it last (re)started or moved the action it noted the
+clip time ``t0`` and its own clock ``c0``; while playing, the browser shows
+
+    t(c) = (t0 + (c - c0)) mod duration         (paused: t0)
+
+to within the message latency (the time between the kernel's send and the
+browser applying it, about a millisecond on one machine, far under the 33 ms
+frame of a 30 fps clip; tests/browser/test_live.py reads the browser's action
+time and compares). A new action (a parameter change, a live order) is started
+at ``t(now)``, so the picture continues where it was instead of jumping to 0.
+
+While playing, a ticker thread moves the slider and the plot cursors about ten
+times a second (the slider follows Play); a value the user drags in moves every
+view there (``seek``). The ticker's own writes are told apart by a flag, so they
+do not seek.
+"""
+
+from __future__ import annotations
+
+import threading
+import time as _time
+
+import ipywidgets as widgets
+import numpy as np
+
+__all__ = ["Playhead", "sync_action", "add_cursor", "CURSOR_COLOUR"]
+
+CURSOR_COLOUR = "#212529"
+
+
+def sync_action(action, playing: bool, seconds: float) -> None:
+    """Put a pythreejs AnimationAction at ``seconds``, running or held.
+
+    Held is a time scale of 0 on a running action: pythreejs's play() always
+    unpauses in the browser, and a paused three.js action does not apply a new
+    time to the pose. One state message (time scale, time) and one ``play``.
+    """
+    with action.hold_sync():
+        action.paused = False
+        action.timeScale = 1.0 if playing else 0.0
+        action.time = float(seconds)
+    action.play()
+
+
+def add_cursor(figure, colour: str = CURSOR_COLOUR):
+    """A vertical line across ``figure`` (a bqplot Figure whose first mark has an
+    ``x`` scale) at x = 0; returns the Lines mark (move it with ``x = [t, t]``).
+    Its own y scale runs 0..1, so it spans the plot whatever the data's range."""
+    import bqplot as bq
+
+    x_scale = figure.marks[0].scales["x"]
+    cursor = bq.Lines(x=np.zeros(2), y=np.array([0.0, 1.0]),
+                      scales={"x": x_scale, "y": bq.LinearScale(min=0.0, max=1.0)},
+                      colors=[colour], stroke_width=2, line_style="dashed", display_legend=False)
+    figure.marks = [*figure.marks, cursor]
+    return cursor
+
+
+class Playhead:
+    """The clock of one step, its controls and everything that follows it.
+
+    ``views`` have ``sync_to(playing, seconds)`` (SkeletonView, MeshView);
+    ``cursors`` are bqplot Lines made by ``add_cursor``. ``widget`` holds
+    Play, Pause, the time slider and ``extra`` buttons.
+
+    clock : a monotonic clock in seconds (replaceable in tests)
+    tick_s : how often the slider and cursors follow a playing clip (None: never,
+        for tests that call ``tick()`` themselves)
+    """
+
+    def __init__(self, duration: float = 0.0, *, clock=_time.monotonic, tick_s: float | None = 0.1):
+        self.clock = clock
+        self.duration = max(float(duration), 0.0)
+        self.playing = False
+        self._t0, self._c0 = 0.0, clock()
+        self.views: list = []
+        self.cursors: list = []
+        self.listeners: list = []  # called with the time after every play / pause / seek / tick
+        self.tick_s = tick_s
+        self._ticker = None
+        self._stop = threading.Event()
+        self._lock = threading.RLock()
+        self._writing = False
+        self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
+        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
+        self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=max(self.duration, 0.01), step=0.01,
+                                         description="time (s)", continuous_update=True,
+                                         readout_format=".2f", layout={"width": "60%"})
+        self.play_button.on_click(lambda _: self.play())
+        self.pause_button.on_click(lambda _: self.pause())
+        self.scrub.observe(self._on_scrub, "value")
+        self.widget = widgets.HBox([self.play_button, self.pause_button, self.scrub])
+
+    # -- the clock ---------------------------------------------------------------
+    def time(self, at: float | None = None) -> float:
+        """Clip time in seconds the browser shows at clock time ``at`` (default now)."""
+        with self._lock:
+            if not self.playing or self.duration <= 0:
+                return min(self._t0, self.duration)
+            now = self.clock() if at is None else float(at)
+            return float((self._t0 + (now - self._c0)) % self.duration)
+
+    def time_at_wall(self, wall_seconds: float) -> float:
+        """``time`` at a wall-clock instant (``time.time()`` seconds), for
+        comparing with the browser's ``Date.now()``; assumes ``clock`` is
+        ``time.monotonic``."""
+        return self.time(self.clock() - (_time.time() - float(wall_seconds)))
+
+    def _anchor(self, seconds: float, playing: bool) -> float:
+        seconds = float(np.clip(seconds, 0.0, self.duration))
+        with self._lock:
+            self._t0, self._c0, self.playing = seconds, self.clock(), bool(playing)
+        return seconds
+
+    # -- what the user does --------------------------------------------------------
+    def play(self) -> float:
+        seconds = self._anchor(self.time(), True)
+        self._apply(seconds)
+        self._start_ticker()
+        return seconds
+
+    def pause(self) -> float:
+        seconds = self._anchor(self.time(), False)
+        self._apply(seconds)
+        self._show(seconds)
+        return seconds
+
+    def seek(self, seconds: float) -> float:
+        """Every view to ``seconds`` (clamped to the clip), still playing if it was."""
+        seconds = self._anchor(seconds, self.playing)
+        self._apply(seconds)
+        self._show(seconds)
+        return seconds
+
+    def set_duration(self, duration: float) -> None:
+        """A new clip length: the slider's range, the time kept (clamped)."""
+        now = self.time()
+        with self._lock:
+            self.duration = max(float(duration), 0.0)
+        self._writing = True
+        try:
+            self.scrub.max = max(self.duration, 0.01)
+        finally:
+            self._writing = False
+        self._anchor(min(now, self.duration), self.playing)
+
+    # -- what follows it -----------------------------------------------------------
+    def attach(self, view) -> None:
+        """``view`` follows this playhead from now on (its action is put at the time)."""
+        if view not in self.views:
+            self.views.append(view)
+        view.playhead = self
+        self.sync(view)
+
+    def sync(self, view) -> None:
+        """Put one view (for example one that just made a new action) where the playhead is."""
+        view.sync_to(self.playing, self.time())
+
+    def add_cursor(self, figure):
+        cursor = add_cursor(figure)
+        self.cursors.append(cursor)
+        cursor.x = np.full(2, self.time())
+        return cursor
+
+    def _apply(self, seconds: float) -> None:
+        for view in self.views:
+            view.sync_to(self.playing, seconds)
+        for listener in self.listeners:
+            listener(seconds)
+
+    def _show(self, seconds: float) -> None:
+        """Slider and cursors to ``seconds`` without seeking."""
+        self._writing = True
+        try:
+            self.scrub.value = round(float(seconds), 2)
+        finally:
+            self._writing = False
+        for cursor in self.cursors:
+            cursor.x = np.full(2, float(seconds))
+
+    def _on_scrub(self, change):
+        if not self._writing:
+            self.seek(change["new"])
+
+    def tick(self) -> float:
+        """Move the slider and cursors to the current time (the ticker calls it)."""
+        seconds = self.time()
+        self._show(seconds)
+        for listener in self.listeners:
+            listener(seconds)
+        return seconds
+
+    def _start_ticker(self):
+        if self.tick_s is None or (self._ticker is not None and self._ticker.is_alive()):
+            return
+        self._stop.clear()
+
+        def run():
+            while self.playing and not self._stop.wait(self.tick_s):
+                try:
+                    self.tick()
+                except Exception:  # a closed widget: stop following
+                    return
+
+        self._ticker = threading.Thread(target=run, name="playhead", daemon=True)
+        self._ticker.start()
+
+    def close(self):
+        self._stop.set()
