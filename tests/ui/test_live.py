@@ -1,0 +1,131 @@
+"""The live performance without a browser: a gesture performed while the clip
+plays becomes an order starting at the clip time of the press; only changed
+tracks are sent; orders are removable; the performance exports."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ipywidgets.widgets import widget as widget_module
+
+from workbench.ui.app import default_sample_data
+from workbench.ui.live import LivePerformance
+
+SAMPLE = default_sample_data()
+CLIP = SAMPLE / "clips" / "wave.bvh"
+
+
+class Clock:
+    def __init__(self):
+        self.now = 50.0
+
+    def __call__(self):
+        return self.now
+
+
+@pytest.fixture(scope="module")
+def recognizer():
+    if not (SAMPLE / "gestures").is_dir():
+        pytest.skip(f"bundled gestures not found at {SAMPLE / 'gestures'}")
+    from workbench.capture.io import load_vocabulary
+    from workbench.recognition.recognizer import GestureRecognizer
+
+    return GestureRecognizer(config="default", n_iter=5).fit(load_vocabulary(SAMPLE / "gestures", split="train"))
+
+
+@pytest.fixture
+def live(recognizer):
+    if not CLIP.exists():
+        pytest.skip(f"bundled clip not found at {CLIP}")
+    live = LivePerformance.from_bvh(CLIP, recognizer, realtime=False)
+    clock = Clock()
+    live.playhead.clock = clock
+    live.playhead.tick_s = None
+    live.clock = clock
+    return live
+
+
+def test_an_order_starts_at_the_clip_time_of_the_press(live):
+    from workbench.capture.simulated import simulate_gesture
+
+    live.playhead.play()
+    live.clock.now += 1.3  # the clip has played 1.3 s
+    assert live.press() == pytest.approx(1.3)
+    live.clock.now += 0.9  # the gesture takes a while; the clip plays on
+    ghost = {t.name: t.model_id for t in live.view.stage.action.clip.tracks if t.name.startswith("o")}
+    old_action = live.view.stage.action
+    models = len(widget_module._instances)
+    release = live.release(simulate_gesture("swipe_right", seed=5))
+    assert release.order is not None, release.message
+    order = release.order
+    assert order.start == pytest.approx(1.3) and order.gesture == "swipe_right"
+    assert order.group == live.recognizer.groups["swipe_right"] and order.magnitude > 1
+    # the view plays on from where it was (a new action at the playhead's time, running)
+    action = live.view.stage.action
+    assert action is not old_action and action.timeScale == 1.0
+    assert action.time == pytest.approx(2.2)
+    # only what changed was made: the ghost's tracks are the same widgets, and far
+    # fewer new models than a full resend of the result's tracks
+    assert ghost == {t.name: t.model_id for t in action.clip.tracks if t.name.startswith("o")}
+    n_result_tracks = sum(1 for t in action.clip.tracks if t.name.startswith("x"))
+    assert len(widget_module._instances) - models < n_result_tracks / 2
+    # the exaggeration begins at the press: unchanged before, changed inside the window
+    first = int(round(1.3 / live.performance.frame_time))
+    shown = live.performance.positions
+    np.testing.assert_allclose(shown[:first], live.performance.original[:first])
+    assert not np.allclose(shown[first:first + 10], live.performance.original[first:first + 10])
+    # the timeline lists it
+    np.testing.assert_allclose(np.atleast_2d(live.timeline_lines.x)[0], [order.start, order.start + order.duration])
+    assert "swipe_right" in live.order_rows.children[0].children[0].value
+
+
+def test_orders_are_removable_and_the_performance_exports(live, tmp_path):
+    from workbench.capture.simulated import simulate_gesture
+
+    first = live.release(simulate_gesture("swipe_right", seed=5), pressed_at=0.5).order
+    second = live.release(simulate_gesture("push", seed=6), pressed_at=1.0).order
+    assert first is not None and second is not None
+    assert [o.gesture for o in live.orders] == ["swipe_right", "push"]
+    assert len(live.order_rows.children) == 2
+    paths = {kind: live.export(kind, tmp_path) for kind in ("bvh", "glb", "html")}
+    from workbench.motion.bvh import load_bvh
+    from workbench.motion.kinematics import forward_kinematics
+
+    exported = load_bvh(paths["bvh"])
+    replayed = forward_kinematics(exported)
+    names = list(exported.skeleton.names)
+    index = [names.index(name) for name in live.motion.skeleton.names]  # points looked up by name
+    np.testing.assert_allclose(replayed[:, index], live.performance.positions, atol=1e-3)
+    assert paths["glb"].stat().st_size > 1000 and paths["html"].stat().st_size > 100_000
+    live.order_rows.children[0].children[1].click()  # Remove the first
+    assert [o.gesture for o in live.orders] == ["push"]
+    live.remove(0)
+    np.testing.assert_array_equal(live.performance.positions, live.performance.original)
+    assert not live.timeline_lines.visible
+    with pytest.raises(ValueError, match="perform at least one gesture"):
+        live.export("bvh", tmp_path)
+
+
+def test_a_simulated_performance_presses_then_releases(live):
+    """The simulated remote's stream through the real driver: B's first held
+    sample notes the press, the end of the recording releases."""
+    live.playhead.seek(0.8)  # held at 0.8 s: the press is noted there
+    release = live.perform_simulated("swipe_up", seed=7, wait=True)
+    assert release.order is not None, release.message
+    assert release.order.start == pytest.approx(0.8)
+    assert live.last_recording is not None and live.last_recording.source == "simulated"
+    live.source.value = "replay"
+    live.playhead.seek(1.5)
+    live.perform()
+    live._thread.join(30)
+    assert [o.start for o in live.orders] == pytest.approx([0.8, 1.5])
+
+
+def test_unrecognised_or_too_late_gestures_give_no_order(live):
+    from workbench.capture.simulated import simulate_gesture
+
+    end = live.performance.duration
+    release = live.release(simulate_gesture("circle", seed=2), pressed_at=end - 0.05)
+    assert release.order is None and "fewer than" in release.message
+    assert live.orders == []
+    assert "fewer than" in live.status.value

@@ -1,0 +1,391 @@
+"""Live performance: the clip loops in the 3D view, and a gesture performed at
+any moment exaggerates it from the clip time at which the press began.
+
+The paper's loop (section 3): the user watches the character move and, when
+they like, orders an exaggeration with the remote. Here:
+
+1. the clip loops in a ``SkeletonView`` (grey ghost: the clip as it was);
+2. a gesture comes from any capture source (the simulated remote's button, a
+   Wii Remote or Joy-Con held on B, a replayed recording, a drawing-pad
+   stroke); the moment B is pressed, the playhead's clip time is noted
+   (``press``; see ``workbench.ui.playhead`` for how the kernel knows it);
+3. on release the recording is recognised (``GestureRecognizer.predict``) and
+   measured (``workbench.capture.measure``): the order is the recognised
+   gesture's limb group, magnitude B and duration, starting at the press time;
+4. ``workbench.exaggeration.orders.Performance`` applies it on top of the
+   earlier orders (the rule for overlaps is in its docstring) and the view is
+   sent the tracks that changed, in a new action started at the playhead's
+   time: the loop goes on where it was, now exaggerated.
+
+The orders sit on a timeline under the view (gesture, time, group, B), each
+with a Remove button; ``export`` writes the whole performance as BVH, glTF or
+a standalone HTML page. ``LivePerformance`` works on its own in a notebook::
+
+    live = LivePerformance.from_bvh("sample_data/clips/wave.bvh", recognizer)
+    live                     # shows the view, the controls and the timeline
+    live.perform_simulated("circle")    # or press the button under the view
+"""
+
+from __future__ import annotations
+
+import html
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import ipywidgets as widgets
+import numpy as np
+
+from workbench.exaggeration.orders import METHODS, Performance, TimedOrder
+from workbench.motion.bodymap import GROUP_NAMES
+from workbench.ui.view3d import SkeletonView
+
+__all__ = ["LivePerformance", "Release", "SOURCES", "ORDER_COLOURS"]
+
+# Okabe-Ito, colour-blind safe: one colour per gesture on the timeline.
+ORDER_COLOURS = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000")
+SOURCES = (("Simulated remote (its B button)", "simulated"), ("Replay the last recording", "replay"),
+           ("Wii Remote (hold B)", "wiimote"), ("Joy-Con (hold B)", "joycon"))
+VIEW_SIZE = (560, 400)
+
+
+@dataclass
+class Release:
+    """What one gesture's release did: ``order`` (None when it was not
+    recognised), ``label``, and timings: ``wall`` (time.time() at release),
+    ``kernel_s`` (recognise, measure, exaggerate and send)."""
+
+    label: str
+    order: TimedOrder | None
+    wall: float
+    kernel_s: float
+    message: str
+
+
+class LivePerformance:
+    """A clip looping in the 3D view, exaggerated by gestures performed while it plays.
+
+    Parameters
+    ----------
+    motion : Motion (its ``skeleton``, ``frame_time``, ``unit_scale``)
+    positions : array (F, P, 3), the clip's joint positions in file units
+    body_map : the clip's BodyMap
+    recognizer : a fitted GestureRecognizer (``predict``), or None until one exists
+    limb_groups : gesture label -> limb group (default: the recogniser's own
+        groups, else ``right_arm``)
+    method : "paper", "smooth" or "caf"
+    realtime : sources stream at their own pace (False: as fast as possible, tests)
+    """
+
+    def __init__(self, motion, positions, body_map, recognizer=None, *, limb_groups=None,
+                 method: str = "paper", realtime: bool = True, view: SkeletonView | None = None):
+        self.motion = motion
+        self.body_map = body_map
+        self.recognizer = recognizer
+        self.limb_groups = dict(limb_groups or {})
+        self.realtime = realtime
+        self.scale = float(motion.unit_scale)
+        self.performance = Performance(positions, float(motion.frame_time), body_map, method)
+        self.view = view or SkeletonView(*VIEW_SIZE, "Live: the clip loops; perform a gesture at any moment")
+        self.playhead = self.view.playhead
+        self.releases: list[Release] = []
+        self.pressed_at: float | None = None
+        self.press_wall: float | None = None
+        self.last_recording = None
+        self._busy = threading.Lock()
+        self._thread = None
+        self.status = widgets.HTML("")
+        self.source = widgets.Dropdown(options=SOURCES, description="perform with")
+        self.gesture = widgets.Dropdown(options=self._gestures(), description="gesture")
+        self.perform_button = widgets.Button(description="Perform (press B)", button_style="primary",
+                                             layout={"width": "180px"})
+        self.perform_button.on_click(lambda _: self._guarded(self.perform))
+        self.method = widgets.ToggleButtons(options=[("Paper", "paper"), ("Smoothed", "smooth"),
+                                                     ("Cartoon Animation Filter", "caf")], value=method,
+                                            style={"button_width": "170px"})
+        self.method.observe(lambda change: self._guarded(self.set_method, change["new"]), "value")
+        self.timeline_figure, self.timeline_lines = self._timeline_figure()
+        self.playhead.add_cursor(self.timeline_figure)
+        self.order_rows = widgets.VBox([])
+        self.widget = widgets.VBox([
+            self.view.widget, self.timeline_figure, self.order_rows,
+            widgets.HBox([self.source, self.gesture, self.perform_button]), self.method, self.status])
+        self.show()
+
+    @classmethod
+    def from_bvh(cls, path, recognizer=None, **options):
+        """A live performance of the BVH clip at ``path``."""
+        from workbench.motion.bodymap import body_map
+        from workbench.motion.bvh import load_bvh
+        from workbench.motion.kinematics import forward_kinematics
+
+        motion = load_bvh(path)
+        positions = forward_kinematics(motion)
+        return cls(motion, positions, body_map(motion.skeleton, rest_positions=positions[0]), recognizer,
+                   **options)
+
+    def _ipython_display_(self):
+        from IPython.display import display
+
+        display(self.widget)
+
+    # -- the loop ----------------------------------------------------------------
+    @property
+    def orders(self) -> list[TimedOrder]:
+        return list(self.performance.orders)
+
+    def show(self):
+        """Send the performance as it is now (only the tracks that changed go)."""
+        groups = {order.group for order in self.performance.orders}
+        ends = sorted({int(chain[-1]) for g in groups for chain in self.body_map.groups[g].chains if len(chain)})
+        self.view.show(self.performance.positions * self.scale, self.performance.frame_time,
+                       self.motion.skeleton.parents, ghost=self.performance.original * self.scale,
+                       trail_points=ends)
+        self._draw_timeline()
+
+    def play(self):
+        self.playhead.play()
+
+    def press(self) -> float:
+        """B went down: note the clip time the browser shows now."""
+        self.pressed_at = self.playhead.time()
+        self.press_wall = time.time()
+        self.say(f"B pressed at {self.pressed_at:.2f} s of the clip: perform the gesture, then release")
+        return self.pressed_at
+
+    def release(self, recording, pressed_at: float | None = None) -> Release:
+        """B came up: recognise and measure ``recording``; the order starts at
+        ``pressed_at`` (default: the time noted by ``press``; without one, the
+        playhead's time minus the time B was held, on the loop)."""
+        wall, started = time.time(), time.perf_counter()
+        if self.recognizer is None:
+            raise ValueError("no recogniser yet: train one (step 4) before performing live")
+        from workbench.capture.measure import measure
+
+        self.last_recording = recording
+        prediction = self.recognizer.predict(recording)
+        measurement = measure(recording)
+        if pressed_at is None:
+            pressed_at = self.pressed_at
+        if pressed_at is None:
+            duration = self.performance.duration
+            pressed_at = (self.playhead.time() - measurement.duration_s) % duration if duration > 0 else 0.0
+        self.pressed_at = None
+        if not prediction.accepted:
+            message = (f"Not recognised (closest: {prediction.best_label}): no order. Perform it again, "
+                       "more like its recordings.")
+            release = Release(prediction.label, None, wall, time.perf_counter() - started, message)
+            self.releases.append(release)
+            self.say(message, "#c92a2a")
+            return release
+        label = prediction.label
+        group = self.limb_groups.get(label) or getattr(self.recognizer, "groups", {}).get(label) or "right_arm"
+        if group not in GROUP_NAMES:
+            group = "right_arm"
+        order = TimedOrder(label, group, float(measurement.magnitude), float(pressed_at),
+                           float(max(measurement.duration_s, 0.05)))
+        try:
+            order = self.performance.add(order)
+        except ValueError as error:
+            release = Release(label, None, wall, time.perf_counter() - started, str(error))
+            self.releases.append(release)
+            self.say(str(error), "#c92a2a")
+            return release
+        self.show()
+        message = (f"{label}: {group} x{order.magnitude:.2f} from {order.start:.2f} s for "
+                   f"{order.duration:.2f} s")
+        release = Release(label, order, wall, time.perf_counter() - started, message)
+        self.releases.append(release)
+        self.say(f"Order {len(self.performance.orders)}: {message} (ready in {release.kernel_s * 1000:.0f} ms)")
+        return release
+
+    def remove(self, index: int) -> TimedOrder:
+        removed = self.performance.remove(index)
+        self.show()
+        self.say(f"Removed order {index + 1} ({removed.gesture} at {removed.start:.2f} s)")
+        return removed
+
+    def clear(self):
+        self.performance.clear()
+        self.show()
+
+    def set_method(self, method: str):
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        if self.method.value != method:
+            self.method.value = method  # comes back here through the observer
+            return
+        self.performance.set_method(method)
+        self.show()
+
+    # -- gestures from the capture sources ----------------------------------------
+    def perform_source(self, source, wait: bool = False, timeout: float | None = 60.0):
+        """Run a capture source (``workbench.capture.sources``) in the background:
+        its first sample with B held calls ``press``, its end ``release``.
+        ``wait`` blocks until the order is applied and returns the Release."""
+        from workbench.capture.recording import BUTTON_B
+
+        if not self._busy.acquire(blocking=False):
+            raise RuntimeError("a gesture is still being performed: wait for its release")
+        self.pressed_at = None
+
+        def on_sample(sample):
+            if self.pressed_at is None and sample.buttons & BUTTON_B:
+                self.press()
+
+        outcome = {}
+
+        def run():
+            try:
+                recording = source.wait(timeout)
+                outcome["release"] = self.release(recording)
+            except BaseException as error:  # shown, kept for the caller
+                outcome["error"] = error
+                self.say(f"{type(error).__name__}: {error}", "#c92a2a")
+            finally:
+                self._busy.release()
+
+        try:
+            source.start(on_sample)
+        except BaseException:
+            self._busy.release()
+            raise
+        self._thread = threading.Thread(target=run, name="live-gesture", daemon=True)
+        self._thread.start()
+        if not wait:
+            return self._thread
+        self._thread.join()
+        if "error" in outcome:
+            raise outcome["error"]
+        return outcome["release"]
+
+    def perform_simulated(self, gesture: str, *, seed: int | None = None, size: float = 1.0, wait: bool = False):
+        """The simulated remote performs ``gesture`` now (B is pressed after its rest)."""
+        from workbench.capture.sources import SimulatedSource
+
+        seed = len(self.releases) + 1000 if seed is None else seed
+        return self.perform_source(SimulatedSource(gesture, seed=seed, size=size, realtime=self.realtime),
+                                   wait=wait)
+
+    def perform_recording(self, recording, wait: bool = False):
+        """Replay a Recording (or a recording file) as if performed now."""
+        from workbench.capture.sources import ReplaySource
+
+        return self.perform_source(ReplaySource(recording, realtime=self.realtime), wait=wait)
+
+    def perform_stroke(self, xy, t, pressed_at: float | None = None) -> Release:
+        """A drawing-pad stroke: pixels (n, 2) at times (n,) seconds; the order
+        starts at ``pressed_at`` (the clip time when the pen went down; default
+        the time ``press`` noted)."""
+        from workbench.capture.sources import drawing_to_recording
+
+        return self.release(drawing_to_recording(xy, t), pressed_at)
+
+    def perform(self):
+        """What the Perform button does, with the chosen source."""
+        kind = self.source.value
+        if kind == "simulated":
+            return self.perform_simulated(self.gesture.value)
+        if kind == "replay":
+            if self.last_recording is None:
+                raise ValueError("nothing to replay yet: record a gesture, or perform one first")
+            return self.perform_recording(self.last_recording)
+        from workbench.capture.sources import JoyConSource, WiimoteSource
+
+        return self.perform_source((WiimoteSource if kind == "wiimote" else JoyConSource)(max_wait_s=30.0))
+
+    # -- export ------------------------------------------------------------------
+    def export(self, kind: str, folder, *, expansion: float = 2.0, camera=None) -> Path:
+        """The whole performance (the clip with every order) as ``kind``: "bvh",
+        "glb" (with the deformed mesh, swelling the last order's group) or
+        "html" (the view's page, playing without a kernel)."""
+        result = self.performance.result()
+        if result is None:
+            raise ValueError("nothing to export yet: perform at least one gesture")
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        stem = f"{Path(str(getattr(self.motion, 'source', '') or 'clip')).stem or 'clip'}-live-" \
+               f"{len(self.performance.orders)}orders-{time.strftime('%H%M%S')}"
+        path = folder / f"{stem}.{kind}"
+        if kind == "bvh":
+            from workbench.motion.bvh import save_exaggerated_bvh
+
+            return Path(save_exaggerated_bvh(self.motion, result.positions, path) or path)
+        if kind == "glb":
+            from workbench.mesh.gltf import export_glb
+
+            return export_glb(path, result, self.body_map, self.scale, expansion=expansion, camera=camera)
+        if kind == "html":
+            from workbench.ui.export import standalone_html
+
+            return standalone_html(widgets.VBox([self.view.page_widget]), path,
+                                   title=f"{stem} (cartoon-motion workbench)")
+        raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
+
+    # -- widgets -----------------------------------------------------------------
+    def _gestures(self):
+        labels = list(getattr(self.recognizer, "labels_", None) or [])
+        from workbench.capture.simulated import GESTURES
+
+        return [g for g in GESTURES if not labels or g in labels] or list(GESTURES)
+
+    def set_recognizer(self, recognizer, limb_groups=None):
+        self.recognizer = recognizer
+        if limb_groups is not None:
+            self.limb_groups = dict(limb_groups)
+        self.gesture.options = self._gestures()
+
+    def _timeline_figure(self):
+        import bqplot as bq
+
+        x_scale = bq.LinearScale(min=0.0, max=max(self.performance.duration, 0.01))
+        y_scale = bq.LinearScale(min=-0.5, max=len(GROUP_NAMES) - 0.5)
+        lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales={"x": x_scale, "y": y_scale},
+                         colors=list(ORDER_COLOURS), stroke_width=12, visible=False)
+        axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
+                        label_offset="34px"),
+                bq.Axis(scale=y_scale, orientation="vertical", tick_values=np.arange(len(GROUP_NAMES)),
+                        tick_format="d", tick_style={"font-size": "12px"}, label="group",
+                        label_offset="-40px")]
+        figure = bq.Figure(marks=[lines], axes=axes, title="Orders on the clip's timeline",
+                           title_style={"font-size": "16px"},
+                           fig_margin={"top": 36, "bottom": 44, "left": 60, "right": 16},
+                           layout={"width": f"{VIEW_SIZE[0]}px", "height": "170px"})
+        return figure, lines
+
+    def _draw_timeline(self):
+        orders = self.performance.orders
+        labels = sorted({o.gesture for o in orders})
+        with self.timeline_lines.hold_sync():
+            if orders:
+                self.timeline_lines.x = np.array([[o.start, o.start + o.duration] for o in orders])
+                rows = [float(GROUP_NAMES.index(o.group)) for o in orders]
+                self.timeline_lines.y = np.array([[r, r] for r in rows])
+                self.timeline_lines.colors = [ORDER_COLOURS[labels.index(o.gesture) % len(ORDER_COLOURS)]
+                                              for o in orders]
+            self.timeline_lines.visible = bool(orders)
+        rows = []
+        for index, order in enumerate(orders):
+            colour = ORDER_COLOURS[labels.index(order.gesture) % len(ORDER_COLOURS)]
+            button = widgets.Button(description="Remove", layout={"width": "90px"})
+            button.on_click(lambda _, index=index: self._guarded(self.remove, index))
+            rows.append(widgets.HBox([widgets.HTML(
+                f"<span style='font-size:16px'><b style='color:{colour}'>&#9632;</b> {index + 1}. "
+                f"<code>{html.escape(order.gesture)}</code> at {order.start:.2f} s &rarr; "
+                f"<code>{html.escape(order.group)}</code>, B = {order.magnitude:.2f}, "
+                f"{order.duration:.2f} s</span>", layout={"width": "470px"}), button]))
+        if not rows:
+            rows = [widgets.HTML("<span style='font-size:16px;color:#555'>No orders yet: perform a gesture "
+                                 "while the clip plays.</span>")]
+        self.order_rows.children = rows
+
+    def say(self, message: str, colour: str = "#2b8a3e"):
+        self.status.value = f"<span style='font-size:16px;color:{colour}'>{html.escape(message)}</span>"
+
+    def _guarded(self, action, *args):
+        try:
+            return action(*args)
+        except Exception as error:  # shown in the status line, then raised
+            self.say(f"{type(error).__name__}: {error}", "#c92a2a")
+            raise
