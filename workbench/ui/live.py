@@ -39,12 +39,11 @@ import numpy as np
 
 from workbench.exaggeration.orders import METHODS, Performance, TimedOrder
 from workbench.motion.bodymap import GROUP_NAMES
+from workbench.ui import palette
 from workbench.ui.view3d import SkeletonView
 
-__all__ = ["LivePerformance", "Release", "SOURCES", "ORDER_COLOURS"]
+__all__ = ["LivePerformance", "Release", "SOURCES"]
 
-# Okabe-Ito, colour-blind safe: one colour per gesture on the timeline.
-ORDER_COLOURS = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000")
 SOURCES = (("Simulated remote (its B button)", "simulated"), ("Replay the last recording", "replay"),
            ("Wii Remote (hold B)", "wiimote"), ("Joy-Con (hold B)", "joycon"))
 VIEW_SIZE = (560, 400)
@@ -342,7 +341,7 @@ class LivePerformance:
         x_scale = bq.LinearScale(min=0.0, max=max(self.performance.duration, 0.01))
         y_scale = bq.LinearScale(min=-0.5, max=len(GROUP_NAMES) - 0.5)
         lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales={"x": x_scale, "y": y_scale},
-                         colors=list(ORDER_COLOURS), stroke_width=12, visible=False)
+                         colors=[palette.NEUTRAL], stroke_width=12, visible=False)
         axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
                         label_offset="34px"),
                 bq.Axis(scale=y_scale, orientation="vertical", tick_values=np.arange(len(GROUP_NAMES)),
@@ -356,22 +355,21 @@ class LivePerformance:
 
     def _draw_timeline(self):
         orders = self.performance.orders
-        labels = sorted({o.gesture for o in orders})
+        colors = palette.gesture_colors([*self._gestures(), *(o.gesture for o in orders)])
         with self.timeline_lines.hold_sync():
             if orders:
                 self.timeline_lines.x = np.array([[o.start, o.start + o.duration] for o in orders])
                 rows = [float(GROUP_NAMES.index(o.group)) for o in orders]
                 self.timeline_lines.y = np.array([[r, r] for r in rows])
-                self.timeline_lines.colors = [ORDER_COLOURS[labels.index(o.gesture) % len(ORDER_COLOURS)]
-                                              for o in orders]
+                self.timeline_lines.colors = [colors[o.gesture] for o in orders]
             self.timeline_lines.visible = bool(orders)
         rows = []
         for index, order in enumerate(orders):
-            colour = ORDER_COLOURS[labels.index(order.gesture) % len(ORDER_COLOURS)]
+            color = colors[order.gesture]
             button = widgets.Button(description="Remove", layout={"width": "90px"})
             button.on_click(lambda _, index=index: self._guarded(self.remove, index))
             rows.append(widgets.HBox([widgets.HTML(
-                f"<span style='font-size:16px'><b style='color:{colour}'>&#9632;</b> {index + 1}. "
+                f"<span style='font-size:16px'><b style='color:{color}'>&#9632;</b> {index + 1}. "
                 f"<code>{html.escape(order.gesture)}</code> at {order.start:.2f} s &rarr; "
                 f"<code>{html.escape(order.group)}</code>, B = {order.magnitude:.2f}, "
                 f"{order.duration:.2f} s</span>", layout={"width": "470px"}), button]))
@@ -380,8 +378,8 @@ class LivePerformance:
                                  "while the clip plays.</span>")]
         self.order_rows.children = rows
 
-    def say(self, message: str, colour: str = "#2b8a3e"):
-        self.status.value = f"<span style='font-size:16px;color:{colour}'>{html.escape(message)}</span>"
+    def say(self, message: str, color: str = "#2b8a3e"):
+        self.status.value = f"<span style='font-size:16px;color:{color}'>{html.escape(message)}</span>"
 
     def _guarded(self, action, *args):
         try:

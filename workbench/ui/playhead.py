@@ -31,9 +31,9 @@ import time as _time
 import ipywidgets as widgets
 import numpy as np
 
-__all__ = ["Playhead", "sync_action", "add_cursor", "CURSOR_COLOUR"]
+__all__ = ["Playhead", "sync_action", "add_cursor", "CURSOR_COLOR"]
 
-CURSOR_COLOUR = "#212529"
+CURSOR_COLOR = "#212529"
 
 
 def sync_action(action, playing: bool, seconds: float) -> None:
@@ -50,7 +50,7 @@ def sync_action(action, playing: bool, seconds: float) -> None:
     action.play()
 
 
-def add_cursor(figure, colour: str = CURSOR_COLOUR):
+def add_cursor(figure, color: str = CURSOR_COLOR):
     """A vertical line across ``figure`` (a bqplot Figure whose first mark has an
     ``x`` scale) at x = 0; returns the Lines mark (move it with ``x = [t, t]``).
     Its own y scale runs 0..1, so it spans the plot whatever the data's range."""
@@ -59,7 +59,7 @@ def add_cursor(figure, colour: str = CURSOR_COLOUR):
     x_scale = figure.marks[0].scales["x"]
     cursor = bq.Lines(x=np.zeros(2), y=np.array([0.0, 1.0]),
                       scales={"x": x_scale, "y": bq.LinearScale(min=0.0, max=1.0)},
-                      colors=[colour], stroke_width=2, line_style="dashed", display_legend=False)
+                      colors=[color], stroke_width=2, line_style="dashed", display_legend=False)
     figure.marks = [*figure.marks, cursor]
     return cursor
 
