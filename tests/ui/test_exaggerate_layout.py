@@ -17,7 +17,9 @@ CLIPS = default_sample_data() / "clips"
 def panel(tmp_path):
     if not (CLIPS / "wave.bvh").exists():
         pytest.skip(f"bundled clips not found in {CLIPS}")
-    return Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
+    panel = Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
+    panel.set_shown(True)  # as when its step is opened: it draws what it computes
+    return panel
 
 
 def _label(dropdown):

@@ -55,6 +55,7 @@ def mesh_panel(tmp_path):
     exaggerate.path.value = str(CLIP)
     exaggerate.load_button.click()
     assert exaggerate.last_error is None
+    assert bench.go([p.key for p in bench.panels].index("mesh"))  # the step draws once shown
     mesh = bench.panel("mesh")
     assert mesh.last_error is None and mesh.deformed_view.stage.action is not None
     return bench, mesh

@@ -33,7 +33,8 @@ def _front_end_event(canvas, event, x, y):
 
 def test_steps_unlock_when_their_inputs_exist(bench):
     keys = [p.key for p in bench.panels]
-    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera"]
+    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera",
+                    "live"]
     assert bench.next_button.disabled  # augment needs a recording
     assert not bench.go(keys.index("mesh"))  # locked: no result yet
     assert bench.index == 0
@@ -183,11 +184,27 @@ def test_train_and_recognise(bench):
     assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
     replayed = again.panel("recognise").recognise(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
+    # Perform live: unlocked by a recogniser and a clip; the clip loops once the step is shown
+    keys = [p.key for p in bench.panels]
+    assert not bench.go(keys.index("live"))  # no clip yet
+    _need(CLIP)
+    bench.panel("exaggerate").load(CLIP)
+    assert bench.go(keys.index("live"))
+    live_panel = bench.panel("live")
+    live = live_panel.live
+    assert live is not None and live.playhead.playing and live.view.stage.action.timeScale == 1.0
+    live.playhead.seek(1.0)
+    release = live.perform_simulated("swipe_up", seed=3, wait=True)
+    assert release.order is not None and release.order.start == pytest.approx(1.0, abs=0.2)
+    path = live_panel.export("bvh", bench.state.recordings_dir)
+    assert path.exists() and str(path) in bench.state.exports
+    assert bench.go(keys.index("mesh")) and not live.playhead.playing  # a hidden step stops
 
 
 @pytest.fixture
 def exaggerated(bench):
     _need(CLIP)
+    assert bench.go([p.key for p in bench.panels].index("exaggerate"))  # its step on screen
     panel = bench.panel("exaggerate")
     panel.path.value = str(CLIP)
     panel.load_button.click()
@@ -234,6 +251,7 @@ def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
 
 def test_mesh_slider_sends_only_new_weights(exaggerated):
     bench = exaggerated
+    assert bench.go([p.key for p in bench.panels].index("mesh"))
     mesh = bench.panel("mesh")
     assert mesh.last_error is None and len(mesh.deformed_view.meshes) == 16
     before = list(mesh.deformed_view.stage.action.clip.tracks)
@@ -261,6 +279,7 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
 
 def test_camera_and_exports(exaggerated, tmp_path):
     bench = exaggerated
+    assert bench.go([p.key for p in bench.panels].index("camera"))
     camera = bench.panel("camera")
     assert camera.last_error is None and bench.state.grounded is not None
     if bench.state.camera is not None:

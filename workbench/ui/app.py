@@ -15,6 +15,7 @@ from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
 from workbench.ui.panels.features import FeaturesPanel
+from workbench.ui.panels.live import LivePanel
 from workbench.ui.panels.mesh import MeshPanel
 from workbench.ui.panels.recognise import RecognisePanel
 from workbench.ui.panels.record import RecordPanel, default_recordings_dir
@@ -24,7 +25,7 @@ from workbench.ui.state import SessionState
 __all__ = ["Workbench", "PANELS", "default_sample_data", "default_recordings_dir"]
 
 PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognisePanel, ExaggeratePanel,
-          MeshPanel, CameraPanel)
+          MeshPanel, CameraPanel, LivePanel)
 
 
 def default_sample_data() -> Path:
@@ -60,11 +61,14 @@ class Workbench:
         camera, mesh = self.panel("camera"), self.panel("mesh")
         if camera.available and mesh.available:  # the exported page shows the character too
             camera.page_views.append(mesh.deformed_view.page_widget)
+            camera.before_page.append(mesh.flush)  # the character drawn even if its step was not opened
         self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):
             button.on_click(lambda _, index=index: self.go(index))
         self.stack = widgets.Stack([p.widget for p in self.panels], selected_index=0)
+        for index, panel in enumerate(self.panels):  # hidden steps update once shown
+            panel.set_shown(index == 0)
         self.back_button = widgets.Button(description="Back", icon="arrow-left")
         self.next_button = widgets.Button(description="Next", icon="arrow-right", button_style="primary")
         self.back_button.on_click(lambda _: self.go(self.index - 1))
@@ -90,7 +94,9 @@ class Workbench:
         """Show step ``index`` if it exists and is unlocked; return whether it moved."""
         if not 0 <= index < len(self.panels) or self.panels[index].refresh_lock() is not None:
             return False
+        self.panels[self.index].set_shown(False)
         self.stack.selected_index = index
+        self.panels[index].set_shown(True)
         self.refresh()
         return True
 

@@ -80,6 +80,34 @@ class Panel:
                                    layout={"padding": "6px"})
         self.refresh_lock()
 
+    #: Whether the step is on screen. The app clears it for the steps it does not
+    #: show: their updates (``when_shown``) wait until the step is shown, so a
+    #: change sends nothing to views nobody sees (a panel used alone is shown).
+    shown = True
+
+    def when_shown(self, action, *args):
+        """Run ``action(*args)`` now if the step is shown, else once it is (only
+        the latest arguments of each action are kept)."""
+        if self.shown:
+            return self.run(action, *args)
+        pending = self.__dict__.setdefault("_pending", {})
+        pending.pop(action, None)
+        pending[action] = args
+        return None
+
+    def set_shown(self, shown: bool) -> None:
+        """The app shows or hides the step; shown, the updates it missed run (in order)."""
+        self.shown = bool(shown)
+        if self.shown:
+            self.flush()
+
+    def flush(self) -> None:
+        """Run the updates that wait for the step to be shown (for example before
+        its views go into an exported page)."""
+        pending, self._pending = self.__dict__.get("_pending", {}), {}
+        for action, args in pending.items():
+            self.run(action, *args)
+
     # -- to override --------------------------------------------------------------
     def build(self) -> list:
         return []

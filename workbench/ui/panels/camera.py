@@ -60,6 +60,7 @@ class CameraPanel(Panel):
             "Lowest point above the floor", "time (s)", "m", ["before", "after"],
             colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
         self.view = SkeletonView(*MAIN_SIZE, "Automatic camera (orange: before the ground constraint)")
+        self.height_cursor = self.view.playhead.add_cursor(self.height_figure)  # the view's playhead
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -80,8 +81,9 @@ class CameraPanel(Panel):
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
         self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
-        state.observe(lambda _: self.run(self.update), ["result", "ground"])
-        state.observe(lambda _: self.run(self.place_cameras), ["camera_distance"])
+        self.before_page = []  # called before the page is written (the app: draw the mesh step)
+        state.observe(lambda _: self.when_shown(self.update), ["result", "ground"])
+        state.observe(lambda _: self.when_shown(self.place_cameras), ["camera_distance"])
         return [widgets.HBox([self.ground, self.distance]), self.camera_note,
                 widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
@@ -158,6 +160,8 @@ class CameraPanel(Panel):
         elif kind == "html":
             from workbench.ui.export import standalone_html
 
+            for prepare in self.before_page:
+                prepare()
             standalone_html(widgets.VBox(list(self.page_views)), path,
                             title=f"{stem} (cartoon-motion workbench)")
         else:

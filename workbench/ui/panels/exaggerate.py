@@ -110,6 +110,9 @@ class ExaggeratePanel(Panel):
             colors=["#868e96", "#d9480f"], width=PLOT_SIZE[0], height=PLOT_SIZE[1])
         self.plot_note = widgets.HTML("", layout={"width": f"{PLOT_SIZE[0]}px"})
         self.view = SkeletonView(*VIEW_SIZE, "Exaggerated (orange) over the original (grey)")
+        # One playhead: Play, Pause and the slider move the view and a cursor on both plots.
+        self.factor_cursor = self.view.playhead.add_cursor(self.factor_figure)
+        self.speed_cursor = self.view.playhead.add_cursor(self.speed_figure)
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
                                                        "order_duration", "method", "clip"])
         return [widgets.HBox([self.clip_choice, self.path, self.load_button]),
@@ -170,7 +173,7 @@ class ExaggeratePanel(Panel):
             return None
         result = run_order(state)
         state.result = result
-        self.draw(result)
+        self.when_shown(self.draw, result)  # the views and plots: once the step is on screen
         fallbacks = list(getattr(result, "fallbacks", []) or [])
         self.say(f"{getattr(self, 'loaded', '')} Exaggerated {state.order_group} with B = {state.order_magnitude:.2f} from "
                  f"{state.order_start:.2f} s for {state.order_duration:.2f} s ({state.method})"

@@ -21,6 +21,7 @@ import numpy as np
 
 from workbench.ui.panels.base import Panel, stage
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
+from workbench.ui.playhead import Playhead
 from workbench.ui.view3d import COLOURS, MeshView, make_track
 
 
@@ -108,13 +109,37 @@ class MeshPanel(Panel):
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
         self.deformed_view = MeshView(460, 420, "Deformed (the result)")
         self.rest_view = MeshView(460, 420, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        # One playhead for both views: they start, stop and scrub in lockstep.
+        self.playhead = Playhead()
+        self.playhead.attach(self.deformed_view)
+        self.playhead.attach(self.rest_view)
+        self.peak_button = widgets.Button(description="Go to the peak", layout={"width": "130px"},
+                                          tooltip="the frame where the exaggeration (and the swelling) is strongest")
+        self.peak_button.on_click(lambda _: self.run(self.go_to_peak))
+        self.controls = widgets.HBox([*self.playhead.widget.children, self.peak_button])
         self.character = None
         self._clip = None
         self._transforms = None
         self._deformed = None
-        self.state.observe(lambda _: self.run(self.update), ["result"])
-        self.state.observe(lambda _: self.run(self.reweight), ["expansion"])
-        return [self.expansion, widgets.HBox([self.deformed_view.widget, self.rest_view.widget])]
+        self.state.observe(lambda _: self.when_shown(self.update), ["result"])
+        self.state.observe(lambda _: self.when_shown(self.reweight), ["expansion"])
+        return [self.expansion, self.controls,
+                widgets.HBox([self.deformed_view.widget, self.rest_view.widget])]
+
+    def peak_time(self) -> float | None:
+        """Seconds into the clip where the result's fade (so the swelling) peaks."""
+        result = self.state.result
+        if result is None:
+            return None
+        return float(np.argmax(np.asarray(result.fade)) * float(result.frame_time))
+
+    def go_to_peak(self) -> float | None:
+        """Hold both views on the frame where the exaggeration is strongest."""
+        seconds = self.peak_time()
+        if seconds is None:
+            return None
+        self.playhead.pause()
+        return self.playhead.seek(seconds)
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
@@ -144,6 +169,7 @@ class MeshPanel(Panel):
                 view.build(animation.segments)
             self._clip = state.clip
         self._duration = animation.duration
+        self.playhead.set_duration(animation.duration)
         self._transforms = transform_widgets(animation)
         self._deformed = deformed
         curves, factors = girth_form(deformed, animation.frames)
