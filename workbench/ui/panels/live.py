@@ -18,7 +18,6 @@ class LivePanel(Panel):
                    "recognised and measured, and its limb group is exaggerated from the moment you "
                    "pressed.<br>Orders add up on the timeline (each can be removed); export the whole "
                    "performance when you like it.")
-    requires = ("workbench.exaggeration.orders", "workbench.recognition.recognizer")
 
     def build(self):
         self.live = None
@@ -45,7 +44,7 @@ class LivePanel(Panel):
 
     def set_shown(self, shown: bool) -> None:
         super().set_shown(shown)
-        if shown and self.available and self.locked_reason() is None:
+        if shown and self.locked_reason() is None:
             if self.live is None or self._clip is not self.state.clip:
                 self.run(self.update)
             self.live.play()  # the chosen clip loops while the step is on screen
