@@ -71,7 +71,7 @@ def test_an_order_starts_at_the_clip_time_of_the_press(live):
     assert len(widget_module._instances) - models < n_result_tracks / 2
     # the exaggeration begins at the press: unchanged before, changed inside the window
     first = int(round(1.3 / live.performance.frame_time))
-    shown = live.performance.positions
+    shown = live.performance.positions  # before the ground constraint: unchanged before the press
     np.testing.assert_allclose(shown[:first], live.performance.original[:first])
     assert not np.allclose(shown[first:first + 10], live.performance.original[first:first + 10])
     # the timeline lists it
@@ -95,12 +95,13 @@ def test_orders_are_removable_and_the_performance_exports(live, tmp_path):
     replayed = forward_kinematics(exported)
     names = list(exported.skeleton.names)
     index = [names.index(name) for name in live.motion.skeleton.names]  # points looked up by name
-    np.testing.assert_allclose(replayed[:, index], live.performance.positions, atol=1e-3)
+    np.testing.assert_allclose(replayed[:, index], live.positions, atol=1e-3)  # the final, grounded one
+    assert live.ground_fix is not None
     assert paths["glb"].stat().st_size > 1000 and paths["html"].stat().st_size > 100_000
     live.order_rows.children[0].children[1].click()  # Remove the first
     assert [o.gesture for o in live.orders] == ["push"]
     live.remove(0)
-    np.testing.assert_array_equal(live.performance.positions, live.performance.original)
+    np.testing.assert_array_equal(live.positions, live.performance.original)
     assert not live.timeline_lines.visible
     with pytest.raises(ValueError, match="perform at least one gesture"):
         live.export("bvh", tmp_path)

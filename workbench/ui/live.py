@@ -12,10 +12,12 @@ they like, orders an exaggeration with the remote. Here:
 3. on release the recording is recognised (``GestureRecognizer.predict``) and
    measured (``workbench.capture.measure``): the order is the recognised
    gesture's limb group, magnitude B and duration, starting at the press time;
-4. ``workbench.exaggeration.orders.Performance`` applies it on top of the
-   earlier orders (the rule for overlaps is in its docstring) and the view is
-   sent the tracks that changed, in a new action started at the playhead's
-   time: the loop goes on where it was, now exaggerated.
+4. ``workbench.pipeline.orders.Performance`` applies it on top of the
+   earlier orders (the rule for overlaps is in its docstring), the pipeline's
+   ground constraint corrects the whole performance (the view, the timeline
+   and every export show that one, final result), and the view is sent the
+   tracks that changed, in a new action started at the playhead's time: the
+   loop goes on where it was, now exaggerated.
 
 The orders sit on a timeline under the view (gesture, time, group, B), each
 with a Remove button; ``export`` writes the whole performance as BVH, glTF or
@@ -37,8 +39,9 @@ from pathlib import Path
 import ipywidgets as widgets
 import numpy as np
 
-from workbench.exaggeration.orders import METHODS, Performance, TimedOrder
 from workbench.motion.bodymap import GROUP_NAMES
+from workbench.pipeline import core as pipeline
+from workbench.pipeline.orders import Performance, TimedOrder
 from workbench.ui import palette
 from workbench.ui.view3d import SkeletonView
 
@@ -67,25 +70,28 @@ class LivePerformance:
 
     Parameters
     ----------
-    motion : Motion (its ``skeleton``, ``frame_time``, ``unit_scale``)
-    positions : array (F, P, 3), the clip's joint positions in file units
-    body_map : the clip's BodyMap
+    clip : a ``workbench.pipeline.core.Clip`` (motion, positions, body map)
     recognizer : a fitted GestureRecognizer (``predict``), or None until one exists
     limb_groups : gesture label -> limb group (default: the recogniser's own
         groups, else ``right_arm``)
     method : "paper", "smooth" or "caf"
+    ground : apply the ground constraint to the whole performance (default True)
     realtime : sources stream at their own pace (False: as fast as possible, tests)
     """
 
-    def __init__(self, motion, positions, body_map, recognizer=None, *, limb_groups=None,
-                 method: str = "paper", realtime: bool = True, view: SkeletonView | None = None):
-        self.motion = motion
-        self.body_map = body_map
+    def __init__(self, clip, recognizer=None, *, limb_groups=None, method: str = "paper",
+                 ground: bool = True, realtime: bool = True, view: SkeletonView | None = None):
+        self.clip = clip
+        self.motion = clip.motion
+        self.body_map = clip.body_map
+        self.ground = bool(ground)
+        self.final = None  # the performance after the ground constraint (an ExaggerationResult), or None
+        self.ground_fix = None
         self.recognizer = recognizer
         self.limb_groups = dict(limb_groups or {})
         self.realtime = realtime
-        self.scale = float(motion.unit_scale)
-        self.performance = Performance(positions, float(motion.frame_time), body_map, method)
+        self.scale = float(clip.unit_scale)
+        self.performance = Performance(clip.positions, clip.frame_time, clip.body_map, method)
         self.view = view or SkeletonView(*VIEW_SIZE, "Live: the clip loops; perform a gesture at any moment")
         self.playhead = self.view.playhead
         self.releases: list[Release] = []
@@ -115,14 +121,7 @@ class LivePerformance:
     @classmethod
     def from_bvh(cls, path, recognizer=None, **options):
         """A live performance of the BVH clip at ``path``."""
-        from workbench.motion.bodymap import body_map
-        from workbench.motion.bvh import load_bvh
-        from workbench.motion.kinematics import forward_kinematics
-
-        motion = load_bvh(path)
-        positions = forward_kinematics(motion)
-        return cls(motion, positions, body_map(motion.skeleton, rest_positions=positions[0]), recognizer,
-                   **options)
+        return cls(pipeline.load_clip(path), recognizer, **options)
 
     def _ipython_display_(self):
         from IPython.display import display
@@ -134,11 +133,25 @@ class LivePerformance:
     def orders(self) -> list[TimedOrder]:
         return list(self.performance.orders)
 
+    @property
+    def positions(self) -> np.ndarray:
+        """(F, P, 3) file units: the final performance (every order, then the ground constraint)."""
+        return self.performance.original if self.final is None else self.final.positions
+
+    def _finish(self):
+        """Every order's result combined, then the ground constraint: the one result
+        the view shows and the exports write."""
+        combined = self.performance.result()
+        self.final, self.ground_fix = combined, None
+        if combined is not None and self.ground:
+            self.final, self.ground_fix = pipeline.ground_result(combined, self.clip)
+
     def show(self):
         """Send the performance as it is now (only the tracks that changed go)."""
+        self._finish()
         groups = {order.group for order in self.performance.orders}
         ends = sorted({int(chain[-1]) for g in groups for chain in self.body_map.groups[g].chains if len(chain)})
-        self.view.show(self.performance.positions * self.scale, self.performance.frame_time,
+        self.view.show(self.positions * self.scale, self.performance.frame_time,
                        self.motion.skeleton.parents, ghost=self.performance.original * self.scale,
                        trail_points=ends)
         self._draw_timeline()
@@ -210,8 +223,7 @@ class LivePerformance:
         self.show()
 
     def set_method(self, method: str):
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        pipeline.check_method(method)
         if self.method.value != method:
             self.method.value = method  # comes back here through the observer
             return
@@ -299,7 +311,7 @@ class LivePerformance:
         """The whole performance (the clip with every order) as ``kind``: "bvh",
         "glb" (with the deformed mesh, swelling the last order's group) or
         "html" (the view's page, playing without a kernel)."""
-        result = self.performance.result()
+        result = self.final
         if result is None:
             raise ValueError("nothing to export yet: perform at least one gesture")
         folder = Path(folder)
@@ -308,13 +320,9 @@ class LivePerformance:
                f"{len(self.performance.orders)}orders-{time.strftime('%H%M%S')}"
         path = folder / f"{stem}.{kind}"
         if kind == "bvh":
-            from workbench.motion.bvh import save_exaggerated_bvh
-
-            return Path(save_exaggerated_bvh(self.motion, result.positions, path) or path)
+            return Path(pipeline.export_bvh(result, self.clip, path))
         if kind == "glb":
-            from workbench.mesh.gltf import export_glb
-
-            return export_glb(path, result, self.body_map, self.scale, expansion=expansion, camera=camera)
+            return Path(pipeline.export_glb(result, self.clip, path, expansion=expansion, camera=camera))
         if kind == "html":
             from workbench.ui.export import standalone_html
 

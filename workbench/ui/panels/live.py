@@ -8,6 +8,7 @@ from pathlib import Path
 import ipywidgets as widgets
 
 from workbench.ui.panels.base import Panel
+from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.panels.record import default_recordings_dir
 
 
@@ -60,8 +61,8 @@ class LivePanel(Panel):
         if state.clip is None or state.clip_positions is None or state.recognizer is None:
             return None
         if self.live is None or self._clip is not state.clip:
-            self.live = LivePerformance(state.clip, state.clip_positions, state.body_map, state.recognizer,
-                                        limb_groups=state.limb_groups, method=state.method,
+            self.live = LivePerformance(session_clip(state), state.recognizer, limb_groups=state.limb_groups,
+                                        method=state.method, ground=state.ground,
                                         realtime=self.options.get("realtime", True))
             self._clip = state.clip
             self.holder.children = (self.live.widget,)

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.exaggeration.orders import (
+from workbench.pipeline.orders import (
     MIN_WINDOW_FRAMES, Performance, TimedOrder, combine_results, fit_to_clip,
 )
 from workbench.exaggeration.velocity import ExaggerationOrder, exaggerate
 from workbench.motion.bodymap import body_map
 from workbench.motion.sample_clips import standard_skeleton
 
-from .test_velocity import moving_positions
+from tests.exaggeration.test_velocity import moving_positions
 
 SKELETON = standard_skeleton()
 BODY = body_map(SKELETON)
@@ -100,5 +100,5 @@ def test_method_change_and_combined_result(clip):
     np.testing.assert_allclose(combined.fade, np.maximum(*[r.fade for r in performance.results]))
     assert combined.window == (performance.results[0].window[0], performance.results[1].window[1])
     assert combine_results(clip, []) is None
-    with pytest.raises(ValueError, match="method must be one of"):
+    with pytest.raises(ValueError, match="unknown method"):
         Performance(clip, FRAME_TIME, BODY, method="wobble")

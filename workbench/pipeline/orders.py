@@ -1,4 +1,4 @@
-"""A performance: a clip with a list of timed orders applied (pure numpy).
+"""A performance: a clip with a list of timed orders applied (numpy, no widgets).
 
 The paper's user watches the character and, "at any moment", orders an
 exaggeration with a gesture. Each order is a ``TimedOrder``: the recognised
@@ -34,12 +34,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from workbench.exaggeration.velocity import ExaggerationOrder, ExaggerationResult, exaggerate
+from workbench.exaggeration.velocity import ExaggerationOrder, ExaggerationResult
+from workbench.pipeline.core import check_method, exaggerate_clip, make_order
 
-__all__ = ["TimedOrder", "Performance", "exaggerate_with", "fit_to_clip", "combine_results",
-           "MIN_WINDOW_FRAMES", "METHODS"]
+__all__ = ["TimedOrder", "Performance", "fit_to_clip", "combine_results", "MIN_WINDOW_FRAMES"]
 
-METHODS = ("paper", "smooth", "caf")
 MIN_WINDOW_FRAMES = 4
 
 
@@ -61,8 +60,7 @@ class TimedOrder:
     duration: float
 
     def as_exaggeration(self, method: str = "paper") -> ExaggerationOrder:
-        return ExaggerationOrder(group=self.group, magnitude=float(self.magnitude), start=float(self.start),
-                                 duration=float(self.duration), smooth=method == "smooth")
+        return make_order(self.group, self.magnitude, self.start, self.duration, method)
 
 
 def fit_to_clip(order: TimedOrder, n_frames: int, frame_time: float) -> TimedOrder:
@@ -78,20 +76,6 @@ def fit_to_clip(order: TimedOrder, n_frames: int, frame_time: float) -> TimedOrd
         raise ValueError(f"order {order.gesture!r} at {order.start:.2f} s leaves {duration:.3f} s before "
                          f"the clip ends, fewer than {MIN_WINDOW_FRAMES} frames: perform it earlier")
     return replace(order, duration=duration)
-
-
-def exaggerate_with(positions, frame_time: float, body_map, order: ExaggerationOrder,
-                    method: str = "paper") -> ExaggerationResult:
-    """One exaggeration with ``method``: "paper" or "smooth" (the velocity
-    curve) or "caf" (the Cartoon Animation Filter, amplitude B - 1 so that
-    1 means unchanged). positions (F, P, 3)."""
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "caf":
-        from workbench.exaggeration.caf import cartoon_filter
-
-        return cartoon_filter(positions, frame_time, body_map, order, amplitude=float(order.magnitude) - 1.0)
-    return exaggerate(positions, frame_time, body_map, order)
 
 
 def combine_results(original, results: list) -> ExaggerationResult | None:
@@ -124,9 +108,7 @@ class Performance:
             raise ValueError(f"positions must have shape (F, P, 3), got {self.original.shape}")
         self.frame_time = float(frame_time)
         self.body_map = body_map
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-        self.method = method
+        self.method = check_method(method)
         self.orders: list[TimedOrder] = []
         self.results: list[ExaggerationResult] = []  # after each order, in order
 
@@ -142,7 +124,7 @@ class Performance:
     def add(self, order: TimedOrder) -> TimedOrder:
         """Apply one more order (fitted to the clip) on top of the others; returns it as applied."""
         order = fit_to_clip(order, self.original.shape[0], self.frame_time)
-        result = exaggerate_with(self.positions, self.frame_time, self.body_map,
+        result = exaggerate_clip(self.positions, self.frame_time, self.body_map,
                                  order.as_exaggeration(self.method), self.method)
         self.orders.append(order)
         self.results.append(result)
@@ -161,9 +143,7 @@ class Performance:
 
     def set_method(self, method: str) -> None:
         """Apply every order again with ``method``."""
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-        self.method = method
+        self.method = check_method(method)
         orders, self.orders, self.results = self.orders, [], []
         for order in orders:
             self.add(order)
