@@ -113,6 +113,9 @@ class LivePerformance:
         self.timeline_figure, self.timeline_lines = self._timeline_figure()
         self.playhead.add_cursor(self.timeline_figure)
         self.order_rows = widgets.VBox([])
+        self._rows: list = []  # (order, row widget) shown on the timeline
+        self._empty_row = widgets.HTML("<span style='font-size:16px;color:#555'>No orders yet: perform a "
+                                       "gesture while the clip plays.</span>")
         self.widget = widgets.VBox([
             self.view.widget, self.timeline_figure, self.order_rows,
             widgets.HBox([self.source, self.gesture, self.perform_button]), self.method, self.status])
@@ -217,6 +220,10 @@ class LivePerformance:
         self.show()
         self.say(f"Removed order {index + 1} ({removed.gesture} at {removed.start:.2f} s)")
         return removed
+
+    def _remove_order(self, order):
+        index = next(i for i, o in enumerate(self.performance.orders) if o is order)
+        return self.remove(index)
 
     def clear(self):
         self.performance.clear()
@@ -372,18 +379,23 @@ class LivePerformance:
                 self.timeline_lines.colors = [colors[o.gesture] for o in orders]
             self.timeline_lines.visible = bool(orders)
         rows = []
+        kept = {id(order): row for order, row in self._rows}  # a row is made once per order
+        self._rows = []
         for index, order in enumerate(orders):
-            color = colors[order.gesture]
-            button = widgets.Button(description="Remove", layout={"width": "90px"})
-            button.on_click(lambda _, index=index: self._guarded(self.remove, index))
-            rows.append(widgets.HBox([widgets.HTML(
-                f"<span style='font-size:16px'><b style='color:{color}'>&#9632;</b> {index + 1}. "
-                f"<code>{html.escape(order.gesture)}</code> at {order.start:.2f} s &rarr; "
+            row = kept.get(id(order))
+            if row is None:
+                button = widgets.Button(description="Remove", layout={"width": "90px"})
+                button.on_click(lambda _, order=order: self._guarded(self._remove_order, order))
+                row = widgets.HBox([widgets.HTML(layout={"width": "470px"}), button])
+            row.children[0].value = (
+                f"<span style='font-size:16px'><b style='color:{colors[order.gesture]}'>&#9632;</b> "
+                f"{index + 1}. <code>{html.escape(order.gesture)}</code> at {order.start:.2f} s &rarr; "
                 f"<code>{html.escape(order.group)}</code>, B = {order.magnitude:.2f}, "
-                f"{order.duration:.2f} s</span>", layout={"width": "470px"}), button]))
+                f"{order.duration:.2f} s</span>")
+            self._rows.append((order, row))
+            rows.append(row)
         if not rows:
-            rows = [widgets.HTML("<span style='font-size:16px;color:#555'>No orders yet: perform a gesture "
-                                 "while the clip plays.</span>")]
+            rows = [self._empty_row]
         self.order_rows.children = rows
 
     def say(self, message: str, color: str = "#2b8a3e"):
