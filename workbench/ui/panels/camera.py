@@ -13,6 +13,7 @@ into the directory the notebook runs in."""
 
 from __future__ import annotations
 
+import html
 import time
 from pathlib import Path
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from workbench.adaptation.camera import framed
 from workbench.pipeline import core as pipeline
-from workbench.ui import plots
+from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip, trail_points
 from workbench.ui.panels.record import default_recordings_dir
@@ -36,13 +37,39 @@ def lowest_height(positions, unit_scale: float) -> np.ndarray:
     return np.asarray(positions)[..., 1].min(axis=1) * unit_scale
 
 
+def ground_summary(fixed, scale: float) -> str:
+    """The ground step's two corrections in plain words."""
+    under = int(fixed.penetrating_before)
+    if fixed.frames_corrected == 0:
+        return ("Nothing to correct: the feet stay where they were planted and nothing goes under the floor. "
+                "Exaggerate a leg (for example the walk's right leg) to see the ground step work.")
+    before = -fixed.lowest_before * scale * 100
+    sink = (f"in {under} frames a foot went {before:.1f} cm under the floor and is lifted back"
+            if under else "no point went under the floor")
+    return (f"{fixed.frames_corrected} frames corrected: supporting feet are kept where they were planted, "
+            f"and {sink}.")
+
+
+def camera_summary(how: str) -> str:
+    """What the automatic camera did, plain words first, then the method's own terms."""
+    if how.startswith("fallback"):
+        plain = ("The limb barely moves in the window, so the camera looks from the front: choose another "
+                 "window or limb to let it find a better view.")
+    elif how.startswith("principal"):
+        plain = "The camera looks straight at the plane the limb swings back and forth in."
+    else:
+        plain = "The camera looks straight at the plane the limb sweeps through."
+    return (f"<div style='font-size:16px'>{plain} All cameras keep the whole character in view.</div>"
+            f"<div style='font-size:14px;color:#666'>Method: {html.escape(how)}</div>")
+
+
 class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
-    explanation = ("The ground constraint keeps supporting feet where they were and every joint above "
-                   "the floor; the automatic camera looks across the exaggerated motion so it is seen "
-                   "best.<br>Export the result as BVH (any animation tool), glTF (with the mesh) or an "
-                   "HTML page that plays without Python.")
+    explanation = ("The ground step keeps a supporting foot where it was planted and every joint above "
+                   "the floor; the automatic camera stages the shot: it looks across the exaggerated "
+                   "motion, where it shows best.<br>Export the result as BVH (any animation tool), glTF "
+                   "(with the mesh) or an HTML page that plays without Python.")
 
     def build(self):
         state = self.state
@@ -56,9 +83,9 @@ class CameraPanel(Panel):
                 "the camera on the side of the motion plane the character faces",
                 "the paper's view direction as the sum of the normals gives it")))
         self.height_figure, self.height_lines = plots.line_plot(
-            "Lowest point above the floor", "time (s)", "m", ["before", "after"],
-            colors=["#c92a2a", "#2b8a3e"], width=460, height=260)
-        self.view = SkeletonView(*MAIN_SIZE, "Automatic camera (orange: before the ground constraint)")
+            "Lowest point above the floor", "time (s)", "height (m)", ["before", "after"],
+            colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
+        self.view = SkeletonView(*MAIN_SIZE, f"Automatic camera ({palette.GHOST_NAME}: before the ground step)")
         self.height_cursor = self.view.playhead.add_cursor(self.height_figure)  # the view's playhead
         self.classic = {}
         boxes = []
@@ -83,7 +110,8 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.when_shown(self.place_cameras), ["camera_distance", "camera_weighted",
                                                                        "camera_side"])
         return [widgets.HBox([self.ground, self.distance, self.weighted]), self.side, self.camera_note,
-                widgets.HBox([self.view.widget, self.height_figure]), widgets.HBox(boxes),
+                widgets.HBox([self.view.widget, plots.boxed(self.height_figure)], layout={"flex_flow": "row wrap"}),
+                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}),
                 widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
 
     def locked_reason(self):
@@ -104,8 +132,7 @@ class CameraPanel(Panel):
                        state.clip.skeleton.parents, ghost=before,
                        trail_points=trail_points(state.body_map, state.order_group))
         if fixed is not None:
-            self.say(f"Ground constraint ({fixed.case}): {fixed.frames_corrected} frames corrected; lowest "
-                     f"point {fixed.lowest_before * scale:+.3f} m before, {fixed.lowest_after * scale:+.3f} m after")
+            self.say(ground_summary(fixed, scale))
         self.place_cameras()
         return result
 
@@ -114,23 +141,22 @@ class CameraPanel(Panel):
         if state.result is None:
             return None
         result, clip = state.result, session_clip(state)
-        group, window = result.order.group, result.window
+        group = result.order.group
         # Every camera keeps the whole character of every frame of the window in
         # its picture: a distance too short for that is lengthened.
         placement = framed(pipeline.place_camera(result, clip, group, distance_m=state.camera_distance,
                                                  weighted=state.camera_weighted, side=state.camera_side),
-                           result.positions, window, aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
+                           result.positions, result.window, aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
         state.camera = placement
         shown = placement.in_metres()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
         self.classic_placements = {}
         for name, view in self.classic.items():
-            p = framed(views[name], result.positions, window,
-                                          aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
+            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
             self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
-        self.camera_note.value = f"<span style='font-size:15px'>Automatic camera: {placement.how}</span>"
+        self.camera_note.value = camera_summary(placement.how)
         return placement
 
     def export(self, kind: str, folder=None):
