@@ -1,19 +1,24 @@
-"""Browser benchmark of the workbench (issue 7 §8), in a real JupyterLab and
-headless Debian Chromium:
+"""Browser benchmark of the workbench, in a real JupyterLab and headless Debian
+Chromium. Four medians, each over at least ten changes (``--presses``):
 
 1. notebook 00 from a cold kernel: open it (a new kernel starts), run all cells,
-   until the last cell has finished (target < 30 s);
-2. slider change -> updated 3D view: from the key press on the Mesh step's
-   expansion-factor slider F (the browser's own event timestamp; the key moves F
-   between the ends of its range) to the first animation frame whose pixels
-   differ, with the animation frozen where the exaggeration peaks, so only the
-   update can alter the picture (target < 150 ms). Median and worst of several
-   presses;
-3. for scale, the same measurement on the harness's one-sphere scene
-   (tests/browser/test_harness.py): a kernel round trip and one WebGL frame,
-   the floor any widget update pays on this machine.
+   until the last cell has finished (target < 12 s);
+2. an order change -> updated 3D view: from the input event (a key on the B,
+   duration or start slider, a new group in the dropdown, a click on another
+   method) to the first animation frame whose pixels differ, with the
+   Exaggerate step's view held at the frame where the exaggeration peaks, so
+   only the update can alter the picture (target < 200 ms; the plots update
+   from the same kernel reply);
+3. the Mesh step's F slider -> updated mesh view, the same way (target < 50 ms);
+4. a gesture's release in the live loop -> the exaggerated motion playing: from
+   the kernel's release (its wall clock, time.time()) to the first browser frame
+   in which the new AnimationAction runs (the page's clock, same machine)
+   (target < 300 ms). The gestures come from the simulated remote.
 
-Run:  .venv/bin/python benchmarks/browser_latency.py [--presses 8]
+For scale, the same slider measurement on the harness's one-sphere scene
+(tests/browser/test_harness.py) gives the floor any widget update pays here.
+
+Run:  .venv/bin/python benchmarks/browser_latency.py [--presses 10]
 Prints the numbers and exits 1 when a target is missed (2 when Chromium or
 playwright is missing).
 """
@@ -36,13 +41,37 @@ from tests.browser import lab, session  # noqa: E402
 from tests.browser.test_harness import SCENE  # noqa: E402
 from tests.browser.server import chromium_missing, launch_chromium, recorded_page, start_lab  # noqa: E402
 
-COLD_TARGET_S = 30.0
-SLIDER_TARGET_MS = 150.0
+COLD_TARGET_S = 12.0
+ORDER_TARGET_MS = 200.0
+SLIDER_TARGET_MS = 50.0
+RELEASE_TARGET_MS = 300.0
+
+_HOLD_AT_PEAK = """
+_p = app.panel("exaggerate")
+_r = app.state.result
+_p.view.playhead.pause()
+_p.view.playhead.seek(float(_r.fade.argmax() * _r.frame_time))
+"""
+
+# Wait (in the page) for a new running AnimationAction in the live view's mixer:
+# resolves with the page's wall clock (ms) of the first frame it ran in.
+_NEW_ACTION_JS = """([mixerId, timeoutMs]) => new Promise((resolve) => {
+    const mixer = window.__models[mixerId].obj;
+    const before = new Set(mixer._actions);
+    const start = performance.now();
+    const tick = () => {
+        const fresh = mixer._actions.filter(a => !before.has(a) && a.isRunning() && a.time > 0);
+        if (fresh.length) resolve(performance.timeOrigin + performance.now());
+        else if (performance.now() - start > timeoutMs) resolve(null);
+        else requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+}).then((wall) => { window.__newAction = wall; })"""
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--presses", type=int, default=8, help="slider steps to time (default 8)")
+    parser.add_argument("--presses", type=int, default=10, help="changes of each kind to time (default 10)")
     args = parser.parse_args(argv)
     reason = chromium_missing()
     if reason:
@@ -63,6 +92,8 @@ def main(argv=None) -> int:
             print("notebook 00 errors:", *errors, sep="\n  ", file=sys.stderr)
             return 1
 
+        order = order_changes(page, args.presses)
+
         view, handle = session.open_mesh_step(page)
         latencies = []
         for step in range(args.presses):
@@ -74,9 +105,79 @@ def main(argv=None) -> int:
         lab.save_screenshot(page, artifacts, "workbench-mesh")
         median = report("slider F -> updated mesh view", latencies, SLIDER_TARGET_MS)
 
+        release = live_releases(page, args.presses)
+
         floor = scene_floor(page, server, args.presses)
         report("harness sphere scene, slider -> updated view (the floor)", floor, None)
-    return 0 if cold < COLD_TARGET_S and median < SLIDER_TARGET_MS else 1
+    met = (cold < COLD_TARGET_S and order < ORDER_TARGET_MS and median < SLIDER_TARGET_MS
+           and release < RELEASE_TARGET_MS)
+    return 0 if met else 1
+
+
+def order_changes(page, presses: int) -> float:
+    """B, duration, start, group and method, ``presses`` changes each, on the
+    Exaggerate step's held view; prints each median and returns the overall one."""
+    session.open_step(page, session.EXAGGERATE_STEP)
+    view = session.visible_view_indices(page)[0]
+    everything = []
+
+    def measure(what, act):
+        latencies = []
+        for step in range(presses):
+            lab.kernel_eval(page, _HOLD_AT_PEAK)
+            lab.wait_kernel_idle(page)
+            page.wait_for_timeout(300)
+            latency = lab.time_view_update(page, view, lambda: act(step), timeout_ms=5000)
+            latencies.append(float("inf") if latency is None else latency)
+            lab.wait_kernel_idle(page)
+        report(f"order change ({what}) -> updated 3D view", latencies, ORDER_TARGET_MS)
+        everything.extend(latencies)
+
+    for description, keys in (("magnitude B", ("PageUp", "PageDown")),
+                              ("duration (s)", ("PageDown", "PageUp")),
+                              ("start (s)", ("PageUp", "PageDown"))):
+        handle = lab.slider(page, description)
+        handle.focus()
+        # Page Up / Page Down: five steps of the slider, a visible difference (B by 0.25)
+        measure(description, lambda step, handle=handle, keys=keys: handle.press(keys[step % 2]))
+    group = page.locator(".widget-dropdown:visible", has=page.locator(".widget-label", has_text="group"))
+    measure("group", lambda step: group.locator("select").select_option(
+        label="left_arm" if step % 2 == 0 else "right_arm"))
+    lab.kernel_eval(page, "app.state.order_group = 'right_arm'")
+    methods = ("Cartoon Animation Filter", "Paper: velocity curve")
+    measure("method", lambda step: page.locator(".widget-toggle-buttons:visible button",
+                                                has_text=methods[step % 2]).first.click())
+    return report("any order change -> updated 3D view", everything, ORDER_TARGET_MS)
+
+
+def live_releases(page, presses: int) -> float:
+    """Train the recogniser, open the Live step on the wave, perform ``presses``
+    simulated gestures; release -> new motion playing, per gesture."""
+    session.train_quickly(page)
+    session.open_live_step(page)
+    mixer = lab.kernel_eval(page, "print(app.panel('live').live.view.stage.mixer.model_id)").strip()
+    lab.widget_object(page, mixer)
+    gestures = ("swipe_right", "push", "swipe_left", "pull", "swipe_up")
+    latencies, kernel_ms = [], []
+    for step in range(presses):
+        page.evaluate("() => { window.__newAction = undefined; }")
+        page.evaluate(f"(args) => {{ ({_NEW_ACTION_JS})(args); }}", [mixer, 15000])
+        out = lab.kernel_eval(page, f"_r = app.panel('live').live.perform_simulated({gestures[step % 5]!r}, "
+                                    f"seed={200 + step}, wait=True)\n"
+                                    "print(_r.wall * 1000, _r.kernel_s * 1000, _r.order is not None)", 60)
+        wall_ms, kernel, applied = out.split()
+        page.wait_for_function("() => window.__newAction !== undefined", timeout=20_000)
+        shown = page.evaluate("() => window.__newAction")
+        if applied != "True":
+            print(f"  gesture {step}: not recognised or not applied, skipped")
+            continue
+        latencies.append(float("inf") if shown is None else shown - float(wall_ms))
+        kernel_ms.append(float(kernel))
+        lab.wait_kernel_idle(page)
+    lab.save_screenshot(page, PROJECT_ROOT / "test-artifacts" / "benchmark", "workbench-live")
+    print(f"  kernel share (recognise, measure, exaggerate, ground, send): median "
+          f"{statistics.median(kernel_ms):.0f} ms")
+    return report("gesture release -> exaggerated motion playing", latencies, RELEASE_TARGET_MS)
 
 
 def report(what: str, latencies: list[float], target: float | None) -> float:

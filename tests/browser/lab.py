@@ -312,3 +312,46 @@ def slider(page, description: str):
 
 def slider_value(handle) -> float:
     return float(handle.get_attribute("aria-valuenow"))
+
+
+# A widget model's three.js object, looked up through the page's widget manager
+# (the renderer of any widget output holds it), kept in window.__models by id.
+_MODEL_JS = """async (modelId) => {
+    const panel = window.jupyterapp.shell.currentWidget;
+    const find = (w) => {
+        if (w._manager && w._manager.promise) return w;
+        for (const child of (w.widgets || [])) { const found = find(child); if (found) return found; }
+        return null;
+    };
+    let renderer = null;
+    for (const cell of panel.content.widgets) {
+        if (cell.outputArea && (renderer = find(cell.outputArea))) break;
+    }
+    if (!renderer) throw new Error('no widget output on the page');
+    const manager = await renderer._manager.promise;
+    const model = await manager.get_model(modelId);
+    await model.initPromise;
+    window.__models = window.__models || {};
+    window.__models[modelId] = model;
+    return !!model.obj;
+}"""
+
+# What an AnimationAction shows: its three.js time at the last frame the browser
+# drew, and that frame's wall-clock time (the action's own clock, performance.now
+# based, as epoch milliseconds: comparable with the kernel's time.time()).
+_ACTION_TIME_JS = """(modelId) => {
+    const model = window.__models[modelId];
+    return {time: model.obj.time, wall: performance.timeOrigin + model.timer.oldTime,
+            running: model.obj.isRunning(), timeScale: model.obj.timeScale};
+}"""
+
+
+def widget_object(page, model_id: str) -> bool:
+    """Make the three.js object of widget ``model_id`` readable by ``action_time``."""
+    return bool(page.evaluate(_MODEL_JS, model_id))
+
+
+def action_time(page, model_id: str) -> dict:
+    """``time`` (s) the AnimationAction ``model_id`` showed at its last frame and that
+    frame's ``wall`` clock (ms since the epoch); ``widget_object`` first."""
+    return page.evaluate(_ACTION_TIME_JS, model_id)

@@ -83,3 +83,27 @@ def pause_mesh(page, time: float | None = None) -> float:
     """Pause the deformed character at ``time`` seconds (default: the frame the
     exaggeration peaks); return the expansion F the kernel holds."""
     return float(lab.kernel_eval(page, _FREEZE.format(time=time)).strip())
+
+LIVE_STEP = "Perform live"
+
+_TRAIN = """
+_train = app.panel("train")
+app.state.n_iterations = 5
+_train.train_button.click()
+_train.thread.join(180)
+print(app.state.recognizer is not None)
+"""
+
+
+def train_quickly(page) -> None:
+    """Train the recogniser (5 Baum-Welch iterations) through the Train step's button."""
+    assert lab.kernel_eval(page, _TRAIN, timeout_s=200).strip() == "True"
+
+
+def open_live_step(page, clip: str = "wave"):
+    """Load the bundled ``clip``, open the Live step (the clip loops); return the
+    model id of its AnimationAction."""
+    lab.kernel_eval(page, "from workbench.ui.app import default_sample_data\n"
+                          f"app.panel('exaggerate').load(default_sample_data() / 'clips' / '{clip}.bvh')")
+    open_step(page, LIVE_STEP)
+    return lab.kernel_eval(page, "print(app.panel('live').live.view.stage.action.model_id)").strip()
