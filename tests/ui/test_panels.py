@@ -127,6 +127,7 @@ def test_augment_and_features_follow_their_sliders(bench):
     assert bench.state.snr == pytest.approx(30.0)
     spread_high = np.std(np.asarray(augment.lines.y)[:-1] - np.asarray(augment.lines.y)[-1])
     assert spread_high < spread_low  # a higher SNR means less noise
+    assert bench.go([p.key for p in bench.panels].index("features"))  # the PCA is fitted once shown
     features = bench.panel("features")
     features.n_components.value = 2
     features.n_frames.value = 20

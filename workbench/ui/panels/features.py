@@ -31,7 +31,7 @@ class FeaturesPanel(Panel):
         self.variance_figure, self.variance = plots.bar_plot("Share of the movement", "fraction",
                                                              width=320, height=300)
         for widget in (self.n_frames, self.n_components, self.gesture):
-            widget.observe(lambda _: self.run(self.update), "value")
+            widget.observe(lambda _: self.when_shown(self.update), "value")
         self.state.observe(lambda _: self._refresh(), "vocabulary")
         self._refresh()
         return [widgets.HBox([self.n_frames, self.n_components, self.gesture]),
@@ -48,7 +48,7 @@ class FeaturesPanel(Panel):
         if current in labels:
             self.gesture.value = current
         if self.refresh_lock() is None and labels:
-            self.run(self.update)
+            self.when_shown(self.update)  # the PCA is fitted (and drawn) once the step is on screen
 
     def update(self):
         vocabulary = self.state.vocabulary
