@@ -22,6 +22,7 @@ from __future__ import annotations
 import ipywidgets as widgets
 import numpy as np
 import pythreejs as three
+from traitlets import CFloat
 
 from workbench.adaptation.camera import frame_points
 from workbench.ui import palette
@@ -49,6 +50,21 @@ def make_track(track: dict):
 def make_clip(tracks, duration: float, name: str = "clip"):
     return three.AnimationClip(name=name, tracks=[make_track(t) for t in tracks],
                                duration=float(max(duration, 1e-3)))
+
+
+class PlayingAction(three.AnimationAction):
+    """An AnimationAction whose ``time`` the kernel does not echo back.
+
+    A running action sends its time to the kernel on every frame the browser
+    draws; ipywidgets 8 answers each update with an echo of the value, and the
+    browser applies the echo of its latest message when it arrives, a round
+    trip late, so the animation would fall back by that much again and again
+    and play slower than the wall clock. Without the echo the browser's time
+    advances with the wall clock, which is what the playhead's clip-time
+    arithmetic (``workbench.ui.playhead``) relies on.
+    """
+
+    time = CFloat(0.0, help="clip time in seconds").tag(sync=True, echo_update=False)
 
 
 class Stage:
@@ -140,7 +156,7 @@ class Stage:
             self.action.stop()
         if self.mixer is None:
             self.mixer = three.AnimationMixer(rootObject=self.root)
-        self.action = three.AnimationAction(mixer=self.mixer, clip=clip, localRoot=self.root)
+        self.action = PlayingAction(mixer=self.mixer, clip=clip, localRoot=self.root)
         return self.action
 
 
