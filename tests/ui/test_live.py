@@ -30,7 +30,7 @@ def recognizer():
     from workbench.capture.io import load_vocabulary
     from workbench.recognition.recognizer import GestureRecognizer
 
-    return GestureRecognizer(config="default", n_iter=5).fit(load_vocabulary(SAMPLE / "gestures", split="train"))
+    return GestureRecognizer.from_recipe("default", n_iter=5).fit(load_vocabulary(SAMPLE / "gestures", split="train"))
 
 
 @pytest.fixture

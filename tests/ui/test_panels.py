@@ -33,7 +33,7 @@ def _front_end_event(canvas, event, x, y):
 
 def test_steps_unlock_when_their_inputs_exist(bench):
     keys = [p.key for p in bench.panels]
-    assert keys == ["record", "augment", "features", "train", "recognise", "exaggerate", "mesh", "camera",
+    assert keys == ["record", "augment", "features", "train", "recognize", "exaggerate", "mesh", "camera",
                     "live"]
     assert bench.next_button.disabled  # augment needs a recording
     assert not bench.go(keys.index("mesh"))  # locked: no result yet
@@ -138,7 +138,7 @@ def test_augment_and_features_follow_their_sliders(bench):
     assert np.asarray(features.time_lines.y).shape == (2, 20)
 
 
-def test_train_and_recognise(bench):
+def test_train_and_recognize(bench):
     _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
@@ -150,7 +150,8 @@ def test_train_and_recognise(bench):
 
     for trait, setting in (("n_states", "n_states"), ("n_mixtures", "n_mix"), ("n_frames", "n_frames"),
                            ("n_copies", "n_copies"), ("snr", "snr")):
-        assert getattr(bench.state, trait) == CONFIGS["default"][setting], trait  # no slider clamped it
+        if CONFIGS["default"][setting] is not None:    # None: a setting the recipe does not use
+            assert getattr(bench.state, trait) == CONFIGS["default"][setting], trait  # not clamped
     train.n_iterations.value = 5
     train.train_button.click()
     # the click returns at once: training runs in a thread, the kernel keeps serving widgets
@@ -169,22 +170,49 @@ def test_train_and_recognise(bench):
     confusion = bench.state.confusion
     assert confusion["matrix"].sum() == sum(map(len, bench.state.test_vocabulary.values()))
     assert confusion["accuracy"] > 0.5
-    recognise = bench.panel("recognise")
-    recognise.source.value = "simulated"
-    recognise.gesture.value = "swipe_up"
-    recognise.go.click()
-    assert recognise.last_error is None
+    recognize = bench.panel("recognize")
+    recognize.source.value = "simulated"
+    recognize.gesture.value = "swipe_up"
+    recognize.go.click()
+    assert recognize.last_error is None
     prediction = bench.state.prediction
-    assert list(recognise.bars.x) == sorted(prediction.log_likelihoods)
+    assert list(recognize.bars.x) == sorted(prediction.log_likelihoods)
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
-    assert ("unknown" in recognise.verdict.value) or (prediction.label in recognise.verdict.value)
+    # A simulated swipe up, recognized by a vocabulary trained on simulated gestures
+    # (simulated, seeded: the same every run): the best-scoring model is swipe_up's, it is
+    # accepted, and the verdict says so with the order's measured magnitude.
+    assert prediction.best_label == "swipe_up" and prediction.accepted
+    assert max(prediction.log_likelihoods, key=prediction.log_likelihoods.get) == "swipe_up"
+    assert prediction.label == "swipe_up"
+    assert "Recognized: <b" in recognize.verdict.value and ">swipe_up</b>" in recognize.verdict.value
+    assert f"B = {bench.state.measurement.magnitude:.2f}" in recognize.verdict.value
     # the recogniser was saved beside the recordings; a new session (a kernel restart) reads it
     assert (Path(bench.state.recordings_dir) / "recognizer.npz").exists()
     again = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
-    assert again.state.recognizer is not None and not again.panel("recognise").refresh_lock()
-    replayed = again.panel("recognise").recognise(bench.state.performed)
+    assert again.state.recognizer is not None and not again.panel("recognize").refresh_lock()
+    replayed = again.panel("recognize").recognize(bench.state.performed)
     assert replayed.log_likelihoods == pytest.approx(prediction.log_likelihoods)
+    # "wrong, it was ...": the performance is learned under the chosen gesture and saved at once
+    panel = again.panel("recognize")
+    assert not panel.wrong.disabled and prediction.label not in panel.correct_label.options
+    chosen = "swipe_up" if prediction.label != "swipe_up" else panel.correct_label.options[0]
+    panel.correct_label.value = chosen
+    before = len(again.state.recognizer.templates_[chosen])
+    panel.wrong.click()
+    assert panel.last_error is None
+    assert len(again.state.recognizer.templates_[chosen]) == before + 1
+    assert panel.right.disabled and panel.wrong.disabled        # one answer per recognition
+    saved = Workbench(recordings_dir=bench.state.recordings_dir, realtime=False)
+    assert len(saved.state.recognizer.templates_[chosen]) == before + 1
+    # "right" learns the recognised label
+    panel.recognize(bench.state.performed)
+    if not panel.right.disabled:
+        label = again.state.prediction.label
+        count = len(again.state.recognizer.templates_[label])
+        panel.right.click()
+        assert panel.last_error is None
+        assert len(again.state.recognizer.templates_[label]) == min(count + 1, 10)
     # Perform live: unlocked by a recogniser and a clip; the clip loops once the step is shown
     keys = [p.key for p in bench.panels]
     assert not bench.go(keys.index("live"))  # no clip yet
@@ -356,3 +384,26 @@ def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
     for name, (placement, (width, height)) in views.items():
         ndc = project(placement, joints, width / height)
         assert (ndc[..., 2] > 0).all() and np.abs(ndc[..., :2]).max() <= 1.0, name
+
+
+def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(exaggerated):
+    bench = exaggerated
+    panel, state = bench.panel("exaggerate"), bench.state
+    with state.hold_trait_notifications():
+        state.method = "paper"
+        state.order_group, state.order_magnitude = "right_arm", 3.8
+        state.order_start, state.order_duration = 0.0, 2.67
+    negative = state.negative_factor
+    assert negative and panel.last_error is None
+    spans = np.asarray(panel.negative_marks.x)
+    np.testing.assert_allclose(spans, negative.spans_seconds)
+    np.testing.assert_array_equal(panel.negative_marks.y, np.zeros_like(spans))
+    assert panel.negative_marks.opacities == [0.85] * len(spans)
+    assert "<b>Warning:</b> F(t) falls below 0" in panel.status.value
+    assert panel.smooth_button.layout.display is None  # shown
+    panel.smooth_button.click()
+    assert state.method == "smooth" and panel.method.value == "smooth"
+    assert panel.smooth_button.layout.display == "none"
+    state.order_magnitude = 2.0  # the smoothed variant stays within [2 - B, B]: no reversal
+    assert not state.negative_factor
+    assert panel.negative_marks.opacities == [0.0] and "Warning" not in panel.status.value

@@ -1,12 +1,9 @@
 """The 2-D plots of the workbench, as bqplot widgets that update in place.
 
-Why bqplot: its marks are widgets whose ``x``/``y``/``color`` arrays are traits,
-so a plot is updated by assigning new arrays (binary buffers, only the changed
-trait goes to the browser) — the live accelerometer trace and the growing
-log-likelihood curve stay cheap, and a test can read the arrays back without a
-browser. ipympl would redraw a whole matplotlib canvas as an image per update
-and needs a matplotlib backend in the kernel. Fonts are set large (16-20 px) so
-the plots read on a projector.
+A plot is updated by assigning new arrays to its marks (only the changed trait
+goes to the browser), and a test can read the arrays back without a browser
+(why bqplot: docs/design.md). Fonts are set large (16-20 px) so the plots read
+on a projector.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A ``SessionState`` is a traitlets model: panels observe the traits they depend
 on and set the ones they produce, so the steps stay in the paper's order
 without knowing about each other (record -> augment -> features -> train ->
-recognise -> exaggerate -> mesh -> camera and export). Nothing here imports a
+recognize -> exaggerate -> mesh -> camera and export). Nothing here imports a
 widget library; the panels (``workbench.ui.panels``) are thin views on it.
 
 Traits holding arrays or stage objects are ``Any``: a new value must be
@@ -16,7 +16,7 @@ from __future__ import annotations
 from traitlets import Any, Bool, Dict, Float, HasTraits, Int, List, TraitError, Unicode, validate
 
 from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE
-from workbench.mesh.deform import EXPANSION_RANGE
+from workbench.mesh.deform import DEFAULT_EXPANSION, EXPANSION_RANGE
 from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
 from workbench.pipeline.core import METHODS
 from workbench.recognition.augment import NOISE_KINDS
@@ -50,11 +50,11 @@ class SessionState(HasTraits):
     n_frames = Int(40, help="Length every sample is resampled to (cubic spline) before PCA "
                             "(Mantyjarvi et al. use 40).")
     n_components = Int(0, help="Number of PCA components kept as features; 0 keeps them all (the "
-                                "recogniser's n_components=None).")
+                                "recognizer's n_components=None).")
     pipeline = Any(None, allow_none=True, help="The fitted FeaturePipeline, or None.")
 
     # -- Train -------------------------------------------------------------------
-    recognizer_config = Unicode("default", help="The recogniser's base settings, a name in "
+    recognizer_config = Unicode("default", help="The recognizer's base settings, a name in "
                                                 "workbench.recognition.recognizer.CONFIGS ('paper': "
                                                 "the paper's 3 states x 3 mixtures).")
     n_states = Int(3, help="Hidden states per gesture HMM (the paper uses 3).")
@@ -65,8 +65,8 @@ class SessionState(HasTraits):
     confusion = Any(None, allow_none=True,
                     help="dict(labels=[...], matrix=(L, L) int array) on the test repetitions, or None.")
 
-    # -- Recognise ---------------------------------------------------------------
-    performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognise.")
+    # -- Recognize ---------------------------------------------------------------
+    performed = Any(None, allow_none=True, help="The Recording last performed or replayed to recognize.")
     prediction = Any(None, allow_none=True, help="The recognizer's Prediction for it, or None.")
     measurement = Any(None, allow_none=True, help="Its Measurement (magnitude, duration), or None.")
     order_group = Unicode(DEFAULT_GROUP, help="Exaggeration order: the limb group to exaggerate.")
@@ -89,7 +89,7 @@ class SessionState(HasTraits):
                       "the camera and the exports all use it.")
 
     # -- Mesh --------------------------------------------------------------------
-    expansion = Float(2.0, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
+    expansion = Float(DEFAULT_EXPANSION, help="Expansion factor F of MS_i = magnitude + i * F (paper: 1.2 to 3.3).")
 
     # -- Camera and export -------------------------------------------------------
     ground = Bool(True, help="Apply the ground constraint (no joint under the floor).")

@@ -1,6 +1,6 @@
 """pythreejs views: a skeleton over its ghost with trails, and the segment character.
 
-Efficiency (see ../shared/notes/3d-stack.md): a clip is sent to the browser once,
+Efficiency (the reasons: docs/design.md): a clip is sent to the browser once,
 as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by an
 ``AnimationMixer`` / ``AnimationAction`` there, at the display's rate, with no
 kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
@@ -25,6 +25,7 @@ import pythreejs as three
 from traitlets import CFloat
 
 from workbench.adaptation.camera import frame_points
+from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui import palette
 from workbench.ui.playhead import Playhead, sync_action
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
@@ -82,7 +83,7 @@ class Stage:
         # OrbitControls start orbiting the origin whatever their target says (the
         # target is not applied when the view is created, in JupyterLab as in a
         # standalone page), so the world is moved instead: ``world.position`` is
-        # minus the centre of view and the controls orbit (0, 0, 0).
+        # minus the center of view and the controls orbit (0, 0, 0).
         self.world = three.Group(children=[self.root, self.grid])
         self.offset = np.zeros(3)
         self.scene = three.Scene(children=[self.world, self.camera,
@@ -104,7 +105,7 @@ class Stage:
         self.action = None
 
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
-        """Place the camera (metres) and aim the orbit controls at ``target``.
+        """Place the camera (meters) and aim the orbit controls at ``target``.
         ``view`` is a (camera, controls, renderer) from ``add_view`` (default: the main one)."""
         position, target = np.asarray(position, dtype=np.float64), np.asarray(target, dtype=np.float64)
         if view is None:
@@ -250,8 +251,8 @@ class SkeletonView:
         return widget, True
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = 30.0, frame_camera: bool | None = None):
-        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in metres.
+             max_fps: float | None = DEFAULT_MAX_FPS, frame_camera: bool | None = None):
+        """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in meters.
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, a keyframe track whose keyframes did not change
@@ -368,7 +369,7 @@ class MeshView:
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
-        material = three.MeshStandardMaterial(color=self.colour, roughness=0.55, morphTargets=True,
+        material = three.MeshStandardMaterial(color=self.color, roughness=0.55, morphTargets=True,
                                               side="DoubleSide")
         meshes, self._targets, self.target_scales = {}, {}, {}
         for segment in segments:

@@ -8,7 +8,7 @@ already the final, corrected result; this step shows it against
 exports it.
 
 Exports go by default to ``exports/`` beside the recordings folder (so, by
-default, in the user's data folder, see ``record.default_recordings_dir``), not
+default, in the user's data folder, see ``workbench.storage.default_recordings_dir``), not
 into the directory the notebook runs in."""
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ import numpy as np
 
 from workbench.adaptation.camera import framed
 from workbench.pipeline import core as pipeline
+from workbench.storage import default_recordings_dir
 from workbench.ui import palette, plots
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip, trail_points
-from workbench.ui.panels.record import default_recordings_dir
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (360, 270)
@@ -148,12 +148,12 @@ class CameraPanel(Panel):
                                                  weighted=state.camera_weighted, side=state.camera_side),
                            result.positions, result.window, aspect=MAIN_SIZE[0] / MAIN_SIZE[1])
         state.camera = placement
-        shown = placement.in_metres()
+        shown = placement.in_meters()
         self.view.stage.look(shown.position, shown.target, shown.up, shown.fov_deg)
         views = pipeline.comparison_views(result, clip, group, distance_m=state.camera_distance)
         self.classic_placements = {}
         for name, view in self.classic.items():
-            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_metres()
+            p = framed(views[name], result.positions, result.window, aspect=VIEW_SIZE[0] / VIEW_SIZE[1]).in_meters()
             self.classic_placements[name] = p
             self.view.stage.look(p.position, p.target, p.up, p.fov_deg, view=view)
         self.camera_note.value = camera_summary(placement.how)
@@ -184,6 +184,6 @@ class CameraPanel(Panel):
         else:
             raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
         state.exports = [*state.exports, str(path)]
-        self.export_list.value = "<br>".join(f"<code>{p}</code>" for p in state.exports)
+        self.export_list.value = "<br>".join(f"<code>{html.escape(p)}</code>" for p in state.exports)
         self.say(f"Wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
         return path

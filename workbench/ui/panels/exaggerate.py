@@ -58,13 +58,14 @@ def run_order(state) -> pipeline.Outcome:
     return pipeline.run(session_clip(state), order, state.method, ground=state.ground, camera=False)
 
 
-def negative_factor_note(negative) -> str:
-    """The status line's warning where the paper's F(t) < 0 ('' when it is not)."""
+def negative_factor_note(negative, method: str, magnitude: float) -> str:
+    """The status line's warning where F(t) < 0 ('' when it is not)."""
     if not negative:
         return ""
     spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in negative.spans_seconds)
+    remedy = pipeline.negative_factor_remedy(method, magnitude)
     return (f"F(t) falls below 0 over {spans} (lowest {negative.minimum:.2f}): the limb runs backwards "
-            f"along its path there. The smoothed variant keeps F between 2 - B and B.")
+            f"along its path there; {remedy}.")
 
 
 class ExaggeratePanel(Panel):
@@ -112,7 +113,7 @@ class ExaggeratePanel(Panel):
         self.negative_marks = plots.span_marks(self.factor_lines, "F < 0")
         self.factor_figure.marks = [*self.factor_figure.marks, self.negative_marks]
         self.smooth_button = widgets.Button(description="Use the smoothed variant", icon="magic",
-                                            button_style="warning", layout={"display": "none"})
+                                            button_style="warning", layout={"display": "none", "width": "260px"})
         self.smooth_button.on_click(lambda _: setattr(self.state, "method", "smooth"))
         self.speed_figure, self.speed_lines = plots.line_plot(
             SPEED_TITLE, "time (s)", "m/s", ["original", "exaggerated"],
@@ -199,14 +200,12 @@ class ExaggeratePanel(Panel):
             state.result = result
         self.when_shown(self.draw, result, outcome.negative)  # views and plots: once the step is on screen
         message = self.summary(result)
-        warning = negative_factor_note(outcome.negative)
-        if warning:
-            self.say(f"{message} Warning: {warning}", color="#c92a2a")
-        elif self.barely_moves(result):
-            self.say(message, color="#b35900")
-        else:
-            self.say(message)
-        self.smooth_button.layout.display = None if warning else "none"
+        warning = negative_factor_note(outcome.negative, state.method, float(state.order_magnitude))
+        self.say(message, color="#b35900" if self.barely_moves(result) else "#2b8a3e")
+        if warning:  # the warning on its own line, in red
+            self.status.value += (f"<br><span style='font-size:15px;color:#c92a2a'><b>Warning:</b> "
+                                  f"{html.escape(warning)}</span>")
+        self.smooth_button.layout.display = None if warning and state.method == "paper" else "none"
         return result
 
     @staticmethod

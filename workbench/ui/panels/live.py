@@ -9,7 +9,7 @@ import ipywidgets as widgets
 
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
-from workbench.ui.panels.record import default_recordings_dir
+from workbench.storage import default_recordings_dir
 
 
 class LivePanel(Panel):

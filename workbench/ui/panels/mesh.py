@@ -26,7 +26,7 @@ from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
 from workbench.ui.playhead import Playhead
-from workbench.ui.view3d import COLOURS, MeshView, make_track
+from workbench.ui.view3d import COLORS, COLOURS, MeshView, make_track
 
 
 def undeformed(result):
@@ -179,7 +179,7 @@ class MeshPanel(Panel):
     def _animation(self, result):
         deformed = pipeline.deform_character(self.character, result, session_clip(self.state),
                                              expansion=self.state.expansion)
-        return deformed, character_animation(self.character, deformed, max_fps=30.0)
+        return deformed, character_animation(self.character, deformed)
 
     def update(self):
         """A new (final) result: (re)build the character when the clip changed, send all tracks."""
