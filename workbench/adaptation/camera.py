@@ -164,6 +164,14 @@ def _is_number_list(value) -> bool:
 
 # ---------------------------------------------------------------- inputs
 
+def _check_positions(positions) -> np.ndarray:
+    """Joint positions as a float array (F, P, 3), or a ValueError saying the shape."""
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.ndim != 3 or positions.shape[2] != 3 or positions.shape[0] < 1:
+        raise ValueError(f"positions must have shape (F, P, 3) with F >= 1, got {positions.shape}")
+    return positions
+
+
 def _window(window, n_frames: int) -> tuple[int, int]:
     if window is None:
         return 0, n_frames
