@@ -379,7 +379,7 @@ def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
     assert "frames corrected" in panel.status.value and "under the floor" in panel.status.value
     first, stop = state.result.window  # the final result, after the ground step
     joints = np.asarray(state.result.positions)[first:stop] * state.clip.unit_scale
-    views = {"automatic": (state.camera.in_metres(), MAIN_SIZE)}
+    views = {"automatic": (state.camera.in_meters(), MAIN_SIZE)}
     views.update({name: (p, VIEW_SIZE) for name, p in panel.classic_placements.items()})
     for name, (placement, (width, height)) in views.items():
         ndc = project(placement, joints, width / height)
