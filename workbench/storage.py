@@ -30,6 +30,8 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from workbench.resources import APP_NAME, user_data_dir
+
 __all__ = [
     "MAX_LABEL_LENGTH", "MAX_JSON_DEPTH", "RECORDINGS_ENV", "APP_NAME",
     "LabelError", "OutputPathError", "check_label", "is_valid_label", "excerpt",
@@ -38,7 +40,6 @@ __all__ = [
     "read_limited", "merge_vocabularies", "set_aside",
 ]
 
-APP_NAME = "cartoon-motion-workbench"
 RECORDINGS_ENV = "WORKBENCH_RECORDINGS"
 MAX_LABEL_LENGTH = 64
 LABEL_PUNCTUATION = "_-. "
@@ -129,9 +130,7 @@ def default_recordings_dir() -> Path:
     override = os.environ.get(RECORDINGS_ENV, "").strip()
     if override:
         return Path(override).expanduser().resolve()
-    import platformdirs
-
-    return (platformdirs.user_data_path(APP_NAME, appauthor=False) / "recordings").resolve()
+    return (user_data_dir() / "recordings").resolve()
 
 
 def inside_folder(folder, path) -> bool:

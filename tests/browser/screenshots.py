@@ -4,7 +4,7 @@
 
 Runs notebook 00 in a JupyterLab started as the browser tests start it, opens
 every unlocked step, scrolls the app's top to the top of the notebook and
-saves what a 1280 x 800 screen shows (``stepN.png``), then the app alone
+saves what a 1280 x 800 screen shows with the side bar closed (``stepN.png``), then the app alone
 (``app-stepN.png``); each further notebook is run and saved whole
 (``NAME.png``). For looking at the pages, and for the README's pictures.
 """
@@ -22,7 +22,7 @@ from .server import launch_chromium, recorded_page, start_lab
 def _scroll_app_to_top(page) -> None:
     page.evaluate("""() => {
         const out = [...document.querySelectorAll('.jp-OutputArea-output')]
-            .find(o => o.querySelector('.widget-button') && o.innerText.includes('Record a gesture'));
+            .find(o => o.querySelector('.widget-button') && o.innerText.includes('Record'));
         if (out) out.scrollIntoView({block: 'start'});
     }""")
     page.wait_for_timeout(500)
@@ -35,11 +35,18 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as base, start_lab(Path(base)) as server, launch_chromium() as browser:
         with recorded_page(browser, 1280, 800) as page:
             lab.run_notebook(page, server, session.NOTEBOOK, out)
+            page.evaluate("() => window.jupyterapp.shell.collapseLeft()")  # a presenter's screen
+            page.wait_for_timeout(500)
             buttons = session.step_buttons(page)
             for number, title in enumerate(buttons.all_inner_texts(), start=1):
                 if not buttons.nth(number - 1).is_enabled():
                     continue
-                session.open_step(page, title, settle_ms=2000)
+                try:
+                    session.open_step(page, title, settle_ms=2000)
+                except Exception as error:  # a slow kernel: wait, then take the picture anyway
+                    print(f"step {number}: {type(error).__name__}; waiting", flush=True)
+                    lab.wait_kernel_idle(page, 120)
+                    page.wait_for_timeout(3000)
                 _scroll_app_to_top(page)
                 page.screenshot(path=str(out / f"step{number}.png"))
                 session.save_app_screenshot(page, out / f"app-step{number}.png")

@@ -129,8 +129,7 @@ def test_cli_errors(tmp_path, capsys):
 def test_cli_gesture(tmp_path, capsys):
     """--gesture: the recording is recognized with the saved model and measured for the order."""
     recording = sorted((SAMPLE_DATA / "gestures").rglob("train.csv"))
-    if not recording:
-        pytest.skip("no sample gestures")
+    assert recording, "the bundled vocabulary has train.csv recordings"
     args = ["exaggerate", str(SAMPLE_DATA / "clips" / "walk.bvh"), "--gesture", str(recording[0]),
             "--model", str(tmp_path / "model.json"), "-o", str(tmp_path / "o.bvh"), "--json"]
     from workbench.capture.io import Vocabulary, load_vocabulary

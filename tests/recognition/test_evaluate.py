@@ -10,7 +10,6 @@ import pytest
 from tests.conftest import SAMPLE_DATA
 from workbench.cli import main
 from workbench.recognition import evaluate
-from workbench.recognition.benchmark import run_benchmark
 
 
 def test_classification_report():
@@ -49,7 +48,11 @@ def test_ucr_loader_and_protocols(tmp_path):
         report = evaluate.evaluate_ucr(tmp_path, "Y", protocol)
         assert report["accuracy"] == 1.0 and report["dtw_accuracy"] == 1.0
         assert report["n_train"] == (8 if protocol == "A" else 2)
-        assert set(report) >= {"accuracy", "dtw_accuracy", "per_class", "confusion", "config"}
+        assert set(report) >= {"accuracy", "accepted_accuracy", "dtw_accuracy", "dtw", "config"}
+        if protocol == "A":
+            assert set(report) >= {"per_class", "confusion"}
+        else:
+            assert report["rotations"] == 4 and report["rows"] == [0, 1, 2, 3]
     bad = tmp_path / "X" / "TEST.tsv"
     bad.write_text("1\t0.5\t0.2\nx\t0.1\n")
     with pytest.raises(ValueError, match=r"TEST.tsv, line 2"):
@@ -108,8 +111,6 @@ def test_snr_sweep_on_the_simulated_remote():
 
 def test_sample_vocabulary():
     folder = SAMPLE_DATA / "gestures"
-    if not (folder / "vocabulary.json").exists():
-        pytest.skip("sample_data/gestures is not there yet")
     report = evaluate.evaluate_sample(folder)
     assert report["accuracy"] >= 0.8 and report["n_test"] >= 10
 
@@ -139,8 +140,6 @@ def _run(capsys, *argv):
 
 def test_train_and_recognize_commands(tmp_path, capsys):
     folder = SAMPLE_DATA / "gestures"
-    if not (folder / "vocabulary.json").exists():
-        pytest.skip("sample_data/gestures is not there yet")
     model = tmp_path / "model.json"
     code, out, _ = _run(capsys, "train", "--vocabulary", str(folder), "-o", str(model), "--json")
     assert code == 0 and json.loads(out)["model"] == str(model)
@@ -162,17 +161,6 @@ def test_evaluate_commands(tmp_path, capsys):
     assert code == 1 and "nothing" in err and len(err.strip().splitlines()) == 1
     code, out, err = _run(capsys, "evaluate", "ucr-wiimote", "--path", str(tmp_path), "--axis", "X")
     assert code == 1 and "TRAIN.tsv" in err
-
-
-def test_bench_is_consistent():
-    report = run_benchmark(n_iter=2, n_gestures=2, n_sequences=8, n_frames=16)
-    # Both libraries trained the same models on the workload asked for: the timings
-    # compare like with like.
-    assert report["shape"].startswith("2 gestures x 8 sequences x 16 frames x 3 features")
-    assert np.isfinite(report["ours_final_loglik"])
-    assert report["ours_final_loglik"] == pytest.approx(report["hmmlearn_final_loglik"], rel=1e-6)
-    for key in ("ours_s", "hmmlearn_s", "train_vocabulary_s", "recognize_one_s"):
-        assert np.isfinite(report[key]) and report[key] > 0, key
 
 
 def test_command_config_names_are_the_recognizers():

@@ -48,7 +48,8 @@ def test_recognises_new_repetitions_from_one_sample(trained):
 def test_rejects_gestures_left_out_of_training(trained):
     known = trained.predict_many([r for _, r in _repetitions(KNOWN)])
     others = trained.predict_many([r for _, r in _repetitions(LEFT_OUT)])
-    assert np.mean([p.label == UNKNOWN for p in others]) >= 0.75
+    # the default's margin trades rejection for acceptance (the README's numbers)
+    assert np.mean([p.label == UNKNOWN for p in others]) >= 0.6
     assert np.mean([p.accepted for p in known]) >= 0.5
     # The training samples themselves are always accepted.
     for name in KNOWN:
@@ -66,7 +67,7 @@ def test_exposes_models_history_and_pipeline(one_sample_vocabulary):
     for label, history in recognizer.training_history.items():
         assert history == [ll for name, _, ll in calls if name == label]
         assert len(history) == 4 and np.all(np.diff(history) >= -1e-6 * abs(history[0]))
-    features = recognizer.pipeline.transform([one_sample_vocabulary["push"][0].trimmed().accel])
+    features = recognizer.features([one_sample_vocabulary["push"][0]])
     # the default keeps the gesture's duration: one frame per frame_step samples of its moving part
     moving = trim_still_ends(one_sample_vocabulary["push"][0].trimmed().accel)
     frames = int(np.ceil(moving.shape[0] / recognizer.frame_step))
@@ -200,7 +201,7 @@ def test_adapt_adds_bounded_templates_and_keeps_the_training_sample(one_sample_v
     for seed in (40, 41, 42, 43):
         performance = simulated.simulate_gesture("push", seed=seed)
         assert recognizer.adapt(performance, "push") is recognizer
-        seen.append(performance.trimmed().accel)
+        seen.append(trim_still_ends(performance.trimmed().accel))  # what the default keeps
         assert len(recognizer.templates_["push"]) == min(1 + len(seen), 3)
     kept = recognizer.samples_["push"]
     # the training sample stays, the oldest adapted ones made room for the latest

@@ -17,11 +17,6 @@ SAMPLE = default_sample_data()
 CLIP = SAMPLE / "clips" / "wave.bvh"
 
 
-def _need(path: Path):
-    if not path.exists():
-        pytest.skip(f"bundled data not found at {path}")
-
-
 @pytest.fixture
 def bench(tmp_path):
     return Workbench(recordings_dir=tmp_path / "recordings", realtime=False)
@@ -114,7 +109,6 @@ def test_drawing_pad_stroke_becomes_a_recording(bench, tmp_path):
 
 
 def test_augment_and_features_follow_their_sliders(bench):
-    _need(SAMPLE / "gestures" / "vocabulary.json")
     record = bench.panel("record")
     record.bundled_button.click()
     assert record.last_error is None
@@ -139,7 +133,6 @@ def test_augment_and_features_follow_their_sliders(bench):
 
 
 def test_train_and_recognize(bench):
-    _need(SAMPLE / "gestures" / "vocabulary.json")
     bench.panel("record").bundled_button.click()
     train = bench.panel("train")
     train.config.value = "paper"  # the paper's settings move the sliders
@@ -176,7 +169,11 @@ def test_train_and_recognize(bench):
     recognize.go.click()
     assert recognize.last_error is None
     prediction = bench.state.prediction
-    assert list(recognize.bars.x) == sorted(prediction.log_likelihoods)
+    assert sorted(recognize.bars.x) == sorted(prediction.log_likelihoods)
+    shown = np.asarray(recognize.bars.y)
+    assert (np.diff(shown) <= 0).all() and 0.0 <= shown.min() and shown.sum() <= 1.0 + 1e-9  # best on top
+    assert (recognize.bars.x[0] == prediction.best_label) and recognize.threshold_line.visible
+    assert (shown[0] > recognize.threshold_line.x[0]) == prediction.accepted  # the line decides
     assert bench.state.order_ready
     assert bench.state.order_magnitude == pytest.approx(bench.state.measurement.magnitude)
     # A simulated swipe up, recognized by a vocabulary trained on simulated gestures
@@ -213,10 +210,16 @@ def test_train_and_recognize(bench):
         panel.right.click()
         assert panel.last_error is None
         assert len(again.state.recognizer.templates_[label]) == min(count + 1, 10)
+    # live: a recording that ends is recognised at once, without a click
+    from workbench.capture.simulated import simulate_gesture
+
+    recognize.live.value = True
+    performed = simulate_gesture("circle", seed=7)
+    bench.state.add_recording(performed)
+    assert recognize.last_error is None and bench.state.performed is performed
     # Perform live: unlocked by a recogniser and a clip; the clip loops once the step is shown
     keys = [p.key for p in bench.panels]
     assert not bench.go(keys.index("live"))  # no clip yet
-    _need(CLIP)
     bench.panel("exaggerate").load(CLIP)
     assert bench.go(keys.index("live"))
     live_panel = bench.panel("live")
@@ -232,7 +235,6 @@ def test_train_and_recognize(bench):
 
 @pytest.fixture
 def exaggerated(bench):
-    _need(CLIP)
     assert bench.go([p.key for p in bench.panels].index("exaggerate"))  # its step on screen
     panel = bench.panel("exaggerate")
     panel.path.value = str(CLIP)

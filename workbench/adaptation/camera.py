@@ -549,7 +549,7 @@ def framed(placement: CameraPlacement, positions, window=None, *, aspect: float 
     picture of a view with this ``aspect``. With ``keep_distance`` a placement
     already farther away keeps its distance.
     """
-    positions = _check_positions(positions)
+    positions = check_positions(positions)
     first, stop = _window(window, positions.shape[0])
     span = positions[first:stop]
     height = character_height(span) or 1.0

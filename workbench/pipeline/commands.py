@@ -29,10 +29,11 @@ from workbench.adaptation.camera import CAMERA_SIDES, DEFAULT_CAMERA_SIDE
 from workbench.mesh.deform import DEFAULT_EXPANSION
 from workbench.motion.bodymap import GROUP_NAMES
 from workbench.pipeline.core import METHODS
+from workbench.resources import sample_gestures
 
 __all__ = ["register", "exaggerate_file", "order_from_gesture"]
 
-DEFAULT_VOCABULARY = Path(__file__).resolve().parents[2] / "sample_data" / "gestures"
+DEFAULT_VOCABULARY = sample_gestures()
 
 
 def register(subparsers) -> None:

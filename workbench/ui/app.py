@@ -11,6 +11,7 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
+from workbench.resources import sample_data
 from workbench.storage import default_recordings_dir
 from workbench.ui import plots
 from workbench.ui.panels.augment import AugmentPanel
@@ -30,9 +31,14 @@ PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, 
           MeshPanel, CameraPanel, LivePanel)
 
 
-def default_sample_data() -> Path:
-    """sample_data/ of this checkout (beside the workbench package)."""
-    return Path(__file__).resolve().parents[2] / "sample_data"
+# The bundled sample data (the same function as workbench.resources.sample_data).
+default_sample_data = sample_data
+
+
+def step_label(title: str) -> str:
+    """The step button's text: the first word of the panel's title ("6. Exaggerate a motion" -> "Exaggerate")."""
+    words = title.split(". ", 1)[-1].split()
+    return words[0].rstrip(",") if words else title
 
 
 class Workbench:
@@ -50,7 +56,7 @@ class Workbench:
         in. A file there that cannot be read does not stop the app: it is renamed
         ``*.damaged`` and the step's status line names it.
     sample_data : path, optional
-        The bundled gestures and clips (default: this checkout's ``sample_data``).
+        The bundled gestures and clips (default: ``workbench.resources.sample_data()``).
     realtime : bool
         Replayed files play at their own rate (False: as fast as possible).
     """
@@ -62,9 +68,13 @@ class Workbench:
                    "realtime": realtime}
         self.panels = [panel(self.state, **options) for panel in PANELS]
         camera, mesh = self.panel("camera"), self.panel("mesh")
-        camera.page_views.append(mesh.deformed_view.page_widget)  # the exported page shows the character too
-        camera.before_page.append(mesh.flush)  # the character drawn even if its step was not opened
-        self.step_buttons = [widgets.Button(description=p.title.split(". ", 1)[-1], layout={"width": "auto"})
+        # The exported page shows the deformed character too (its view without
+        # the zoom buttons, which need a kernel), drawn even if its step was not opened.
+        camera.page_views.append(mesh.deformed_view.page_widget)
+        camera.before_page.append(mesh.flush)
+        # One word per step (the first of its title) keeps the step bar on one row
+        # at 1280 px, so the step's 3D view stays on screen; the tooltip has the title.
+        self.step_buttons = [widgets.Button(description=step_label(p.title), layout={"width": "auto"})
                              for p in self.panels]
         for index, button in enumerate(self.step_buttons):
             button.on_click(lambda _, index=index: self.go(index))
@@ -76,7 +86,7 @@ class Workbench:
         self.back_button.on_click(lambda _: self.go(self.index - 1))
         self.next_button.on_click(lambda _: self.go(self.index + 1))
         self.widget = widgets.VBox([
-            widgets.HTML(plots.STYLE + "<h2 style='margin:4px 0'>Cartoon-motion workbench</h2>"),
+            widgets.HTML(plots.STYLE),  # the notebook's own heading names the workbench
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
         self.state.observe(lambda _: self.refresh())

@@ -1,15 +1,15 @@
-"""The workbench's colours: colour-blind-safe, kept per gesture across every plot.
+"""The workbench's colors: color-blind-safe, kept per gesture across every plot.
 
 Categories (gestures): the Okabe-Ito palette (Okabe and Ito, "Color Universal
-Design", 2008) for up to 8, then a fixed glasbey-like list: 12 colours of
+Design", 2008) for up to 8, then a fixed glasbey-like list: 12 colors of
 colorcet's ``glasbey_bw_minc_20`` (a palette built to keep neighbours far apart),
 each picked in turn as the one farthest in CIELAB from all those before it, so
-20 gestures get 20 distinct colours (every pair at least 37 CIELAB units apart). A gesture's colour depends on its place in
+20 gestures get 20 distinct colors (every pair at least 37 CIELAB units apart). A gesture's color depends on its place in
 the sorted list of every gesture the session knows, not on which plot draws it.
 
 The 3D views draw the result in a dark saturated blue over a light orange
 ghost: different hue *and* lightness, so they stay apart in greyscale and for
-every common colour-vision deficiency.
+every common color-vision deficiency.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ ACCEPT, REJECT, NEUTRAL = "#009E73", "#D55E00", "#9A9A9A"
 
 
 def category_colors(n: int) -> list[str]:
-    """``n`` distinct colours: Okabe-Ito for up to 8, the glasbey picks after them up to 20."""
+    """``n`` distinct colors: Okabe-Ito for up to 8, the glasbey picks after them up to 20."""
     if n < 0:
         raise ValueError(f"need a non-negative number of categories, got {n}")
     if n > len(MANY):
@@ -40,7 +40,7 @@ def category_colors(n: int) -> list[str]:
 
 
 def gesture_colors(labels) -> dict[str, str]:
-    """label -> colour for every gesture, by its place among the sorted labels."""
+    """label -> color for every gesture, by its place among the sorted labels."""
     ordered = sorted({str(label) for label in labels})
     return dict(zip(ordered, category_colors(len(ordered))))
 
@@ -50,15 +50,15 @@ def _linear(channel: float) -> float:
 
 
 def relative_luminance(color: str) -> float:
-    """WCAG relative luminance Y of a ``#RRGGBB`` colour, 0 (black) to 1 (white)."""
+    """WCAG relative luminance Y of a ``#RRGGBB`` color, 0 (black) to 1 (white)."""
     value = color.lstrip("#")
     if len(value) != 6:
-        raise ValueError(f"expected a #RRGGBB colour, got {color!r}")
+        raise ValueError(f"expected a #RRGGBB color, got {color!r}")
     r, g, b = (_linear(int(value[i:i + 2], 16) / 255) for i in (0, 2, 4))
     return 0.2126 * r + 0.7152 * g + 0.0722 * b
 
 
 def lightness(color: str) -> float:
-    """CIE L* (0 to 100) of a ``#RRGGBB`` colour."""
+    """CIE L* (0 to 100) of a ``#RRGGBB`` color."""
     y = relative_luminance(color)
     return 116 * y ** (1 / 3) - 16 if y > (6 / 29) ** 3 else y * (29 / 3) ** 3

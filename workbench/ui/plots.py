@@ -56,7 +56,7 @@ def _axes(x_scale, y_scale, x_label, y_label, **x_options):
     return [bq.Axis(scale=x_scale, label=x_label, tick_style=FONT["tick"], label_offset="44px",
                     num_ticks=6, **x_options),
             bq.Axis(scale=y_scale, label=y_label, orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-58px", num_ticks=5)]
+                    label_offset="58px", num_ticks=5)]
 
 
 def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height=300, y_range=None):
@@ -72,7 +72,7 @@ def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height
                      labels=list(labels), colors=colors, display_legend=False, stroke_width=3)
     figure = _figure([lines], _axes(x_scale, y_scale, x_label, y_label), title, width, height)
     figure.legend = widgets.HTML("", layout={"width": f"{LEGEND_WIDTH}px"})
-    lines.legend = figure.legend
+    lines.legend, lines.figure = figure.legend, figure
     _show_legend(lines)
     return figure, lines
 
@@ -81,8 +81,14 @@ def _show_legend(lines):
     legend = getattr(lines, "legend", None)
     if legend is not None:
         labels = list(lines.labels)
-        shown = len(labels) > 1 and len(np.atleast_2d(lines.y)) > 0
+        has_data = np.asarray(lines.y).size > 0
+        shown = len(labels) > 1 and has_data  # no legend before there is data
         legend.value = legend_html(labels, list(lines.colors)[:len(labels)]) if shown else STYLE
+    figure = getattr(lines, "figure", None)
+    if figure is not None:  # empty axes with made-up ticks would look like a result
+        for axis in figure.axes:
+            if axis.visible != has_data:
+                axis.visible = has_data
 
 
 def boxed(figure):
@@ -115,7 +121,7 @@ def bar_plot(title, y_label, *, width=520, height=300):
 
 def scatter_plot(title, x_label, y_label, *, width=420, height=340):
     """A figure with one Scatter mark coloured by category; returns (figure, scatter).
-    Give ``scatter.scales["color"].colors`` the categories' colours (``palette.gesture_colors``)."""
+    Give ``scatter.scales["color"].colors`` the categories' colors (``palette.gesture_colors``)."""
     x_scale, y_scale = bq.LinearScale(), bq.LinearScale()
     color_scale = bq.OrdinalColorScale(colors=PALETTE)
     scatter = bq.Scatter(x=np.zeros(0), y=np.zeros(0), color=np.zeros(0, dtype=np.int64),
@@ -126,25 +132,26 @@ def scatter_plot(title, x_label, y_label, *, width=420, height=340):
     return figure, scatter
 
 
-def matrix_plot(title, *, width=520, height=460):
-    """A confusion-matrix heat map with counts and a colour key; returns (figure, heatmap).
+def matrix_plot(title, *, width=600, height=600):
+    """A confusion-matrix heat map with counts and a color key; returns (figure, heatmap).
 
     Nothing is drawn until ``set_matrix`` gives it a matrix: an empty grid of
     zeros would read as a result.
     """
     x_scale, y_scale = bq.OrdinalScale(), bq.OrdinalScale(reverse=True)
     color_scale = bq.ColorScale(scheme="Blues", min=0)
-    # bqplot squeezes the colour array, so a 1 x 1 grid cannot be drawn: the
+    # bqplot squeezes the color array, so a 1 x 1 grid cannot be drawn: the
     # heat map starts as a hidden 2 x 2 grid and set_matrix() fills and shows it.
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
                              font_style={"font-size": "16px"}, visible=False,
                              scales={"row": y_scale, "column": x_scale, "color": color_scale})
-    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-40,
+    # Column labels turned upright: at 16 px they never run into each other.
+    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-90,
                     label_offset="80px", visible=False),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="-120px", visible=False),
+                    label_offset="120px", visible=False),
             bq.ColorAxis(scale=color_scale, orientation="vertical", side="right", label="count",
-                         tick_style=FONT["tick"], visible=False)]
+                         tick_style=FONT["tick"], tick_format="d", num_ticks=4, visible=False)]
     figure = _figure([heatmap], axes, title, width, height)
     figure.fig_margin = {"top": 45, "bottom": 110, "left": 140, "right": 90}
     return figure, heatmap
@@ -166,13 +173,13 @@ def set_matrix(heatmap, labels, matrix, figure=None):
     if figure is not None:
         longest = max(len(label) for label in labels)
         with figure.hold_sync():
-            # 16 px text is about 9 px per character; the x labels are turned 40 degrees
-            figure.fig_margin = {"top": 45, "bottom": int(30 + 6.5 * longest), "left": int(40 + 9.5 * longest),
+            # 16 px text is about 9.5 px per character; the column labels stand upright
+            figure.fig_margin = {"top": 45, "bottom": int(45 + 9.5 * longest), "left": int(40 + 9.5 * longest),
                                  "right": 90}
             for axis in figure.axes:
                 axis.visible = True
-            figure.axes[0].label_offset = f"{int(12 + 6.5 * longest)}px"
-            figure.axes[1].label_offset = f"-{int(20 + 9.5 * longest)}px"
+            figure.axes[0].label_offset = f"{int(25 + 9.5 * longest)}px"
+            figure.axes[1].label_offset = f"{int(20 + 9.5 * longest)}px"
 
 
 def probability_plot(title="How sure the recognizer is", *, width=560, height=340):
@@ -192,7 +199,7 @@ def probability_plot(title="How sure the recognizer is", *, width=560, height=34
 
 def set_probabilities(bars, threshold, probabilities: dict, colors: dict, winner=None, limit=None):
     """Draw ``probabilities`` (label -> 0..1), largest first (on top); the winner in
-    its gesture colour, the others grey; ``limit`` (0..1 or None) as the threshold line."""
+    its gesture color, the others gray; ``limit`` (0..1 or None) as the threshold line."""
     ordered = sorted(probabilities, key=lambda label: -probabilities[label])
     with bars.hold_sync():
         bars.x = ordered

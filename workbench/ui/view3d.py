@@ -36,9 +36,8 @@ _TRACK_TYPES = {"vector": three.VectorKeyframeTrack, "quaternion": three.Quatern
                 "number": three.NumberKeyframeTrack}
 COLORS = {"x": palette.FIGURE, "o": palette.GHOST, "trail_x": palette.FIGURE_TRAIL,
           "trail_o": palette.GHOST_TRAIL, "mesh": palette.MESH, "rest": palette.REST}
-COLOURS = COLORS  # the older spelling, kept for callers
 GHOST_OPACITY = 0.5
-GHOST_THICKNESS = 1.7  # ghost radius / figure radius: an outline where the two coincide
+GHOST_THICKNESS = 1.4  # ghost radius / figure radius: an outline where the two coincide
 ZOOM_STEP = 1.25
 
 
@@ -171,7 +170,7 @@ class SkeletonView:
     """
 
     def __init__(self, width: int = 640, height: int = 480, title: str = "",
-                 joint_radius: float = 0.035, bone_radius: float = 0.02):
+                 joint_radius: float = 0.035, bone_radius: float = 0.024):
         self.stage = Stage(width, height, title)
         self._geometry = {}
         for prefix, scale in (("x", 1.0), ("o", GHOST_THICKNESS)):
@@ -183,8 +182,9 @@ class SkeletonView:
         # it (both in three.js's transparent pass, ordered by renderOrder), so the
         # figure is never tinted by the ghost and the ghost shows around it.
         self._materials = {
-            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.5, transparent=True, opacity=1.0),
-            "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, transparent=True,
+            "x": three.MeshStandardMaterial(color=COLORS["x"], roughness=0.6, metalness=0.0, transparent=True,
+                                            opacity=1.0),
+            "o": three.MeshStandardMaterial(color=COLORS["o"], roughness=0.8, metalness=0.0, transparent=True,
                                             opacity=GHOST_OPACITY, depthWrite=False)}
         self._parents = None
         self._track_widgets: dict = {}  # track name -> (times, values, widget) last sent
@@ -223,7 +223,7 @@ class SkeletonView:
             nodes.append(three.Group(name=f"{prefix}b{child}", children=[body]))
         return nodes
 
-    def _trail(self, key, path, colour):
+    def _trail(self, key, path, color):
         """The trail of one point: a Line kept from one result to the next, whose
         positions are replaced in place (one array message) when they change."""
         path = np.ascontiguousarray(path, dtype=np.float32)
@@ -235,7 +235,7 @@ class SkeletonView:
                     attribute.array = path
                 return line
         geometry = three.BufferGeometry(attributes={"position": three.BufferAttribute(path)})
-        line = three.Line(geometry, three.LineBasicMaterial(color=colour, linewidth=2))
+        line = three.Line(geometry, three.LineBasicMaterial(color=color, linewidth=2))
         self._trails[key] = line
         return line
 
@@ -251,23 +251,29 @@ class SkeletonView:
         return widget, True
 
     def show(self, positions, frame_time: float, parents, *, ghost=None, trail_points=(),
-             max_fps: float | None = DEFAULT_MAX_FPS, frame_camera: bool | None = None):
+             max_fps: float | None = DEFAULT_MAX_FPS, frame_camera: bool | None = None, window=None,
+             still_time: float = 0.0):
         """Send a clip: ``positions`` and ``ghost`` (F, P, 3) in meters.
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, a keyframe track whose keyframes did not change
         is the widget already there (a new clip and action refer to it), and a
         trail's positions are replaced in place. The new action starts at the
-        playhead's time, playing if it was (no jump back to frame 0). The
-        camera is framed on a new skeleton or ghost (``frame_camera`` forces it
-        either way).
+        playhead's time, playing if it was (no jump back to frame 0); the first
+        clip a view shows puts a held playhead at ``still_time`` seconds, and
+        the still picture is that pose, set as the nodes' own transforms too
+        (right in a page without a kernel). The camera is framed on a new
+        skeleton or ghost (``frame_camera`` forces it either way), so that
+        every joint of every frame of ``window`` (first, stop), default the
+        whole clip, is seen.
         """
         parents = np.asarray(parents, dtype=np.int64)
         positions = np.asarray(positions, dtype=np.float64)
         stage = self.stage
         changed = self._parents is None or not np.array_equal(parents, self._parents)
         if changed:
-            stage.root.children = tuple(self._nodes("x", parents) + self._nodes("o", parents))
+            # the ghost first: drawn before the figure whether or not the renderer sorts
+            stage.root.children = tuple(self._nodes("o", parents) + self._nodes("x", parents))
             self._parents = parents
             self._track_widgets, self._trails = {}, {}
         description = skeleton_tracks(positions, frame_time, parents, prefix="x", max_fps=max_fps)
@@ -291,26 +297,34 @@ class SkeletonView:
             stage.world.children = children
         self.tracks = tracks
         duration = description["duration"]
-        self._pose(self.tracks)
+        self._pose(self.tracks, still_time)
         clip = three.AnimationClip(name="clip", tracks=track_widgets, duration=float(max(duration, 1e-3)))
         self.action_box.children = (stage.play_clip(clip),)
+        first_clip = self.duration == 0.0
         if duration != self.duration or self.playhead.duration != duration:
             self.duration = duration
             self.playhead.set_duration(duration)
+        if first_clip and still_time and not self.playhead.playing:
+            self.playhead.seek(still_time)
         self.playhead.sync(self)
         if frame_camera or (frame_camera is None and changed):
-            stage.frame(positions if ghost is None else np.concatenate([positions, ghost], axis=1))
+            both = positions if ghost is None else np.concatenate([positions, ghost], axis=1)
+            first, stop = (0, len(both)) if window is None else (int(window[0]), int(window[1]))
+            stage.frame(both[first:stop] if stop > first else both)
         return stage.action
 
-    def _pose(self, tracks):
-        """Put every node at its first keyframe, so the still picture is right
-        before the animation runs (and in a page without a kernel)."""
+    def _pose(self, tracks, seconds: float = 0.0):
+        """Put every node at its keyframe nearest ``seconds``, so the still picture
+        is right before the animation runs (and in a page without a kernel)."""
         nodes = {node.name: node for node in self.stage.root.children}
         poses: dict = {}
         for track in tracks:
             name, prop = track["name"].split(".", 1)
             width = 4 if track["kind"] == "quaternion" else 3
-            poses.setdefault(name, {})[prop] = tuple(float(v) for v in track["values"][:width])
+            times = np.asarray(track["times"], dtype=np.float64)
+            k = int(np.argmin(np.abs(times - float(seconds)))) if times.size else 0
+            values = np.asarray(track["values"], dtype=np.float64)[k * width:(k + 1) * width]
+            poses.setdefault(name, {})[prop] = tuple(float(v) for v in values)
         for name, values in poses.items():
             with nodes[name].hold_sync():
                 for prop, value in values.items():
@@ -353,10 +367,9 @@ class MeshView:
     sent as the curve in the track and the factor in the target.
     """
 
-    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"],
-                 colour: str | None = None):
+    def __init__(self, width: int = 400, height: int = 360, title: str = "", color: str = COLORS["mesh"]):
         self.stage = Stage(width, height, title)
-        self.colour = self.color = colour or color
+        self.color = color
         self.meshes: dict = {}
         self._targets: dict = {}  # name -> (base (V, 3), [built target - base (V, 3)] per target)
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser

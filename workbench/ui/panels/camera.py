@@ -24,8 +24,9 @@ from workbench.adaptation.camera import framed
 from workbench.pipeline import core as pipeline
 from workbench.storage import default_recordings_dir
 from workbench.ui import palette, plots
+from workbench.ui.export import assets_missing
 from workbench.ui.panels.base import Panel
-from workbench.ui.panels.exaggerate import session_clip, trail_points
+from workbench.ui.panels.exaggerate import peak_time, session_clip, trail_points
 from workbench.ui.view3d import SkeletonView
 
 VIEW_SIZE = (360, 270)
@@ -66,10 +67,9 @@ def camera_summary(how: str) -> str:
 class CameraPanel(Panel):
     key = "camera"
     title = "8. Ground, camera and export"
-    explanation = ("The ground step keeps a supporting foot where it was planted and every joint above "
-                   "the floor; the automatic camera stages the shot: it looks across the exaggerated "
-                   "motion, where it shows best.<br>Export the result as BVH (any animation tool), glTF "
-                   "(with the mesh) or an HTML page that plays without Python.")
+    explanation = ("The ground step keeps a planted foot where it was and every joint above the floor; "
+                   "the automatic camera stages the shot, looking across the motion.<br>"
+                   "Export as BVH (any animation tool), glTF (with the mesh) or an HTML page.")
 
     def build(self):
         state = self.state
@@ -85,8 +85,13 @@ class CameraPanel(Panel):
         self.height_figure, self.height_lines = plots.line_plot(
             "Lowest point above the floor", "time (s)", "height (m)", ["before", "after"],
             colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
-        self.view = SkeletonView(*MAIN_SIZE, f"Automatic camera ({palette.GHOST_NAME}: before the ground step)")
+        self.view = SkeletonView(*MAIN_SIZE, "")
+        self.view.stage.title.layout.display = "none"  # the caption is beside the view
         self.height_cursor = self.view.playhead.add_cursor(self.height_figure)  # the view's playhead
+        caption = widgets.HTML(
+            f"<div style='font-size:16px;line-height:1.4'><b>The automatic camera</b><br>"
+            f"<b style='color:{palette.FIGURE}'>{palette.FIGURE_NAME}</b>: after the ground step<br>"
+            f"<b style='color:{palette.GHOST_TRAIL}'>{palette.GHOST_NAME}</b>: before it</div>")
         self.classic = {}
         boxes = []
         for name in ("front", "side", "top"):
@@ -102,6 +107,12 @@ class CameraPanel(Panel):
             button = widgets.Button(description=f"Export {label}", icon="download")
             button.on_click(lambda _, kind=kind: self.run(self.export, kind))
             self.export_buttons[kind] = button
+        # Said beside the button when the offline page's scripts are not installed.
+        missing = assets_missing()
+        self.export_buttons["html"].disabled = missing is not None
+        self.html_note = widgets.HTML("" if missing is None else
+                                      f"<span style='font-size:15px'>{html.escape(missing)}</span>",
+                                      layout={"max_width": "420px"})
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
         self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
@@ -109,10 +120,13 @@ class CameraPanel(Panel):
         state.observe(lambda _: self.when_shown(self.update), ["result"])
         state.observe(lambda _: self.when_shown(self.place_cameras), ["camera_distance", "camera_weighted",
                                                                        "camera_side"])
-        return [widgets.HBox([self.ground, self.distance, self.weighted]), self.side, self.camera_note,
-                widgets.HBox([self.view.widget, plots.boxed(self.height_figure)], layout={"flex_flow": "row wrap"}),
-                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}),
-                widgets.HBox([self.folder, *self.export_buttons.values()]), self.export_list]
+        self.side.style.button_width = "200px"
+        settings = widgets.VBox([caption, self.ground, self.distance, self.weighted, self.side, self.camera_note],
+                                layout={"width": "420px"})
+        return [widgets.HBox([self.view.widget, settings], layout={"flex_flow": "row wrap"}),
+                widgets.HBox(boxes, layout={"flex_flow": "row wrap"}), plots.boxed(self.height_figure),
+                widgets.HBox([self.folder, *self.export_buttons.values(), self.html_note],
+                             layout={"flex_flow": "row wrap"}), self.export_list]
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
@@ -130,7 +144,8 @@ class CameraPanel(Panel):
         before = None if fixed is None else np.asarray(before.positions) * scale
         self.view.show(np.asarray(result.positions) * scale, float(result.frame_time),
                        state.clip.skeleton.parents, ghost=before,
-                       trail_points=trail_points(state.body_map, state.order_group))
+                       trail_points=trail_points(state.body_map, state.order_group), window=result.window,
+                       still_time=peak_time(result))
         if fixed is not None:
             self.say(ground_summary(fixed, scale))
         self.place_cameras()

@@ -26,7 +26,7 @@ from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
 from workbench.ui.playhead import Playhead
-from workbench.ui.view3d import COLORS, COLOURS, MeshView, make_track
+from workbench.ui.view3d import COLORS, MeshView, make_track
 
 
 def undeformed(result):
@@ -111,7 +111,7 @@ class MeshPanel(Panel):
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
         self.deformed_view = MeshView(520, 440, "Deformed (the result)")
-        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", colour=COLOURS["rest"])
+        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", color=COLORS["rest"])
         self.figure8_button = widgets.Button(description="Show the grid of B and F", icon="th",
                                              tooltip="the paper's Figure 8: the deformed limb for three "
                                                      "magnitudes and three expansion factors")

@@ -36,6 +36,7 @@ from workbench.capture import simulated
 from workbench.capture import sources
 from workbench.capture import wiimote
 from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
+from workbench.resources import sample_data
 from workbench.storage import RECORDINGS_ENV, default_recordings_dir  # noqa: F401 - re-exported
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel
@@ -52,6 +53,18 @@ def _find_remotes() -> list:
         return list(wiimote.find_remotes())
     except (OSError, ImportError):
         return []
+
+# What the record button and the status line say, by source: B is a Wii Remote button.
+RECORD_WORDS = {
+    "wiimote": ("Record (hold B)", "Pressed: listening; the gesture is what happens while B is held. "
+                "Click again to stop early.", "Recording: hold B while you move, release it to end."),
+    "simulated": ("Record a simulated gesture", "The simulated remote performs the chosen gesture once.",
+                  "Recording: the simulated remote is performing the gesture..."),
+    "replay": ("Replay the file", "Plays the recording file as if it were performed now.",
+               "Replaying the file..."),
+    "drawing": ("Record (draw on the pad)", "Draw on the pad: pen down starts, pen up ends.",
+                "Recording: draw the gesture on the pad."),
+}
 
 
 class RecordPanel(Panel):
@@ -92,7 +105,7 @@ class RecordPanel(Panel):
         self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
         self.vocabulary_box = widgets.VBox([])
-        self.source.observe(lambda _: self._show_source_options(), "value")
+        self.source.observe(lambda _: self._show_source_options(announce=True), "value")
         self.source_options = widgets.HBox([])
         self._capture = None
         self._capture_lock = threading.Lock()
@@ -129,8 +142,16 @@ class RecordPanel(Panel):
         if self.label.value in ("", old):
             self.label.value = new
 
-    def _show_source_options(self):
+    def _show_source_options(self, announce: bool = False):
         kind = self.source.value
+        description, tooltip, _ = RECORD_WORDS.get(kind, RECORD_WORDS["wiimote"])
+        with self.record_button.hold_sync():
+            self.record_button.description = description
+            self.record_button.tooltip = tooltip
+        if announce and kind != "drawing" and self.label.value:
+            # Never carry the label over silently: a new source is often a new gesture.
+            self.say(f"The next recording will be labelled \u201c{self.label.value}\u201d: change the label "
+                     "first if you will perform another gesture.", "#1864ab")
         children = {"simulated": [self.gesture, self.seed], "replay": [self.path]}.get(kind, [])
         self.source_options.children = children
         self.pad.layout.display = None if kind == "drawing" else "none"
@@ -189,7 +210,7 @@ class RecordPanel(Panel):
         self.capture_thread = threading.Thread(target=self._wait_for_release, args=(source,),
                                                name="workbench-record", daemon=True)
         self.capture_thread.start()
-        self.say("Recording: hold B while you move, release it to end.", "#c92a2a")
+        self.say(RECORD_WORDS.get(self.source.value, RECORD_WORDS["wiimote"])[2], "#c92a2a")
 
     def _claim(self, source) -> bool:
         """Whether the caller (the waiting thread or ``stop``) is the one that keeps
@@ -313,7 +334,7 @@ class RecordPanel(Panel):
 
     def load_bundled(self):
         """Add sample_data/gestures (train split) and its test split for the confusion matrix."""
-        folder = Path(self.options.get("sample_data") or "sample_data") / "gestures"
+        folder = Path(self.options.get("sample_data") or sample_data()) / "gestures"
         if not (folder / capture_io.MANIFEST_NAME).exists():
             raise FileNotFoundError(f"{folder / capture_io.MANIFEST_NAME}: the bundled vocabulary is not there")
         train = capture_io.load_vocabulary(folder, split="train")

@@ -20,7 +20,6 @@ import numpy as np
 from workbench.recognition import recognizer as recognizer_stage
 from workbench.storage import excerpt, set_aside
 from workbench.ui import palette, plots
-from workbench.ui import plots
 from workbench.ui.palette import gesture_colors
 from workbench.ui.panels.base import Panel
 
