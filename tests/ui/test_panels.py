@@ -409,3 +409,11 @@ def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(ex
     state.order_magnitude = 2.0  # the smoothed variant stays within [2 - B, B]: no reversal
     assert not state.negative_factor
     assert panel.negative_marks.opacities == [0.0] and "Warning" not in panel.status.value
+
+
+def test_figure8_grid_is_drawn_while_the_mesh_step_is_not_on_screen(exaggerated):
+    mesh = exaggerated.panel("mesh")
+    assert not mesh.shown and mesh.character is None  # its update waits for the step
+    cells = mesh.show_figure8()
+    assert mesh.character is not None and mesh.figure8_box.children
+    assert len([key for key in cells if isinstance(key, tuple)]) == 9  # 3 magnitudes x 3 factors

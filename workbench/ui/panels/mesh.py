@@ -143,6 +143,7 @@ class MeshPanel(Panel):
         """Draw the grid of magnitudes x expansion factors for the session's order."""
         from workbench.ui.figure8 import figure8_grid, limb_outlines
 
+        self.flush()  # the character is built once the step is shown; the grid needs it now
         state = self.state
         if state.result is None or self.character is None:
             raise ValueError("exaggerate a clip first: the grid shows the exaggerated limb")
