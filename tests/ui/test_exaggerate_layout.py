@@ -15,7 +15,9 @@ CLIPS = default_sample_data() / "clips"
 
 @pytest.fixture
 def panel(tmp_path):
-    return Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
+    panel = Workbench(recordings_dir=tmp_path / "recordings", realtime=False).panel("exaggerate")
+    panel.set_shown(True)  # as when its step is opened: it draws what it computes
+    return panel
 
 
 def _label(dropdown):

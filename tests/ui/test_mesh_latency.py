@@ -53,6 +53,7 @@ def mesh_panel(tmp_path):
     exaggerate.path.value = str(CLIP)
     exaggerate.load_button.click()
     assert exaggerate.last_error is None
+    assert bench.go([p.key for p in bench.panels].index("mesh"))  # the step draws once shown
     mesh = bench.panel("mesh")
     assert mesh.last_error is None and mesh.deformed_view.stage.action is not None
     return bench, mesh
@@ -157,8 +158,8 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     sent = Sent(monkeypatch)
     view.scrub.value = 0.5
     assert action.time == pytest.approx(0.5) and action.timeScale == 0.0 and not action.paused
-    # one state update (time scale and time together), then play: nothing else
-    assert [sorted(state) for state in sent.updates(action)] == [["time", "timeScale"]]
+    # one state update (the time; the time scale is already 0: the view is held), then play
+    assert [sorted(state) for state in sent.updates(action)] == [["time"]]
     customs = [msg["content"] for w, msg, _ in sent.messages if w is action and msg["method"] == "custom"]
     assert customs == [{"type": "play"}]
     assert all(w is action or w is view.scrub for w, _, _ in sent.messages)

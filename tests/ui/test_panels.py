@@ -28,7 +28,8 @@ def _front_end_event(canvas, event, x, y):
 
 def test_steps_unlock_when_their_inputs_exist(bench):
     keys = [p.key for p in bench.panels]
-    assert keys == ["record", "augment", "features", "train", "recognize", "exaggerate", "mesh", "camera"]
+    assert keys == ["record", "augment", "features", "train", "recognize", "exaggerate", "mesh", "camera",
+                    "live"]
     assert bench.next_button.disabled  # augment needs a recording
     assert not bench.go(keys.index("mesh"))  # locked: no result yet
     assert bench.index == 0
@@ -120,6 +121,7 @@ def test_augment_and_features_follow_their_sliders(bench):
     assert bench.state.snr == pytest.approx(30.0)
     spread_high = np.std(np.asarray(augment.lines.y)[:-1] - np.asarray(augment.lines.y)[-1])
     assert spread_high < spread_low  # a higher SNR means less noise
+    assert bench.go([p.key for p in bench.panels].index("features"))  # the PCA is fitted once shown
     features = bench.panel("features")
     features.n_components.value = 2
     features.n_frames.value = 20
@@ -215,10 +217,25 @@ def test_train_and_recognize(bench):
     performed = simulate_gesture("circle", seed=7)
     bench.state.add_recording(performed)
     assert recognize.last_error is None and bench.state.performed is performed
+    # Perform live: unlocked by a recogniser and a clip; the clip loops once the step is shown
+    keys = [p.key for p in bench.panels]
+    assert not bench.go(keys.index("live"))  # no clip yet
+    bench.panel("exaggerate").load(CLIP)
+    assert bench.go(keys.index("live"))
+    live_panel = bench.panel("live")
+    live = live_panel.live
+    assert live is not None and live.playhead.playing and live.view.stage.action.timeScale == 1.0
+    live.playhead.seek(1.0)
+    release = live.perform_simulated("swipe_up", seed=3, wait=True)
+    assert release.order is not None and release.order.start == pytest.approx(1.0, abs=0.2)
+    path = live_panel.export("bvh", bench.state.recordings_dir)
+    assert path.exists() and str(path) in bench.state.exports
+    assert bench.go(keys.index("mesh")) and not live.playhead.playing  # a hidden step stops
 
 
 @pytest.fixture
 def exaggerated(bench):
+    assert bench.go([p.key for p in bench.panels].index("exaggerate"))  # its step on screen
     panel = bench.panel("exaggerate")
     panel.path.value = str(CLIP)
     panel.load_button.click()
@@ -265,6 +282,7 @@ def test_exaggerate_a_clip_and_switch_to_the_filter(exaggerated):
 
 def test_mesh_slider_sends_only_new_weights(exaggerated):
     bench = exaggerated
+    assert bench.go([p.key for p in bench.panels].index("mesh"))
     mesh = bench.panel("mesh")
     assert mesh.last_error is None and len(mesh.deformed_view.meshes) == 16
     before = list(mesh.deformed_view.stage.action.clip.tracks)
@@ -292,12 +310,14 @@ def test_mesh_slider_sends_only_new_weights(exaggerated):
 
 def test_camera_and_exports(exaggerated, tmp_path):
     bench = exaggerated
+    assert bench.go([p.key for p in bench.panels].index("camera"))
     camera = bench.panel("camera")
     state = bench.state
     assert camera.last_error is None and state.ground_result is not None
     # One result downstream: the mesh deforms the ground-corrected positions the camera and exports use.
     np.testing.assert_array_equal(state.result.positions, state.ground_result.positions)
     mesh = bench.panel("mesh")
+    mesh.flush()  # its step was not opened: draw it now
     shown = mesh._deformed.translations
     np.testing.assert_array_equal(shown, mesh._animation(state.result)[0].translations)
     if state.ground_result.frames_corrected:  # then the result before the correction looks different
@@ -355,6 +375,7 @@ def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
     state.order_start, state.order_duration = 0.5, 1.5
     state.camera_distance = 0.5  # too close: every camera moves back as far as needed
     bench.panel("exaggerate").load(default_sample_data() / "clips" / "walk.bvh")
+    assert bench.go([p.key for p in bench.panels].index("camera"))  # the step draws once shown
     panel = bench.panel("camera")
     assert panel.last_error is None
     assert "frames corrected" in panel.status.value and "under the floor" in panel.status.value
@@ -365,6 +386,8 @@ def test_the_camera_step_frames_the_whole_walk_and_says_what_it_did(tmp_path):
     for name, (placement, (width, height)) in views.items():
         ndc = project(placement, joints, width / height)
         assert (ndc[..., 2] > 0).all() and np.abs(ndc[..., :2]).max() <= 1.0, name
+
+
 def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(exaggerated):
     bench = exaggerated
     panel, state = bench.panel("exaggerate"), bench.state
@@ -386,3 +409,11 @@ def test_negative_factor_is_marked_and_the_smoothed_variant_is_one_click_away(ex
     state.order_magnitude = 2.0  # the smoothed variant stays within [2 - B, B]: no reversal
     assert not state.negative_factor
     assert panel.negative_marks.opacities == [0.0] and "Warning" not in panel.status.value
+
+
+def test_figure8_grid_is_drawn_while_the_mesh_step_is_not_on_screen(exaggerated):
+    mesh = exaggerated.panel("mesh")
+    assert not mesh.shown and mesh.character is None  # its update waits for the step
+    cells = mesh.show_figure8()
+    assert mesh.character is not None and mesh.figure8_box.children
+    assert len([key for key in cells if isinstance(key, tuple)]) == 9  # 3 magnitudes x 3 factors

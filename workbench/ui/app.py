@@ -18,6 +18,7 @@ from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
 from workbench.ui.panels.features import FeaturesPanel
+from workbench.ui.panels.live import LivePanel
 from workbench.ui.panels.mesh import MeshPanel
 from workbench.ui.panels.recognize import RecognizePanel
 from workbench.ui.panels.record import RecordPanel
@@ -27,7 +28,7 @@ from workbench.ui.state import SessionState
 __all__ = ["Workbench", "PANELS", "default_sample_data", "default_recordings_dir"]
 
 PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, ExaggeratePanel,
-          MeshPanel, CameraPanel)
+          MeshPanel, CameraPanel, LivePanel)
 
 
 # The bundled sample data (the same function as workbench.resources.sample_data).
@@ -66,9 +67,11 @@ class Workbench:
         options = {"recordings_dir": recordings_dir, "sample_data": Path(sample_data or default_sample_data()),
                    "realtime": realtime}
         self.panels = [panel(self.state, **options) for panel in PANELS]
+        camera, mesh = self.panel("camera"), self.panel("mesh")
         # The exported page shows the deformed character too (its view without
-        # the zoom buttons, which need a kernel).
-        self.panel("camera").page_views.append(self.panel("mesh").deformed_view.page_widget)
+        # the zoom buttons, which need a kernel), drawn even if its step was not opened.
+        camera.page_views.append(mesh.deformed_view.page_widget)
+        camera.before_page.append(mesh.flush)
         # One word per step (the first of its title) keeps the step bar on one row
         # at 1280 px, so the step's 3D view stays on screen; the tooltip has the title.
         self.step_buttons = [widgets.Button(description=step_label(p.title), layout={"width": "auto"})
@@ -76,6 +79,8 @@ class Workbench:
         for index, button in enumerate(self.step_buttons):
             button.on_click(lambda _, index=index: self.go(index))
         self.stack = widgets.Stack([p.widget for p in self.panels], selected_index=0)
+        for index, panel in enumerate(self.panels):  # hidden steps update once shown
+            panel.set_shown(index == 0)
         self.back_button = widgets.Button(description="Back", icon="arrow-left")
         self.next_button = widgets.Button(description="Next", icon="arrow-right", button_style="primary")
         self.back_button.on_click(lambda _: self.go(self.index - 1))
@@ -101,7 +106,9 @@ class Workbench:
         """Show step ``index`` if it exists and is unlocked; return whether it moved."""
         if not 0 <= index < len(self.panels) or self.panels[index].refresh_lock() is not None:
             return False
+        self.panels[self.index].set_shown(False)
         self.stack.selected_index = index
+        self.panels[index].set_shown(True)
         self.refresh()
         return True
 

@@ -87,6 +87,7 @@ class CameraPanel(Panel):
             colors=[palette.GHOST, palette.FIGURE], width=480, height=300)
         self.view = SkeletonView(*MAIN_SIZE, "")
         self.view.stage.title.layout.display = "none"  # the caption is beside the view
+        self.height_cursor = self.view.playhead.add_cursor(self.height_figure)  # the view's playhead
         caption = widgets.HTML(
             f"<div style='font-size:16px;line-height:1.4'><b>The automatic camera</b><br>"
             f"<b style='color:{palette.FIGURE}'>{palette.FIGURE_NAME}</b>: after the ground step<br>"
@@ -115,16 +116,17 @@ class CameraPanel(Panel):
         self.export_list = widgets.HTML("")
         # What the HTML page shows; the app adds the deformed character's view.
         self.page_views = [self.view.page_widget]  # its play buttons work without a kernel
-        state.observe(lambda _: self.run(self.update), ["result"])
-        state.observe(lambda _: self.run(self.place_cameras), ["camera_distance", "camera_weighted",
-                                                               "camera_side"])
+        self.before_page = []  # called before the page is written (the app: draw the mesh step)
+        state.observe(lambda _: self.when_shown(self.update), ["result"])
+        state.observe(lambda _: self.when_shown(self.place_cameras), ["camera_distance", "camera_weighted",
+                                                                       "camera_side"])
         self.side.style.button_width = "200px"
         settings = widgets.VBox([caption, self.ground, self.distance, self.weighted, self.side, self.camera_note],
                                 layout={"width": "420px"})
         return [widgets.HBox([self.view.widget, settings], layout={"flex_flow": "row wrap"}),
                 widgets.HBox(boxes, layout={"flex_flow": "row wrap"}), plots.boxed(self.height_figure),
                 widgets.HBox([self.folder, *self.export_buttons.values(), self.html_note],
-                            layout={"flex_flow": "row wrap"}), self.export_list]
+                             layout={"flex_flow": "row wrap"}), self.export_list]
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
@@ -190,6 +192,8 @@ class CameraPanel(Panel):
         elif kind == "html":
             from workbench.ui.export import standalone_html
 
+            for prepare in self.before_page:
+                prepare()
             standalone_html(widgets.VBox(list(self.page_views)), path,
                             title=f"{stem} (cartoon-motion workbench)")
         else:

@@ -132,6 +132,9 @@ class ExaggeratePanel(Panel):
             f"<div style='font-size:16px;line-height:1.4'><b style='color:{palette.FIGURE}'>"
             f"{palette.FIGURE_NAME}</b>: exaggerated<br><b style='color:{palette.GHOST_TRAIL}'>"
             f"{palette.GHOST_NAME}</b>: the original motion<br>lines: the paths of the limb's ends</div>")
+        # One playhead: Play, Pause and the slider move the view and a cursor on both plots.
+        self.factor_cursor = self.view.playhead.add_cursor(self.factor_figure)
+        self.speed_cursor = self.view.playhead.add_cursor(self.speed_figure)
         state.observe(lambda _: self.run(self.apply), ["order_group", "order_magnitude", "order_start",
                                                        "order_duration", "method", "clip", "ground"])
         for slider in (self.magnitude, self.start, self.duration):
@@ -202,7 +205,7 @@ class ExaggeratePanel(Panel):
             state.ground_result = outcome.ground
             state.negative_factor = outcome.negative
             state.result = result
-        self.draw(result, outcome.negative)
+        self.when_shown(self.draw, result, outcome.negative)  # views and plots: once the step is on screen
         message = self.summary(result)
         warning = negative_factor_note(outcome.negative, state.method, float(state.order_magnitude))
         self.say(message, color="#b35900") if self.barely_moves(result) else self.say(message)

@@ -25,6 +25,7 @@ from workbench.pipeline import core as pipeline
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
+from workbench.ui.playhead import Playhead
 from workbench.ui.view3d import COLORS, MeshView, make_track
 
 
@@ -116,14 +117,22 @@ class MeshPanel(Panel):
                                                      "magnitudes and three expansion factors")
         self.figure8_button.on_click(lambda _: self.run(self.show_figure8))
         self.figure8_box = widgets.VBox([])
+        # One playhead for both views: they start, stop and scrub in lockstep.
+        self.playhead = Playhead()
+        self.playhead.attach(self.deformed_view)
+        self.playhead.attach(self.rest_view)
+        self.peak_button = widgets.Button(description="Go to the peak", layout={"width": "130px"},
+                                          tooltip="the frame where the exaggeration (and the swelling) is strongest")
+        self.peak_button.on_click(lambda _: self.run(self.go_to_peak))
+        self.controls = widgets.HBox([*self.playhead.widget.children, self.peak_button])
         self.character = None
         self._clip = None
         self._transforms = None
         self._deformed = None
-        self.state.observe(lambda _: self.run(self.update), ["result"])
-        self.state.observe(lambda _: self.run(self.reweight), ["expansion"])
-        return [self.expansion, widgets.HBox([self.deformed_view.widget, self.rest_view.widget],
-                                             layout={"flex_flow": "row wrap"}),
+        self.state.observe(lambda _: self.when_shown(self.update), ["result"])
+        self.state.observe(lambda _: self.when_shown(self.reweight), ["expansion"])
+        return [self.expansion, self.controls,
+                widgets.HBox([self.deformed_view.widget, self.rest_view.widget], layout={"flex_flow": "row wrap"}),
                 widgets.HTML("<div style='font-size:16px;margin-top:8px'><b>Magnitude and expansion "
                              "together</b> (the paper's Figure 8): the limb at the peak of the "
                              "exaggeration, B down the rows, F across the columns, over the "
@@ -134,6 +143,7 @@ class MeshPanel(Panel):
         """Draw the grid of magnitudes x expansion factors for the session's order."""
         from workbench.ui.figure8 import figure8_grid, limb_outlines
 
+        self.flush()  # the character is built once the step is shown; the grid needs it now
         state = self.state
         if state.result is None or self.character is None:
             raise ValueError("exaggerate a clip first: the grid shows the exaggerated limb")
@@ -148,6 +158,21 @@ class MeshPanel(Panel):
                               unit_scale=float(state.clip.unit_scale))
         self.figure8_box.children = (figure8_grid(cells),)
         return cells
+
+    def peak_time(self) -> float | None:
+        """Seconds into the clip where the result's fade (so the swelling) peaks."""
+        result = self.state.result
+        if result is None:
+            return None
+        return float(np.argmax(np.asarray(result.fade)) * float(result.frame_time))
+
+    def go_to_peak(self) -> float | None:
+        """Hold both views on the frame where the exaggeration is strongest."""
+        seconds = self.peak_time()
+        if seconds is None:
+            return None
+        self.playhead.pause()
+        return self.playhead.seek(seconds)
 
     def locked_reason(self):
         return None if self.state.result is not None else "exaggerate a clip first"
@@ -172,6 +197,7 @@ class MeshPanel(Panel):
                 view.build(animation.segments)
             self._clip = state.clip
         self._duration = animation.duration
+        self.playhead.set_duration(animation.duration)
         self._transforms = transform_widgets(animation)
         self._deformed = deformed
         curves, factors = girth_form(deformed, animation.frames)
