@@ -61,6 +61,10 @@ HARMLESS_CONSOLE_ERRORS = (
     # JupyterLab probes optional server extensions (lsp, terminals...) that are
     # not installed; these are the lab's, not our widgets'.
     "Failed to fetch",
+    # A markdown cell's picture kept as an attachment (notebook 00's still image): the
+    # browser tries the raw ``attachment:`` URL once before JupyterLab's resolver puts
+    # the picture's data in its place; the picture then shows (seen on the screenshot).
+    "Failed to load resource: net::ERR_UNKNOWN_URL_SCHEME",
 )
 
 # Settings written to the temporary user-settings folder before the lab starts.

@@ -70,14 +70,13 @@ def open_mesh_step(page):
 # the action running without advancing: pythreejs's play() always unpauses,
 # and a paused action would not apply the new time to the pose.
 _FREEZE = """
-_action = app.panel("mesh").deformed_view.stage.action
+_mesh = app.panel("mesh")
 _time = {time!r}
-if _time is None:  # where the exaggeration (and so the swelling) is strongest
-    _time = float(app.state.result.fade.argmax() * app.state.result.frame_time)
-with _action.hold_sync():
-    _action.timeScale = 0.0
-    _action.time = _time
-_action.play()
+if _time is None:  # where the exaggeration (and so the swelling) is strongest: "Go to the peak"
+    _mesh.go_to_peak()
+else:
+    _mesh.playhead.pause()
+    _mesh.playhead.seek(_time)
 print(round(app.state.expansion, 2))
 """
 

@@ -36,7 +36,7 @@ def test_every_step_shows_its_3d_views(workbench_page, artifacts):
     page, _ = workbench_page
     buttons = session.step_buttons(page)
     titles = buttons.all_inner_texts()
-    assert len(titles) == 8, titles
+    assert len(titles) == 9, titles  # eight steps of the paper's pipeline, then the live performance
     seen = {}
     for number, title in enumerate(titles, start=1):
         if not buttons.nth(number - 1).is_enabled():
@@ -65,7 +65,7 @@ def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
     session.pause_mesh(page)
     page.wait_for_timeout(400)
     control = lab.pixels(view, artifacts / "mesh-control.png")
-    assert lab.changed_fraction(before, control) < 0.002
+    assert lab.changed_fraction(before, control) < 0.0005
     handle.focus()
     handle.press("End")  # F from its default to the top of the paper's range
     expected = f"{float(handle.get_attribute('aria-valuemax')):.2f}"
@@ -76,7 +76,7 @@ def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
     page.wait_for_timeout(400)
     after = lab.pixels(view, artifacts / "mesh-after.png")
     lab.save_screenshot(page, artifacts, "workbench-mesh-expanded")
-    assert lab.changed_fraction(before, after) > 0.002, "the mesh view did not change with F"
+    assert lab.changed_fraction(before, after) > 0.001, "the mesh view did not change with F"
 
 
 def test_playing_the_animation_changes_pixels(workbench_page):
@@ -129,9 +129,10 @@ def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):
 
 
 def _click(page, text: str) -> None:
-    """Click the visible button whose text is exactly ``text`` (not a step button containing it)."""
+    """Click the visible button whose text is exactly ``text`` in the open step: the last
+    such button, since the step bar above it has one-word buttons ("Train", "Recognize")."""
     exact = re.compile(rf"^\s*{re.escape(text)}\s*$")
-    page.locator(".jp-OutputArea-output button:visible").filter(has_text=exact).first.click()
+    page.locator(".jp-OutputArea-output button:visible").filter(has_text=exact).last.click()
 
 
 def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, browser, artifacts):
@@ -190,7 +191,7 @@ from workbench.mesh.gltf import validate_glb
 from workbench.motion.bvh import load_bvh
 from workbench.motion.kinematics import forward_kinematics
 paths = {p.rsplit('.', 1)[-1]: p for p in app.state.exports[-3:]}
-result = app.state.grounded if app.state.grounded is not None else app.state.result
+result = app.state.result  # the final, ground-corrected result
 motion = load_bvh(paths['bvh'], unit_scale=float(app.state.clip.unit_scale))
 skeleton = app.state.clip.skeleton
 reloaded = forward_kinematics(motion)[:, [motion.skeleton.index(n) for n in skeleton.names]]

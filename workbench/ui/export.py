@@ -185,6 +185,12 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
 
     views = views if isinstance(views, (list, tuple)) else [views]
     data = embed_data(views=views, state=widget_state(views), drop_defaults=True)
+    for model in data["manager_state"]["state"].values():
+        # The notebook holds a paused view as a running action with a time scale of 0 (the
+        # playhead's way of holding a frame); on the page the action's own Play must run it.
+        if model.get("model_name") == "AnimationActionModel":
+            model["state"]["timeScale"] = 1.0
+            model["state"]["paused"] = False
     assets = asset_paths()
     scripts = [_script(_AMD_LOADER)]
     for name, file in assets.items():

@@ -358,7 +358,7 @@ class LivePerformance:
         lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales={"x": x_scale, "y": y_scale},
                          colors=[palette.NEUTRAL], stroke_width=12, visible=False)
         axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
-                        label_offset="34px"),
+                        label_offset="34px", tick_format=".3~g"),
                 bq.Axis(scale=y_scale, orientation="vertical", tick_values=np.arange(len(GROUP_NAMES)),
                         tick_format="d", tick_style={"font-size": "12px"}, label="group",
                         label_offset="-40px")]

@@ -51,12 +51,17 @@ def _figure(marks, axes, title, width=520, height=300, right=20, left=75):
                      layout={"width": f"{width}px", "height": f"{height}px"})
 
 
+TICK_FORMAT = ".3~g"  # d3-format: 3 significant digits, trailing zeros dropped
+
+
 def _axes(x_scale, y_scale, x_label, y_label, **x_options):
-    # Labels outside the tick labels: below the x ticks, left of the y ticks.
+    # Labels outside the tick labels: below the x ticks, left of the y ticks. An explicit
+    # tick format: bqplot's guessed one breaks ("invalid format") while a scale has no data.
+    x_options.setdefault("tick_format", TICK_FORMAT)
     return [bq.Axis(scale=x_scale, label=x_label, tick_style=FONT["tick"], label_offset="44px",
                     num_ticks=6, **x_options),
             bq.Axis(scale=y_scale, label=y_label, orientation="vertical", tick_style=FONT["tick"],
-                    label_offset="58px", num_ticks=5)]
+                    label_offset="58px", num_ticks=5, tick_format=TICK_FORMAT)]
 
 
 def line_plot(title, x_label, y_label, labels, *, colors=None, width=520, height=300, y_range=None):
