@@ -86,7 +86,7 @@ def pause_mesh(page, time: float | None = None) -> float:
     exaggeration peaks); return the expansion F the kernel holds."""
     return float(lab.kernel_eval(page, _FREEZE.format(time=time)).strip())
 
-LIVE_STEP = "Perform live"
+LIVE_STEP = "Live"
 
 _TRAIN = """
 _train = app.panel("train")

@@ -14,7 +14,7 @@ from workbench.storage import default_recordings_dir
 
 class LivePanel(Panel):
     key = "live"
-    title = "9. Perform live"
+    title = "9. Live performance"
     explanation = ("The clip loops; perform a gesture whenever you like. When you release B it is "
                    "recognised and measured, and its limb group is exaggerated from the moment you "
                    "pressed.<br>Orders add up on the timeline (each can be removed); export the whole "
