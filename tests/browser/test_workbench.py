@@ -150,7 +150,10 @@ def test_end_to_end_record_train_recognise_exaggerate_export(workbench_page, bro
 
     session.open_step(page, session.TRAIN_STEP)
     _click(page, "Train")
-    assert ask("print(app.state.recognizer is not None)", "True", 120) == "True"
+    # Wait for this training to end (a recognizer saved by an earlier test may already be loaded).
+    done = ("_t = app.panel('train').thread\n"
+            "print(_t is not None and not _t.is_alive() and app.state.recognizer is not None)")
+    assert ask(done, "True", 120) == "True"
     lab.wait_kernel_idle(page)
 
     session.open_step(page, session.RECOGNIZE_STEP)
@@ -243,8 +246,14 @@ def _html_page_plays_offline(browser, path, artifacts):
         play.click()
         page.wait_for_timeout(300)
         first = lab.pixels(view, save=artifacts / "exported-page-playing.png")
-        page.wait_for_timeout(700)
-        assert lab.changed_fraction(first, lab.pixels(view)) > 0.002, "Play does not move the picture"
+        moved = 0.0
+        for _ in range(12):  # software WebGL may draw a frame only every second or so
+            page.wait_for_timeout(500)
+            now = lab.pixels(view)
+            moved = max(lab.changed_fraction(first, now), lab.changed_fraction(still, now))
+            if moved > 0.002:
+                break
+        assert moved > 0.002, "Play does not move the picture"
         assert outside == [], f"the exported page asked the network for {outside}"
         assert errors == []
     finally:
