@@ -27,6 +27,7 @@ import sys
 from pathlib import Path
 
 from workbench import resources
+from workbench.storage import atomic_write
 
 DEFAULT_NOTEBOOK = "00_workbench.ipynb"
 # What was copied (name -> sha256), to tell the user's edits from an older bundled version.
@@ -111,13 +112,9 @@ def copy_tutorials(target: Path, source: Path | None = None, ask=_ask_replace) -
                 changes.append(f"updated {name}")
         else:
             changes.append(f"copied {name}")
-        partial = mine.with_suffix(".ipynb.partial")
-        shutil.copyfile(notebook, partial)
-        os.replace(partial, mine)
+        atomic_write(mine, Path(notebook).read_bytes(), what="tutorial")
         copied[name] = bundled
-    partial = manifest_path.with_suffix(".partial")
-    partial.write_text(json.dumps(copied, indent=1, sort_keys=True))
-    os.replace(partial, manifest_path)
+    atomic_write(manifest_path, json.dumps(copied, indent=1, sort_keys=True), what="tutorials manifest")
     return changes
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 from workbench.capture.io import MANIFEST_NAME, format_recording
 from workbench.capture.simulated import GESTURES, describe, simulate_gesture
 from workbench.resources import sample_gestures
+from workbench.storage import atomic_write
 
 BASE_SEED = 20180515
 FORMAT_VERSION = 1
@@ -80,8 +81,7 @@ def write_sample_data(folder=DEFAULT_FOLDER) -> list[Path]:
     written = []
     for relative, text in sample_files().items():
         path = folder / relative
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(text.encode("utf-8"))
+        atomic_write(path, text, what="sample recording")
         written.append(path)
     return written
 
