@@ -134,3 +134,41 @@ def test_merge_vocabularies_appends_without_changing_its_arguments():
     base, extra = {"a": [1]}, {"a": [2], "b": [3]}
     assert storage.merge_vocabularies(base, extra) == {"a": [1, 2], "b": [3]}
     assert base == {"a": [1]}
+
+
+def test_replace_file_writes_the_new_file_before_removing_the_old(tmp_path):
+    old = tmp_path / "circle-20260101-000000-000.csv"
+    old.write_text("old")
+    other = tmp_path / "push-20260101-000000-000.csv"
+    other.write_text("other")
+    new = storage.replace_file(tmp_path, old, tmp_path / "wave-20260101-000000-000.csv", "new")
+    assert new.read_text() == "new" and not old.exists() and other.read_text() == "other"
+    # Never onto an existing file, and the old one stays when that is refused.
+    with pytest.raises(OutputPathError, match="already exists"):
+        storage.replace_file(tmp_path, new, other, "x")
+    assert new.read_text() == "new" and other.read_text() == "other"
+    with pytest.raises(OutputPathError, match="must stay in"):
+        storage.replace_file(tmp_path, new, tmp_path.parent / "out.csv", "x")
+    assert not (tmp_path.parent / "out.csv").exists()
+
+
+def test_remove_file_deletes_only_a_recording_of_the_folder(tmp_path):
+    folder = tmp_path / "recordings"
+    folder.mkdir()
+    mine = folder / "circle-20260101-000000-000.csv"
+    mine.write_text("x")
+    outside = tmp_path / "elsewhere.csv"
+    outside.write_text("keep")
+    link = folder / "link.csv"
+    link.symlink_to(outside)
+    (folder / "recognizer.npz").write_text("model")
+    (folder / "sub.csv").mkdir()
+    for path, reason in [(outside, "not a file of the folder"), (link, "not a regular file"),
+                         (folder / "recognizer.npz", "not a .csv file"), (folder / "sub.csv", "not a regular"),
+                         (folder / ".." / "elsewhere.csv", "not a file of the folder"),
+                         (folder / "gone.csv", "no such file")]:
+        with pytest.raises(OutputPathError, match=reason):
+            storage.remove_file(folder, path)
+    assert storage.remove_file(folder, mine) == mine.resolve()
+    assert not mine.exists()
+    assert outside.read_text() == "keep" and link.is_symlink() and (folder / "recognizer.npz").exists()

@@ -14,7 +14,9 @@ the app alike:
   the previous good file; the new file gets the mode the umask gives;
 - ``load_json_text``: JSON with a nesting limit, no NaN or Infinity;
 - ``excerpt``: the short, escaped quote of file content an error message shows;
-- ``merge_vocabularies`` and ``set_aside`` for the app's recordings folder.
+- ``merge_vocabularies`` and ``set_aside`` for the app's recordings folder;
+- ``owned_file``, ``replace_file`` and ``remove_file``: a recording in the
+  app's folder renamed with new content or deleted, and no other file.
 
 The limits are listed in ``docs/limits.md``.
 """
@@ -37,7 +39,7 @@ __all__ = [
     "LabelError", "OutputPathError", "check_label", "is_valid_label", "excerpt",
     "default_recordings_dir", "recording_file_name", "new_recording_path", "inside_folder",
     "check_output", "atomic_write", "atomic_output", "load_json_text", "json_depth",
-    "read_limited", "merge_vocabularies", "set_aside",
+    "read_limited", "merge_vocabularies", "set_aside", "owned_file", "replace_file", "remove_file",
 ]
 
 RECORDINGS_ENV = "WORKBENCH_RECORDINGS"
@@ -190,6 +192,51 @@ def set_aside(path) -> Path | None:
             return None
         return target
     return None
+
+
+def owned_file(folder, path, suffix: str = ".csv") -> Path:
+    """``path`` if it is a regular file (not a link) directly inside ``folder``
+    whose name ends with ``suffix``, else OutputPathError saying which rule it
+    breaks: the only files the app renames or deletes are its own recordings."""
+    folder, path = Path(folder).resolve(), Path(path)
+    if path.parent.resolve() != folder or path.name in ("", ".", ".."):
+        raise OutputPathError(f"{path}: not a file of the folder {folder}")
+    if not path.name.endswith(suffix):
+        raise OutputPathError(f"{path}: not a {suffix} file")
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        raise OutputPathError(f"{path}: no such file (it was moved or deleted meanwhile)") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise OutputPathError(f"{path}: not a regular file (a link, a folder or a device); "
+                              "the app renames and deletes only its own recordings")
+    return folder / path.name
+
+
+def replace_file(folder, old_path, new_path, data) -> Path:
+    """Write ``data`` to ``new_path`` (atomically, never replacing an existing
+    file), then remove ``old_path``; both must be files of ``folder``
+    (``owned_file``). The new file exists in full before the old one goes, so a
+    crash in between leaves both, never neither. Returns the new path."""
+    old_path = owned_file(folder, old_path)
+    new_path = Path(new_path)
+    if new_path.parent.resolve() != Path(folder).resolve():
+        raise OutputPathError(f"{new_path}: a renamed recording must stay in {folder}")
+    if new_path.resolve() == old_path.resolve():
+        return atomic_write(old_path, data, what="recording")
+    atomic_write(new_path, data, overwrite=False, what="recording")
+    os.unlink(old_path)
+    _sync_folder(old_path.parent)
+    return new_path
+
+
+def remove_file(folder, path) -> Path:
+    """Delete ``path``, a file of ``folder`` (``owned_file``: never a link, a
+    folder or a file elsewhere). Returns the path deleted."""
+    path = owned_file(folder, path)
+    os.unlink(path)
+    _sync_folder(path.parent)
+    return path
 
 
 # ---------------------------------------------------------------------------

@@ -277,3 +277,40 @@ def test_recording_press_window_and_trim():
         Recording(t=np.arange(3), accel=np.zeros((4, 3)))
     with pytest.raises(ValueError):
         recording.accel[0, 0] = 5.0
+
+
+def test_relabel_renames_the_file_and_rewrites_its_label(tmp_path):
+    first = io.save_recording(make_recording(label="circle"), tmp_path / "circle-20260101-120000-000.csv")
+    taken = io.save_recording(make_recording(label="wave", seed=1), tmp_path / "wave-20260101-120000-000.csv")
+    relabelled, path = io.relabel_recording(first, "wave", tmp_path)
+    assert relabelled.label == "wave"
+    assert path.name == "wave-20260101-120000-001.csv"  # the same stamp; the taken index skipped
+    assert not first.exists() and taken.exists()
+    reloaded = io.load_recording(path)
+    assert reloaded.label == "wave"
+    np.testing.assert_array_equal(reloaded.accel, make_recording().accel)
+    assert io.load_recording(taken).label == "wave"  # the other file untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, taken.name])
+
+
+def test_relabel_refuses_a_bad_label_and_keeps_the_file(tmp_path):
+    path = io.save_recording(make_recording(), tmp_path / "circle-20260101-120000-000.csv")
+    before = path.read_bytes()
+    for label in ("../x", "", "a/b", ".hidden"):
+        with pytest.raises(ValueError, match="new label: label"):
+            io.relabel_recording(path, label, tmp_path)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == [path.name]
+    # A name that is not the workbench's own pattern gets a fresh stamp.
+    odd = io.save_recording(make_recording(), tmp_path / "mine.csv")
+    _, renamed = io.relabel_recording(odd, "push", tmp_path)
+    assert renamed.name.startswith("push-") and renamed.suffix == ".csv" and not odd.exists()
+
+
+def test_delete_removes_that_recording_only(tmp_path):
+    keep = io.save_recording(make_recording(), tmp_path / "circle-20260101-120000-000.csv")
+    gone = io.save_recording(make_recording(seed=2), tmp_path / "circle-20260101-120000-001.csv")
+    assert io.delete_recording(gone, tmp_path) == gone.resolve()
+    assert [p.name for p in tmp_path.iterdir()] == [keep.name]
+    with pytest.raises(ValueError, match="not a file of the folder"):
+        io.delete_recording(keep, tmp_path / "other")
+    assert keep.exists()

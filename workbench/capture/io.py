@@ -167,6 +167,44 @@ def save_recording(recording: Recording, path, *, overwrite: bool = True) -> Pat
     return storage.atomic_write(path, text, overwrite=overwrite, what="recording")
 
 
+def relabel_recording(path, label: str, folder=None) -> tuple[Recording, Path]:
+    """Give the recording file ``path`` (a file of ``folder``, default its own
+    folder) the label ``label``: its header says the new label and its name
+    starts with it (``storage.new_recording_path``: the same time stamp, an
+    index that names no other file). The new file is written in full before
+    the old one is removed (``storage.replace_file``). Returns the relabelled
+    recording, as read from the file, and its new path.
+    """
+    path = Path(path)
+    folder = Path(folder) if folder is not None else path.parent
+    storage.check_label(label, "new label")
+    storage.owned_file(folder, path)
+    recording = load_recording(path).with_label(label)
+    old_label, stamp, index = _name_parts(path)
+    if old_label == label:
+        new_path = path
+    else:
+        new_path = storage.new_recording_path(folder, label, index, stamp=stamp)
+    text = format_recording(recording)
+    return recording, storage.replace_file(folder, path, new_path, text)
+
+
+def delete_recording(path, folder=None) -> Path:
+    """Delete the recording file ``path``, a file of ``folder`` (default its own
+    folder; ``storage.remove_file`` refuses anything else). Returns the path."""
+    path = Path(path)
+    return storage.remove_file(path.parent if folder is None else folder, path)
+
+
+def _name_parts(path: Path) -> tuple[str | None, str | None, int]:
+    """``(label, stamp, index)`` of a ``<label>-<YYYYmmdd>-<HHMMSS>-<index>.csv``
+    name (``storage.recording_file_name``); ``(None, None, 0)`` for another name."""
+    parts = path.stem.rsplit("-", 3)
+    if len(parts) == 4 and parts[1].isdigit() and parts[2].isdigit() and parts[3].isdigit():
+        return parts[0], f"{parts[1]}-{parts[2]}", int(parts[3])
+    return None, None, 0
+
+
 # ---------------------------------------------------------------------------
 # Reading
 

@@ -72,6 +72,8 @@ class Workbench:
         # the zoom buttons, which need a kernel), drawn even if its step was not opened.
         camera.page_views.append(mesh.deformed_view.page_widget)
         camera.before_page.append(mesh.flush)
+        # A recording replayed from the record step's list is recognised again.
+        self.panel("record").recordings_list.on_replay.append(self.panel("recognize").recognize_again)
         # One word per step (the first of its title) keeps the step bar on one row
         # at 1280 px, so the step's 3D view stays on screen; the tooltip has the title.
         self.step_buttons = [widgets.Button(description=step_label(p.title), layout={"width": "auto"})

@@ -33,6 +33,8 @@ class SessionState(HasTraits):
         help="Folder where every recording is saved the moment it ends (and loaded from at start).")
     recordings = List(
         help="Recordings made (or reloaded from recordings_dir) in this session, oldest first.")
+    recording_paths = List(
+        help="The file of each of ``recordings`` (same order), or None for one never saved.")
     vocabulary = Dict(
         help="Training vocabulary: gesture label -> list of Recording (the bundled ones plus yours).")
     test_vocabulary = Dict(
@@ -134,9 +136,61 @@ class SessionState(HasTraits):
             raise TraitError(f"expansion must be within [{low}, {high}], got {proposal['value']}")
         return proposal["value"]
 
-    def add_recording(self, recording) -> None:
-        """Append a recording and add it to the training vocabulary under its label."""
-        self.recordings = [*self.recordings, recording]
+    def add_recording(self, recording, path=None) -> None:
+        """Append a recording (saved as ``path``) and add it to the training
+        vocabulary under its label."""
+        with self.hold_trait_notifications():
+            self.recording_paths = [*self.saved_paths(), None if path is None else str(path)]
+            self.recordings = [*self.recordings, recording]
+            self._add_to_vocabulary(recording)
+
+    def saved_paths(self) -> list:
+        """The file of each recording (``recording_paths``, one entry per recording)."""
+        # One entry per recording, whoever appended to ``recordings`` directly.
+        paths = list(self.recording_paths)[:len(self.recordings)]
+        return paths + [None] * (len(self.recordings) - len(paths))
+
+    def _index(self, recording) -> int:
+        for index, kept in enumerate(self.recordings):
+            if kept is recording:
+                return index
+        raise ValueError("that recording is not in this session")
+
+    def _remove_from_vocabulary(self, recording) -> None:
+        if recording.label not in self.vocabulary:
+            return
+        vocabulary = dict(self.vocabulary)
+        kept = [item for item in vocabulary[recording.label] if item is not recording]
+        if kept:
+            vocabulary[recording.label] = kept
+        else:
+            del vocabulary[recording.label]
+        self.vocabulary = vocabulary
+
+    def replace_recording(self, old, new, path=None) -> None:
+        """Put ``new`` (saved as ``path``) where the session's recording ``old``
+        was (for example relabelled): in the list and in the vocabulary."""
+        index = self._index(old)
+        with self.hold_trait_notifications():
+            paths = self.saved_paths()
+            paths[index] = None if path is None else str(path)
+            recordings = list(self.recordings)
+            recordings[index] = new
+            self._remove_from_vocabulary(old)
+            self.recording_paths, self.recordings = paths, recordings
+            self._add_to_vocabulary(new)
+
+    def remove_recording(self, recording) -> None:
+        """Take the session's recording out of the list and the vocabulary."""
+        index = self._index(recording)
+        with self.hold_trait_notifications():
+            paths = self.saved_paths()
+            del paths[index]
+            self._remove_from_vocabulary(recording)
+            self.recording_paths = paths
+            self.recordings = [r for i, r in enumerate(self.recordings) if i != index]
+
+    def _add_to_vocabulary(self, recording) -> None:
         if recording.label:
             vocabulary = dict(self.vocabulary)
             vocabulary[recording.label] = [*vocabulary.get(recording.label, []), recording]

@@ -159,6 +159,17 @@ class RecognizePanel(Panel):
             f"order: exaggerate <code>{html.escape(state.order_group)}</code></div>")
         return prediction
 
+    def recognize_again(self, recording) -> str | None:
+        """A recording replayed from the record step's list, recognised again when
+        there is a recognizer; returns what it was recognised as (or None)."""
+        if self.state.recognizer is None:
+            return None
+        prediction = self.run(self.recognize, recording)
+        probabilities, _ = confidences(prediction)
+        if not prediction.accepted:
+            return f"recognized as unknown (closest: {prediction.best_label})"
+        return f"recognized as {prediction.label} ({probabilities[prediction.label]:.0%})"
+
     def confirm(self, label: str | None):
         """The user's answer to the last recognition: ``None`` = right (its label),
         otherwise the gesture it really was. The recogniser adapts to the

@@ -40,6 +40,7 @@ from workbench.resources import sample_data
 from workbench.storage import RECORDINGS_ENV, default_recordings_dir  # noqa: F401 - re-exported
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel
+from workbench.ui.panels.recordings import RecordingsList
 
 SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
            "drawing": "Drawing pad (mouse or pen)"}
@@ -115,11 +116,12 @@ class RecordPanel(Panel):
         self._reload_saved()
         self._show_source_options()
         self._refresh_vocabulary()
+        self.recordings_list = RecordingsList(self)  # view, replay, relabel, delete
         return [widgets.HBox([self.source, self.label]), self.source_options,
                 widgets.HBox([self.record_button, self.bundled_button]),
                 widgets.HBox([plots.boxed(self.live), self.pad]),
                 widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
-                self.vocabulary_box]
+                self.vocabulary_box, self.recordings_list.widget]
 
     # -- sources ------------------------------------------------------------------
     def _make_pad(self):
@@ -275,7 +277,7 @@ class RecordPanel(Panel):
         folder.mkdir(parents=True, exist_ok=True)
         path = storage.new_recording_path(folder, label, len(self.state.recordings))
         capture_io.save_recording(recording, path, overwrite=False)
-        self.state.add_recording(recording)
+        self.state.add_recording(recording, path)
         plots.set_lines(self.live_lines, recording.t, recording.accel.T)
         self.say(f"Saved {recording.n_samples} samples ({recording.duration:.2f} s) as {path.name}")
         self.last_path = path
@@ -319,8 +321,8 @@ class RecordPanel(Panel):
             return
         vocabulary = capture_io.load_vocabulary(folder, errors="report")
         for label in sorted(vocabulary):
-            for recording in vocabulary[label]:
-                self.state.add_recording(recording)
+            for recording, path in zip(vocabulary[label], vocabulary.files[label]):
+                self.state.add_recording(recording, path)
         # A file that cannot be read is kept, renamed aside, so the next start is clean.
         problems = []
         for problem in vocabulary.problems:
