@@ -49,7 +49,7 @@ __all__ = ["LivePerformance", "Release", "SOURCES"]
 
 SOURCES = (("Simulated remote (its B button)", "simulated"), ("Replay the last recording", "replay"),
            ("Wii Remote (hold B)", "wiimote"), ("Joy-Con (hold B)", "joycon"))
-VIEW_SIZE = (560, 400)
+VIEW_SIZE = (640, 480)
 
 
 @dataclass
@@ -116,9 +116,12 @@ class LivePerformance:
         self._rows: list = []  # (order, row widget) shown on the timeline
         self._empty_row = widgets.HTML("<span style='font-size:16px;color:#555'>No orders yet: perform a "
                                        "gesture while the clip plays.</span>")
+        # The view at 640 x 480 with what performs beside it: under the heading at 1280 x 800.
+        beside = widgets.VBox([self.source, self.gesture, self.perform_button, self.status],
+                              layout={"width": "430px"})
         self.widget = widgets.VBox([
-            self.view.widget, self.timeline_figure, self.order_rows,
-            widgets.HBox([self.source, self.gesture, self.perform_button]), self.method, self.status])
+            widgets.HBox([self.view.widget, beside], layout={"flex_flow": "row wrap"}),
+            self.method, self.timeline_figure, self.order_rows])
         self.show()
 
     @classmethod

@@ -14,7 +14,8 @@ Reading in a class: the result is drawn in dark blue over a light orange ghost
 thicker and half transparent, so where the two coincide it shows as an orange
 outline around the blue. The mouse wheel scrolls the page (the orbit controls'
 zoom is off, or every pass over a view on the way down would zoom it); the
-view's "zoom" buttons move the camera instead.
+view's "zoom" buttons move the camera instead, and so does the wheel with
+ctrl (cmd on a Mac) held (``workbench.ui.wheel``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui import palette
 from workbench.ui.playhead import Playhead, sync_action
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
+from workbench.ui.wheel import WheelZoom
 
 __all__ = ["make_track", "make_clip", "Stage", "SkeletonView", "MeshView"]
 
@@ -93,13 +95,17 @@ class Stage:
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
                                        width=self.width, height=self.height, antialias=True)
         self.title = widgets.HTML(f"<b style='font-size:17px'>{title}</b>")
-        self.zoom_in = widgets.Button(description="zoom in", tooltip="move the camera closer",
+        self.zoom_in = widgets.Button(description="zoom in",
+                                      tooltip="move the camera closer (or ctrl + wheel)",
                                       layout={"width": "90px"})
-        self.zoom_out = widgets.Button(description="zoom out", tooltip="move the camera away",
+        self.zoom_out = widgets.Button(description="zoom out",
+                                       tooltip="move the camera away (or ctrl + wheel)",
                                        layout={"width": "90px"})
         self.zoom_in.on_click(lambda _: self.zoom(1 / ZOOM_STEP))
         self.zoom_out.on_click(lambda _: self.zoom(ZOOM_STEP))
-        self.zoom_buttons = widgets.HBox([self.zoom_in, self.zoom_out])
+        # ctrl/cmd + wheel over the view zooms too; a plain wheel scrolls the page.
+        self.wheel = WheelZoom(self.zoom)
+        self.zoom_buttons = widgets.HBox([self.zoom_in, self.zoom_out, self.wheel])
         self.mixer = None
         self.action = None
 

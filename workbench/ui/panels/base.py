@@ -41,8 +41,10 @@ class Panel:
         self.options = options
         self.last_error: BaseException | None = None
         self.status = widgets.HTML("")
-        heading = widgets.HTML(f"<h3 style='margin:4px 0'>{html.escape(self.title)}</h3>"
-                               f"<div style='font-size:15px;color:#444'>{self.explanation}</div>")
+        # Tight lines: at 1280 x 800 the step's 3D view must fit under its heading.
+        heading = widgets.HTML(f"<h3 style='margin:2px 0 4px'>{html.escape(self.title)}</h3>"
+                               f"<div style='font-size:15px;color:#444;line-height:1.35'>"
+                               f"{self.explanation}</div>")
         self.lock_note = widgets.HTML("")
         self.body = widgets.VBox(self.build())
         widen_descriptions(self.body)

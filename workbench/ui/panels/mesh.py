@@ -44,6 +44,8 @@ def transform_widgets(animation) -> list:
 
 #: index of the girth target among a segment's morph targets
 GIRTH = MORPH_TARGET_NAMES.index("girth")
+MAIN_SIZE = (640, 480)  # the result: the main view
+REST_SIZE = (440, 330)  # the original motion, beside it
 
 
 def girth_form(deformed, frames):
@@ -101,17 +103,20 @@ class MeshPanel(Panel):
     key = "mesh"
     title = "7. Deform the character's mesh"
     explanation = ("Each of the 16 body parts follows its bone: the limb stretches as it speeds up "
-                   "and swells, more the further down the limb (the paper's MS_i = B + i &middot; F).<br>"
+                   "and swells towards its end (the paper's MS_i = B + i &middot; F).<br>"
+                   "<details><summary>More: the expansion factor F, and squash and stretch</summary>"
                    "F, the expansion factor (1.2 to 3.3 looks right), sets how fast the swelling grows "
                    "towards the hand or foot. Unlike squash and stretch, the volume is not kept: the "
-                   "limb gets thicker as it gets longer.")
+                   "limb gets thicker as it gets longer.</details>")
 
     def build(self):
         low, high = EXPANSION_RANGE
         self.expansion = self.bound("expansion", widgets.FloatSlider(
             min=low, max=high, step=0.05, description="F", continuous_update=False, readout_format=".2f"))
-        self.deformed_view = MeshView(520, 440, "Deformed (the result)")
-        self.rest_view = MeshView(520, 440, "Undeformed (the original motion)", color=COLORS["rest"])
+        # The result at 640 x 480 with its controls and the original motion beside it,
+        # all under the heading at 1280 x 800.
+        self.deformed_view = MeshView(*MAIN_SIZE, "Deformed (the result)")
+        self.rest_view = MeshView(*REST_SIZE, "Undeformed (the original motion)", color=COLORS["rest"])
         self.figure8_button = widgets.Button(description="Show the grid of B and F", icon="th",
                                              tooltip="the paper's Figure 8: the deformed limb for three "
                                                      "magnitudes and three expansion factors")
@@ -131,8 +136,14 @@ class MeshPanel(Panel):
         self._deformed = None
         self.state.observe(lambda _: self.when_shown(self.update), ["result"])
         self.state.observe(lambda _: self.when_shown(self.reweight), ["expansion"])
-        return [self.expansion, self.controls,
-                widgets.HBox([self.deformed_view.widget, self.rest_view.widget], layout={"flex_flow": "row wrap"}),
+        self.controls.layout.flex_flow, self.controls.layout.width = "row wrap", f"{REST_SIZE[0]}px"
+        self.playhead.scrub.layout.width = f"{REST_SIZE[0] - 20}px"
+        self.deformed_view.stage.title.layout.display = "none"  # said beside the view
+        page = self.deformed_view.page_widget  # the exported page keeps its own title
+        page.children = (widgets.HTML(self.deformed_view.stage.title.value), *page.children[1:])
+        caption = widgets.HTML("<b style='font-size:17px'>Left: deformed (the result)</b>")
+        beside = widgets.VBox([caption, self.expansion, self.controls, self.rest_view.widget])
+        return [widgets.HBox([self.deformed_view.widget, beside], layout={"flex_flow": "row wrap"}),
                 widgets.HTML("<div style='font-size:16px;margin-top:8px'><b>Magnitude and expansion "
                              "together</b> (the paper's Figure 8): the limb at the peak of the "
                              "exaggeration, B down the rows, F across the columns, over the "
