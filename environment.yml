@@ -22,6 +22,7 @@ dependencies:
   - traitlets>=5.9,<6
   - ipycanvas>=0.14,<0.15
   - anywidget>=0.9,<0.12
+  - matplotlib>=3.8,<4
   - ipython>=8.12
   - platformdirs>=4,<5
   # the tests

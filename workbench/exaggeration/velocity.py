@@ -59,7 +59,7 @@ import numpy as np
 from workbench.checks import check_positions
 
 __all__ = ["ExaggerationOrder", "ExaggerationResult", "exaggerate", "window_frames",
-           "segment_stretch", "FALLBACK_REASONS"]
+           "segment_stretch", "segment_lengths", "FALLBACK_REASONS"]
 
 FALLBACK_REASONS = ("still", "no peak", "peak outside", "overshoot")
 # A solved coordinate may leave its original path by at most this many times
@@ -325,8 +325,10 @@ def exaggerate(positions, frame_time: float, body_map, order: ExaggerationOrder)
         method="smooth" if order.smooth else "paper", details=details)
 
 
-def segment_stretch(result: ExaggerationResult, body_map) -> dict:
-    """Largest length ratio (exaggerated / original) of each segment of the group."""
+def segment_lengths(result: ExaggerationResult, body_map) -> dict:
+    """Each segment of the group's length over time as a ratio to the original's:
+    segment name -> array (F,), exaggerated length / original length (1 where
+    the original segment has no length)."""
     group = _group(body_map, result.order.group)
     out = {}
     for name in group.segments:
@@ -334,5 +336,10 @@ def segment_stretch(result: ExaggerationResult, body_map) -> dict:
         before = np.linalg.norm(result.original[:, segment.distal] - result.original[:, segment.proximal], axis=-1)
         after = np.linalg.norm(result.positions[:, segment.distal] - result.positions[:, segment.proximal], axis=-1)
         valid = before > 1e-9
-        out[name] = float((after[valid] / before[valid]).max()) if valid.any() else 1.0
+        out[name] = np.where(valid, after / np.where(valid, before, 1.0), 1.0)
     return out
+
+
+def segment_stretch(result: ExaggerationResult, body_map) -> dict:
+    """Largest length ratio (exaggerated / original) of each segment of the group."""
+    return {name: float(ratio.max()) for name, ratio in segment_lengths(result, body_map).items()}

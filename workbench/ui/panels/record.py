@@ -119,9 +119,9 @@ class RecordPanel(Panel):
         self.recordings_list = RecordingsList(self)  # view, replay, relabel, delete
         return [widgets.HBox([self.source, self.label]), self.source_options,
                 widgets.HBox([self.record_button, self.bundled_button]),
-                widgets.HBox([plots.boxed(self.live), self.pad]),
+                widgets.HBox([plots.boxed(self.live), self.pad]), self.recordings_list.widget,
                 widgets.HTML("<b style='font-size:15px'>Vocabulary (gesture, recordings, limb group)</b>"),
-                self.vocabulary_box, self.recordings_list.widget]
+                self.vocabulary_box]
 
     # -- sources ------------------------------------------------------------------
     def _make_pad(self):
