@@ -98,13 +98,10 @@ LAB_TEST = """
                                              headers={"Content-Type": "application/json"})
             with urllib.request.urlopen(request, timeout=60) as reply:
                 kernel = json.load(reply)
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline:
-                with urllib.request.urlopen(server.url + "/api/kernels/" + kernel["id"], timeout=10) as reply:
-                    if json.load(reply)["execution_state"] in ("idle", "busy"):
-                        break
-                time.sleep(0.3)
             Path(os.environ["READY_FILE"]).write_text("ready")
+            deadline = time.monotonic() + 200  # until the outer test has seen the kernel's process
+            while not Path(os.environ["SEEN_FILE"]).exists() and time.monotonic() < deadline:
+                time.sleep(0.2)
             if os.environ["MODE"] == "fail":
                 assert False, "a failing test"
             time.sleep(300)  # until the run is interrupted
@@ -119,17 +116,26 @@ def test_lab_server_and_kernel_are_stopped(tmp_path, mode):
     if not can_list():
         pytest.skip("listing a run's processes needs Linux's /proc")
     marker = uuid.uuid4().hex
-    ready = tmp_path / "ready"
-    run = _sub_run(tmp_path, LAB_TEST, marker=marker, env={"READY_FILE": str(ready), "MODE": mode})
+    ready, seen = tmp_path / "ready", tmp_path / "seen"
+    run = _sub_run(tmp_path, LAB_TEST, marker=marker,
+                   env={"READY_FILE": str(ready), "SEEN_FILE": str(seen), "MODE": mode})
     try:
         deadline = time.monotonic() + 240
         while not ready.exists():
             assert run.poll() is None, run.communicate()[0]
             assert time.monotonic() < deadline, "the lab did not start a kernel in 240 s"
             time.sleep(0.2)
-        started = [describe(pid) for pid in marked(marker)]
+        # The kernel's process is spawned when its POST returns; a fresh venv may take a while
+        # to show it (its state stays "starting" until a client connects, so it is not waited on).
+        deadline = time.monotonic() + 120
+        while True:
+            started = [describe(pid) for pid in marked(marker)]
+            if any("ipykernel" in line for line in started) or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
         assert any("jupyterlab" in line for line in started), started
         assert any("ipykernel" in line for line in started), started
+        seen.write_text("seen")
         if mode == "terminate":  # as a CI timeout or `kill` does; Ctrl-C (SIGINT) unwinds the same way
             run.send_signal(signal.SIGTERM)
         out, _ = run.communicate(timeout=120)

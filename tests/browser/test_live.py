@@ -93,7 +93,11 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
 
 def test_the_export_replays_the_performance(live_page, browser, artifacts):
     page, _ = live_page
-    assert int(lab.kernel_eval(page, "print(len(app.panel('live').live.orders))")) >= 1
+    count = "print(len(app.panel('live').live.orders))"
+    if int(lab.kernel_eval(page, count)) == 0:  # the press test before this one may have stopped early
+        page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
+        lab.wait_kernel_output(page, count, "1", timeout_s=30)
+    assert int(lab.kernel_eval(page, count)) >= 1
     for label in ("Export BVH", "Export HTML page"):
         page.locator(".jp-OutputArea-output button:visible", has_text=label).first.click()
         lab.wait_kernel_idle(page)
