@@ -25,7 +25,8 @@ from matplotlib.figure import Figure
 
 from workbench.ui import palette
 
-__all__ = ["strip_frames", "project", "frame_strip", "curves_side_by_side", "picture", "FONT_SIZE"]
+__all__ = ["strip_frames", "project", "frame_strip", "curves_side_by_side", "picture", "FONT_SIZE",
+           "compare_strip", "exaggeration_curves"]
 
 FONT_SIZE = 13  # points; a 12-inch-wide figure at 100 dpi reads like 16 px text on a projector
 GHOST_ALPHA = 0.55
@@ -165,10 +166,55 @@ def curves_side_by_side(times, panels, *, window=None, title: str = "", panel_in
     return figure
 
 
+def compare_strip(results: dict, parents, frame_time: float, *, direction=(0.0, 0.0, -1.0), trail=None,
+                  count: int = 7, lead: int = 3, title: str = "", colors=None) -> Figure:
+    """The original motion, then each result of ``results`` (name ->
+    ExaggerationResult of the same clip and window) over it as a ghost, at
+    ``count`` moments spread over the window (``lead`` frames before and after)."""
+    if not results:
+        raise ValueError("compare_strip needs at least one result")
+    first = next(iter(results.values()))
+    colors = list(colors or (palette.FIGURE, palette.MANY[1], palette.MANY[2], palette.MANY[3]))
+    frames = strip_frames(first.window, first.original.shape[0], count, lead)
+    motions = {"original": (first.original, palette.GHOST_TRAIL)}
+    for (name, result), color in zip(results.items(), colors):
+        motions[name] = (result.positions, color)
+    return frame_strip(motions, parents, frame_time, frames, direction=direction, ghost=first.original,
+                       trail=trail, title=title)
+
+
+def exaggeration_curves(result, body_map, joint: int, frame_time: float, unit_scale: float = 1.0,
+                        *, joint_name: str = "hand", title: str = "") -> Figure:
+    """Three plots of one exaggeration, side by side: the spacing curve F(t) of
+    ``joint`` (x, y, z), its speed before and after (m/s with ``unit_scale``
+    meters per file unit), and the group's segment lengths over time (stretch)."""
+    from workbench.exaggeration.velocity import segment_lengths
+    from workbench.ui.panels.exaggerate import speeds
+
+    axes_colors = palette.category_colors(3)
+    speed = [speeds(x, frame_time)[:, joint] * unit_scale for x in (result.original, result.positions)]
+    lengths = segment_lengths(result, body_map)
+    first, stop = result.window
+    window = (float(result.times[first]), float(result.times[stop - 1]))
+    panels = [
+        {"title": f"Spacing curve F(t) of the {joint_name}", "ylabel": "F (times faster)",
+         "lines": [(axis, result.factor[:, joint, i], color)
+                   for i, (axis, color) in enumerate(zip("xyz", axes_colors))]},
+        {"title": f"Speed of the {joint_name}", "ylabel": "speed (m/s)",
+         "lines": [("original", speed[0], palette.GHOST), ("exaggerated", speed[1], palette.FIGURE)]},
+        {"title": "Stretch: each segment's length", "ylabel": "times its original length",
+         "lines": [(name.replace("_", " "), ratio, color) for (name, ratio), color
+                   in zip(lengths.items(), palette.category_colors(len(lengths)))]},
+    ]
+    return curves_side_by_side(result.times, panels, window=window, title=title)
+
+
 def picture(figure: Figure, dpi: int = 100):
     """``figure`` as a PNG for a notebook's output (an ``IPython.display.Image``)."""
     from IPython.display import Image
 
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi, facecolor="white")
+    # bbox "tight": the saved picture grows to hold every label, whatever the layout left out.
+    figure.savefig(buffer, format="png", dpi=dpi, facecolor="white", bbox_inches="tight", pad_inches=0.15,
+                   pil_kwargs={"optimize": True})
     return Image(data=buffer.getvalue(), format="png")
