@@ -145,9 +145,9 @@ def curves_side_by_side(times, panels, *, window=None, title: str = "", panel_in
     figure = Figure(figsize=(panel_inches[0] * len(panels), panel_inches[1] + 0.9), dpi=100,
                     layout="constrained")
     grid = figure.subplots(1, len(panels), squeeze=False)[0]
-    for axes, panel in zip(grid, panels):
-        if window is not None:
-            axes.axvspan(*window, color="#e9ecef", zorder=0, label="the window")
+    for index, (axes, panel) in enumerate(zip(grid, panels)):
+        if window is not None:  # named once, in the first plot's legend
+            axes.axvspan(*window, color="#e9ecef", zorder=0, label="the window" if index == 0 else None)
         for label, values, color in panel["lines"]:
             values = np.asarray(values, dtype=np.float64)
             if values.shape != times.shape:
@@ -159,7 +159,10 @@ def curves_side_by_side(times, panels, *, window=None, title: str = "", panel_in
         axes.set_ylabel(panel.get("ylabel", ""), fontsize=FONT_SIZE)
         axes.tick_params(labelsize=FONT_SIZE - 1)
         axes.grid(True, color="#eeeeee")
-        axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, fontsize=FONT_SIZE - 1,
+        # Under the plot, in two columns only while the labels are short (never wider than the plot).
+        labels = [label for label, _, _ in panel["lines"]]
+        columns = 2 if max((len(label) for label in labels), default=0) <= 14 else 1
+        axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=columns, fontsize=FONT_SIZE - 1,
                     frameon=False)
     if title:
         figure.suptitle(title, fontsize=FONT_SIZE + 2)
@@ -174,7 +177,8 @@ def compare_strip(results: dict, parents, frame_time: float, *, direction=(0.0, 
     if not results:
         raise ValueError("compare_strip needs at least one result")
     first = next(iter(results.values()))
-    colors = list(colors or (palette.FIGURE, palette.MANY[1], palette.MANY[2], palette.MANY[3]))
+    # Blue, then reddish purple and green: apart from each other and from the orange ghost.
+    colors = list(colors or (palette.FIGURE, palette.MANY[3], palette.MANY[2]))
     frames = strip_frames(first.window, first.original.shape[0], count, lead)
     motions = {"original": (first.original, palette.GHOST_TRAIL)}
     for (name, result), color in zip(results.items(), colors):
