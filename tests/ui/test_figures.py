@@ -40,7 +40,7 @@ def test_a_frame_strip_draws_every_motion_at_every_frame_at_one_scale():
     original, exaggerated = _motion(), _motion(reach=2.0)
     frames = [0, 5, 10, 15]
     figure = frame_strip({"original": (original, "#E69F00"), "exaggerated": (exaggerated, "#0072B2")},
-                         PARENTS, 0.1, frames, ghost=original, trail=2, title="test")
+                         PARENTS, 0.1, frames, ghost=original, trail=2, floor=False, title="test")
     axes = figure.axes
     assert len(axes) == 2 * len(frames)
     bones = sum(parent >= 0 for parent in PARENTS)
@@ -51,6 +51,12 @@ def test_a_frame_strip_draws_every_motion_at_every_frame_at_one_scale():
     # The widest reach is inside every cell.
     low, high = axes[0].get_xlim()
     assert low < 0 and high > 2.0
+    # With the floor: one more line, at y = 0 seen from the front; none seen from above.
+    with_floor = frame_strip({"original": (original, "#E69F00")}, PARENTS, 0.1, frames)
+    assert len(with_floor.axes[0].lines) == bones + 1
+    assert with_floor.axes[0].lines[0].get_ydata()[0] == 0.0
+    from_above = frame_strip({"original": (original, "#E69F00")}, PARENTS, 0.1, frames, direction=(0, -1, 0))
+    assert len(from_above.axes[0].lines) == bones
 
 
 def test_curves_side_by_side_and_the_picture():

@@ -69,7 +69,8 @@ def _draw_pose(axes, pose2d, bones, color, width, alpha=1.0, zorder=2):
 
 
 def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=(0.0, 0.0, -1.0),
-                ghost=None, trail=None, title: str = "", cell_inches: float = 2.6) -> Figure:
+                ghost=None, trail=None, floor: bool = True, title: str = "",
+                cell_inches: float = 2.6) -> Figure:
     """A row of stills per motion at the chosen ``frames``.
 
     Parameters
@@ -88,6 +89,9 @@ def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=
         Drawn in light orange behind every row but the first (the original).
     trail : int, optional
         A joint whose path over the shown frames is drawn thin in every cell.
+    floor : bool
+        Draw the floor (y = 0) as a grey line when the camera looks about
+        horizontally (then the floor is a line in the picture).
     """
     frames = np.asarray(frames, dtype=int)
     names = list(motions)
@@ -98,6 +102,10 @@ def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=
     ghost2d = None if ghost is None else project(np.asarray(ghost)[frames], direction)
     everything = np.concatenate([p.reshape(-1, 2) for p in pictures.values()]
                                 + ([ghost2d.reshape(-1, 2)] if ghost2d is not None else []))
+    unit = np.asarray(direction, dtype=np.float64) / np.linalg.norm(direction)
+    floor_y = project(np.zeros(3), direction)[1] if floor and abs(unit[1]) < 0.25 else None
+    if floor_y is not None:
+        everything = np.vstack([everything, [[everything[:, 0].min(), floor_y]]])
     low, high = everything.min(axis=0), everything.max(axis=0)
     # Every cell at one scale, as wide as the motion needs (a standing figure is narrow).
     half = 0.54 * np.maximum(high - low, 1e-9)
@@ -113,6 +121,8 @@ def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=
             axes = grid[row, column]
             if ghost2d is not None and row > 0:
                 _draw_pose(axes, ghost2d[column], bones, palette.GHOST, 5.0, GHOST_ALPHA, zorder=1)
+            if floor_y is not None:
+                axes.axhline(floor_y, color="#999999", linewidth=1.0, zorder=0)
             _draw_pose(axes, pictures[name][column], bones, color, 2.6)
             if trail is not None:
                 path = pictures[name][:, int(trail)]
