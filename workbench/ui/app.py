@@ -27,6 +27,10 @@ from workbench.ui.state import SessionState
 
 __all__ = ["Workbench", "PANELS", "default_sample_data", "default_recordings_dir"]
 
+PLAIN_TEXT = ("The cartoon-motion workbench: run this cell (or the whole notebook) to use it; "
+              "a notebook opened from disk shows its stored app once it is trusted "
+              "(the command palette: Trust Notebook).")
+
 PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, ExaggeratePanel,
           MeshPanel, CameraPanel, LivePanel)
 
@@ -128,4 +132,9 @@ class Workbench:
     def _ipython_display_(self):
         from IPython.display import display
 
-        display(self.widget)
+        # The text a notebook shows where the app cannot be drawn (a viewer without
+        # widgets, or JupyterLab before the notebook is trusted or run): what to do,
+        # not the widget's repr.
+        bundle = self.widget._repr_mimebundle_()
+        bundle["text/plain"] = PLAIN_TEXT
+        display(bundle, raw=True)
