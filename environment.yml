@@ -23,6 +23,7 @@ dependencies:
   - ipycanvas>=0.14,<0.15
   - ipython>=8.12
   - platformdirs>=4,<5
+  - tornado>=6.2,<7
   # the tests
   - pytest>=8,<10
   - pytest-timeout>=2.2

@@ -304,14 +304,18 @@ def check_output(path, *, overwrite: bool = True, what: str = "output") -> Path:
     return path
 
 
-def _open_temporary(folder: Path) -> tuple[int, Path]:
+def _open_temporary(folder: Path, mode: int | None = None) -> tuple[int, Path]:
     # A short name, whatever the target's length (a 255-byte target name still
-    # works), created exclusively with mode 0o666 so the umask decides the mode.
+    # works), created exclusively with mode 0o666 so the umask decides the mode,
+    # or with ``mode`` itself (a private key's 0o600 from its first byte on).
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
     for _ in range(100):
         temporary = folder / f".wb-{secrets.token_hex(4)}.tmp"
         try:
-            return os.open(temporary, flags, 0o666), temporary
+            handle = os.open(temporary, flags, 0o666 if mode is None else mode)
+            if mode is not None and hasattr(os, "fchmod"):
+                os.fchmod(handle, mode)  # the umask could only have removed bits
+            return handle, temporary
         except FileExistsError:
             continue
     raise FileExistsError(f"{folder}: could not create a temporary file")
@@ -331,15 +335,16 @@ def _sync_folder(folder: Path) -> None:
 
 
 @contextmanager
-def atomic_output(path, *, overwrite: bool = True, what: str = "output"):
+def atomic_output(path, *, overwrite: bool = True, what: str = "output", mode: int | None = None):
     """``with atomic_output(path) as stream: stream.write(b"...")``: a binary
     stream on a temporary file beside ``path`` that replaces ``path`` when the
     block ends without an error (flushed and fsynced first); on an error the
-    temporary file is removed and ``path`` is untouched."""
+    temporary file is removed and ``path`` is untouched. ``mode`` (for example
+    0o600 for a private key) replaces the umask's mode."""
     path = check_output(path, overwrite=overwrite, what=what)
     folder = path.parent
     folder.mkdir(parents=True, exist_ok=True)
-    handle, temporary = _open_temporary(folder)
+    handle, temporary = _open_temporary(folder, mode)
     try:
         with os.fdopen(handle, "wb") as stream:
             yield stream
@@ -357,11 +362,11 @@ def atomic_output(path, *, overwrite: bool = True, what: str = "output"):
 
 
 def atomic_write(path, data, *, encoding: str = "utf-8", overwrite: bool = True,
-                 what: str = "output") -> Path:
+                 what: str = "output", mode: int | None = None) -> Path:
     """Write ``data`` (bytes, or str encoded with ``encoding``) to ``path``
-    atomically (see ``atomic_output``). Returns the path."""
+    atomically (see ``atomic_output``; ``mode`` as there). Returns the path."""
     if isinstance(data, str):
         data = data.encode(encoding)
-    with atomic_output(path, overwrite=overwrite, what=what) as stream:
+    with atomic_output(path, overwrite=overwrite, what=what, mode=mode) as stream:
         stream.write(data)
     return Path(path)

@@ -449,7 +449,40 @@ class _Order:
     extra: list = field(default_factory=list)
 
 
-class ButtonRecorder:
+class OrderThread:
+    """``wait`` / ``stop`` of a recorder whose thread sets ``_done`` when the order
+    is over, with ``_result`` (a Recording or None) and ``_error`` (raised again
+    here, in the caller's thread; a RemoteDisconnected carries ``_result``)."""
+
+    waiting_hint = "hold B while moving, then release it"
+
+    def wait(self, timeout: float | None = None) -> Recording:
+        """Block until the order is over; the Recording."""
+        if not self._done.wait(timeout):
+            raise TimeoutError(f"no complete order within {timeout} s ({self.waiting_hint})")
+        return self._finish()
+
+    def stop(self) -> Recording:
+        """End now; the Recording so far (the button may still be held)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        return self._finish()
+
+    def _nothing_recorded(self) -> str:
+        return "nothing recorded"
+
+    def _finish(self) -> Recording:
+        if self._error is not None:
+            if isinstance(self._error, RemoteDisconnected):
+                raise RemoteDisconnected(str(self._error), self._result) from self._error
+            raise self._error
+        if self._result is None:
+            raise ValueError(self._nothing_recorded())
+        return self._result
+
+
+class ButtonRecorder(OrderThread):
     """Record one order from a remote: from B's press to its release, in a thread.
 
     The samples from ``pre_roll_s`` before the press and ``post_roll_s`` after the
@@ -506,28 +539,8 @@ class ButtonRecorder:
     def record(self, timeout: float | None = None) -> Recording:
         return self.start().wait(timeout)
 
-    def wait(self, timeout: float | None = None) -> Recording:
-        """Block until the order is over; the Recording."""
-        if not self._done.wait(timeout):
-            raise TimeoutError(f"no complete order within {timeout} s "
-                               "(hold B while moving, then release it)")
-        return self._finish()
-
-    def stop(self) -> Recording:
-        """End now; the Recording so far (B may still be held)."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join()
-        return self._finish()
-
-    def _finish(self) -> Recording:
-        if self._error is not None:
-            if isinstance(self._error, RemoteDisconnected):
-                raise RemoteDisconnected(str(self._error), self._result) from self._error
-            raise self._error
-        if self._result is None:
-            raise ValueError(f"nothing recorded: {self.button_name} was never pressed")
-        return self._result
+    def _nothing_recorded(self) -> str:
+        return f"nothing recorded: {self.button_name} was never pressed"
 
     def _run(self):
         order, remote = self._order, self.remote
