@@ -24,6 +24,7 @@ dependencies:
   - ipython>=8.12
   - platformdirs>=4,<5
   - tornado>=6.2,<7
+  - segno>=1.6,<2
   # the tests
   - pytest>=8,<10
   - pytest-timeout>=2.2

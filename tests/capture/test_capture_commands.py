@@ -58,7 +58,10 @@ def test_record_replay(tmp_path):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--source", "phone"], "must be one of wiimote, joycon, replay, simulated"),
+    (["--source", "kinect"], "must be one of wiimote, joycon, phone, replay, simulated"),
+    (["--source", "phone", "localhost"], "is not ADDRESS[:PORT]"),
+    (["--source", "phone", "127.0.0.1:99999"], "port 99999"),
+    (["--source", "phone", "a", "b"], "at most one"),
     (["--source", "simulated"], "needs one GESTURE"),
     (["--source", "replay"], "needs one FILE"),
     (["--source", "simulated", "wave"], "unknown gesture 'wave'"),

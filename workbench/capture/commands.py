@@ -2,6 +2,7 @@
 
     workbench record --source wiimote [PATH] --label NAME [-o FILE [--force]]
     workbench record --source joycon [PATH] --label NAME -o FILE
+    workbench record --source phone [ADDRESS[:PORT]] --label NAME [-o FILE]
     workbench record --source replay FILE --label NAME -o FILE
     workbench record --source simulated GESTURE [--seed N --speed S --size S --tilt DEG] -o FILE
     workbench measure FILE [--json]
@@ -12,7 +13,8 @@ from __future__ import annotations
 import json
 import sys
 
-SOURCES = ("wiimote", "joycon", "replay", "simulated")
+SOURCES = ("wiimote", "joycon", "phone", "replay", "simulated")
+LIVE_SOURCES = ("wiimote", "joycon", "phone")
 
 
 def register(subparsers) -> None:
@@ -20,13 +22,15 @@ def register(subparsers) -> None:
         "record", help="record one gesture to a file (Wii Remote, replay or simulated remote)",
         description=(
             "Record one gesture. With a Wii Remote, hold B while moving and release it to end; "
-            "the samples just before and after are kept as the remote's rest. 'replay FILE' "
+            "the samples just before and after are kept as the remote's rest. 'phone' serves a "
+            "page on the local network (its address is printed, with a QR code): open it on the "
+            "phone and hold its button while moving. 'replay FILE' "
             "plays a recording again, 'simulated GESTURE' runs the simulated remote through "
             "the same driver."),
     )
     record.add_argument("--source", nargs="+", required=True, metavar=("KIND", "ARG"),
-                        help="wiimote [HIDRAW_PATH] | joycon [HIDRAW_PATH] | replay FILE | "
-                             "simulated GESTURE")
+                        help="wiimote [HIDRAW_PATH] | joycon [HIDRAW_PATH] | phone [ADDRESS[:PORT]] | "
+                             "replay FILE | simulated GESTURE")
     record.add_argument("--label", help="the gesture's name (default: the source's)")
     record.add_argument("-o", "--output",
                         help="recording file to write (.csv); default: a new file in the "
@@ -42,7 +46,7 @@ def register(subparsers) -> None:
     record.add_argument("--realtime", action="store_true",
                         help="replay/simulated: run at the real rate instead of at once")
     record.add_argument("--timeout", type=float, default=120.0, metavar="S",
-                        help="wiimote: give up when no complete order came in S seconds")
+                        help="wiimote, joycon, phone: give up when no complete order came in S seconds")
     record.set_defaults(handler=_record)
 
     measure = subparsers.add_parser(
@@ -68,6 +72,11 @@ def _make_source(args):
             raise ValueError(f"--source {kind} takes at most one hidraw path")
         source = sources.WiimoteSource if kind == "wiimote" else sources.JoyConSource
         return source(extra[0] if extra else None, label=args.label)
+    if kind == "phone":
+        if len(extra) > 1:
+            raise ValueError("--source phone takes at most one ADDRESS[:PORT] to listen on")
+        host, port = _address(extra[0]) if extra else (None, 0)
+        return sources.PhoneSource(host=host, port=port, label=args.label)
     if len(extra) != 1:
         what = "FILE" if kind == "replay" else "GESTURE"
         raise ValueError(f"--source {kind} needs one {what}")
@@ -79,6 +88,36 @@ def _make_source(args):
         raise ValueError(f"unknown gesture {extra[0]!r}; known: {', '.join(GESTURES)}")
     return sources.SimulatedSource(extra[0], seed=args.seed, speed=args.speed, size=args.size,
                                    tilt_deg=args.tilt, realtime=args.realtime, label=args.label)
+
+
+def _address(text: str) -> tuple[str, int]:
+    """``ADDRESS[:PORT]`` -> (address, port); the address must be an IP address."""
+    import ipaddress
+
+    host, _, port = text.rpartition(":") if text.count(":") == 1 else (text, "", "0")
+    try:
+        ipaddress.ip_address(host)
+        number = int(port)
+    except ValueError:
+        raise ValueError(f"--source phone: {text!r} is not ADDRESS[:PORT] "
+                         "(an IP address of this computer, a port number)") from None
+    if not 0 <= number <= 65535:
+        raise ValueError(f"--source phone: port {number} is not 0 to 65535")
+    return host, number
+
+
+def _announce_phone(source) -> None:
+    """Start the phone source's server and say where the phone should go (with a QR code)."""
+    import segno
+
+    from workbench.capture.phone import HOLDING
+
+    url = source.open()
+    print(f"Open this address on the phone (same network): {url}", file=sys.stderr)
+    segno.make(url, error="m").terminal(out=sys.stderr, compact=True)
+    print(f"Accept the page's certificate, hold the phone {HOLDING},\n"
+          "then hold the button on the page while you move; let go to end.", file=sys.stderr,
+          flush=True)
 
 
 def _record(args) -> int:
@@ -93,7 +132,7 @@ def _record(args) -> int:
     if args.output is not None:
         storage.check_output(args.output, overwrite=args.force, what="recording")
     source = _make_source(args)
-    live = args.source[0] in ("wiimote", "joycon")
+    live = args.source[0] in LIVE_SOURCES
     if args.output is None:
         # The app's recordings folder, under the app's file names (never replacing one).
         label = args.label or getattr(source, "label", None) or getattr(
@@ -104,8 +143,12 @@ def _record(args) -> int:
         args.output = storage.new_recording_path(folder, label)
         storage.check_output(args.output, overwrite=False, what="recording")
     try:
-        source.start(_progress() if live else None)
-        if live:
+        if args.source[0] == "phone":
+            _announce_phone(source)
+        phone_words = ("Button held on the phone: recording...", "Released: done.")
+        source.start((_progress(*phone_words) if args.source[0] == "phone" else _progress())
+                     if live else None)
+        if live and args.source[0] != "phone":
             print(f"{source.controller.name} ready: hold B while you move, release it to end.",
                   file=sys.stderr)
         recording = source.wait(timeout=args.timeout if live else None)
@@ -125,8 +168,8 @@ def _record(args) -> int:
     return 0
 
 
-def _progress():
-    """An on_sample callback telling the user when B went down and up."""
+def _progress(pressed: str = "B down: recording...", released: str = "B up: done."):
+    """An on_sample callback telling the user when B (or the phone page's button) went down and up."""
     from workbench.capture.recording import BUTTON_B
 
     held = [False]
@@ -135,7 +178,7 @@ def _progress():
         now = bool(sample.buttons & BUTTON_B)
         if now != held[0]:
             held[0] = now
-            print("B down: recording..." if now else "B up: done.", file=sys.stderr, flush=True)
+            print(pressed if now else released, file=sys.stderr, flush=True)
 
     return on_sample
 

@@ -13,6 +13,8 @@ plots a remote in the user's hand:
   recorder do the work;
 - ``WiimoteSource(path=None)`` records from a real remote, ``JoyConSource``
   from a Joy-Con;
+- ``PhoneSource(server=None)`` from a phone's browser (``workbench.capture.phone``):
+  hold the button on the phone page while moving;
 - ``drawing_to_recording(xy, t, ...)`` turns a stroke drawn on the pad into
   the accelerometer stream a remote moving along it would give.
 
@@ -273,6 +275,42 @@ class JoyConSource(WiimoteSource):
         from workbench.capture.joycon import NOMINAL_RATE, JoyCon
 
         return JoyCon, NOMINAL_RATE
+
+
+class PhoneSource(_Source):
+    """A phone as the remote: its browser streams the accelerometer to a
+    ``phone.PhoneServer``; the order is what happens while the page's button is held.
+
+    server : a running (or not yet started) PhoneServer to record from, which
+        the source leaves running; without one, the source makes its own on
+        ``host``/``port`` (default: the local network address, a free port),
+        started by ``open()`` or ``start()`` and stopped when the recording ends.
+    """
+
+    def __init__(self, server=None, *, host: str | None = None, port: int = 0,
+                 label: str | None = None, certificate_folder=None):
+        from workbench.capture.phone import PhoneServer
+
+        super().__init__()
+        self.label = None if label is None else check_label(label)
+        self.owns_server = server is None
+        self.server = server if server is not None else PhoneServer(
+            host, port, certificate_folder=certificate_folder)
+
+    def open(self) -> str:
+        """Start the server if it is not running; the URL the phone opens."""
+        self.server.start()
+        return self.server.url
+
+    def _begin(self, on_sample):
+        from workbench.capture.phone import PhoneRecorder
+
+        self.open()
+        return PhoneRecorder(self.server, on_sample=on_sample, label=self.label).start()
+
+    def _end(self):
+        if self.owns_server:
+            self.server.stop()
 
 
 def drawing_to_recording(xy, t, *, label: str | None = None, pixels_per_meter: float = 1000.0,
