@@ -108,6 +108,7 @@ CERTIFICATE_NAME = "phone-certificate.pem"
 KEY_NAME = "phone-key.pem"
 CERTIFICATE_DAYS = 397
 PAGE_FILE = "phone_page.html"
+ADDRESS_ENV = "WORKBENCH_PHONE_ADDRESS"
 
 
 class PhoneMessageError(ValueError):
@@ -383,7 +384,8 @@ def _stop_all():  # the kernel shutting down, or the command ending
 class PhoneServer:
     """The HTTPS + WebSocket endpoint the phone page talks to (see the module docstring).
 
-    host : the address to bind (default ``lan_address()``); port : 0 picks a free one.
+    host : the address to bind (default ``$WORKBENCH_PHONE_ADDRESS`` when set, else
+        ``lan_address()``); port : 0 picks a free one.
     certificate_folder : where the certificate is kept (default the user's data folder).
     ``start()`` binds and serves in a thread of its own (its own asyncio loop, so
     a Jupyter kernel's loop is untouched); ``stop()`` closes every connection and
@@ -392,7 +394,7 @@ class PhoneServer:
     """
 
     def __init__(self, host: str | None = None, port: int = 0, *, certificate_folder=None):
-        self.host = host or lan_address()
+        self.host = host or os.environ.get(ADDRESS_ENV, "").strip() or lan_address()
         ipaddress.ip_address(self.host)
         self.requested_port = int(port)
         self.port: int | None = None

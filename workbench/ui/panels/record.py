@@ -1,10 +1,13 @@
-"""Record: one gesture from a Wii Remote, a file, the simulated remote or a drawing pad.
+"""Record: one gesture from a Wii Remote, a phone, a file, the simulated remote or a drawing pad.
 
 Hold to record: with a Wii Remote the gesture is what happens while B is held
 on the remote (the simulated remote and a replayed file hold it in their
 stream); the record button starts listening, and the recording ends by itself at
 the release (a thread waits for it, so the kernel stays free), or early when the
 button is clicked again. On the drawing pad, pen down to pen up is the gesture.
+With the phone source (``workbench.ui.phone``) the phone page's server runs
+while that source is chosen and the step is on screen, its address shown as a
+QR code; the button on the phone page plays the part of B.
 
 Every recording is written to ``state.recordings_dir`` the moment it ends
 (``workbench.capture.io.save_recording``) and that folder is read back when the
@@ -40,9 +43,10 @@ from workbench.resources import sample_data
 from workbench.storage import RECORDINGS_ENV, default_recordings_dir  # noqa: F401 - re-exported
 from workbench.ui import plots
 from workbench.ui.panels.base import Panel
+from workbench.ui.phone import PhoneControls
 
-SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
-           "drawing": "Drawing pad (mouse or pen)"}
+SOURCES = {"wiimote": "Wii Remote", "phone": "Phone (its browser)", "replay": "Replay a file",
+           "simulated": "Simulated remote", "drawing": "Drawing pad (mouse or pen)"}
 LIVE_EVERY = 5
 PAD_SIZE = (420, 300)
 
@@ -62,6 +66,9 @@ RECORD_WORDS = {
                   "Recording: the simulated remote is performing the gesture..."),
     "replay": ("Replay the file", "Plays the recording file as if it were performed now.",
                "Replaying the file..."),
+    "phone": ("Record (hold on the phone)", "Pressed: listening; the gesture is what happens while the "
+              "button on the phone page is held. Click again to stop early.",
+              "Recording: hold the button on the phone page while you move, let go to end."),
     "drawing": ("Record (draw on the pad)", "Draw on the pad: pen down starts, pen up ends.",
                 "Recording: draw the gesture on the pad."),
 }
@@ -84,7 +91,8 @@ class RecordPanel(Panel):
         options = [(SOURCES["replay"], "replay")]
         if self.remotes:
             options.insert(0, (SOURCES["wiimote"], "wiimote"))
-        options += [(SOURCES["simulated"], "simulated"), (SOURCES["drawing"], "drawing")]
+        options += [(SOURCES["phone"], "phone"), (SOURCES["simulated"], "simulated"),
+                    (SOURCES["drawing"], "drawing")]
         self.source = widgets.Dropdown(options=options, value="wiimote" if self.remotes else "simulated",
                                        description="source")
         gestures = tuple(simulated.GESTURES)
@@ -102,6 +110,7 @@ class RecordPanel(Panel):
         self.live, self.live_lines = plots.line_plot("Acceleration while recording", "time (s)",
                                                      "acceleration (g)", ["x", "y", "z"], height=300)
         self.pad = self._make_pad()
+        self.phone = PhoneControls(self.options.get("phone_host"), self.options.get("phone_port", 0))
         self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
         self.vocabulary_box = widgets.VBox([])
@@ -152,13 +161,31 @@ class RecordPanel(Panel):
             # Never carry the label over silently: a new source is often a new gesture.
             self.say(f"The next recording will be labelled \u201c{self.label.value}\u201d: change the label "
                      "first if you will perform another gesture.", "#1864ab")
-        children = {"simulated": [self.gesture, self.seed], "replay": [self.path]}.get(kind, [])
+        self._use_phone(kind == "phone" and self.shown)
+        children = {"simulated": [self.gesture, self.seed], "replay": [self.path],
+                    "phone": [self.phone.box]}.get(kind, [])
         self.source_options.children = children
         self.pad.layout.display = None if kind == "drawing" else "none"
         self.record_button.disabled = kind == "drawing"
         if kind == "drawing":
             self.say("Draw the gesture on the pad: pen down starts the recording, pen up ends it.",
                      "#1864ab")
+
+    def _use_phone(self, use: bool):
+        """The phone page's server runs only while the phone source is chosen and shown."""
+        if not use:
+            if self._capture is None or self.source.value != "phone":
+                self.phone.hide()
+            return
+        try:
+            self.phone.show()
+        except OSError as error:
+            self.say(f"The phone source cannot start: {error}", "#c92a2a")
+
+    def set_shown(self, shown: bool) -> None:
+        super().set_shown(shown)
+        if getattr(self, "phone", None) is not None:
+            self._use_phone(shown and self.source.value == "phone")
 
     def _on_sample(self, t: float, accel):
         self._live_t.append(float(t))
@@ -182,6 +209,8 @@ class RecordPanel(Panel):
             return sources.SimulatedSource(self.gesture.value, seed=int(self.seed.value), realtime=realtime)
         if kind == "wiimote":
             return sources.WiimoteSource(self.remotes[0].path)
+        if kind == "phone":
+            return self.phone.source()
         raise ValueError(f"source {kind!r} records from the drawing pad, not the record button")
 
     def _on_toggle(self, change):
