@@ -95,8 +95,9 @@ class ScriptedPhone:
         assert self.state()["sensing"], self.status()
 
     def perform(self, motion: Motion, *, still_before_s: float = 0.7, hold_lead_s: float = 0.25,
-                hold_tail_s: float = 0.25, still_after_s: float = 0.7) -> Performance:
-        """Rest, press the page's button, wait, move, wait, release, rest."""
+                hold_tail_s: float = 0.25, still_after_s: float = 0.7, while_held=None) -> Performance:
+        """Rest, press the page's button, wait, move, wait, release, rest;
+        ``while_held()`` is called after the movement, before the release."""
         performance = Performance()
         box = self.page.locator("#hold").bounding_box()
         self.page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
@@ -115,6 +116,8 @@ class ScriptedPhone:
             performance.readings.append((now, *reading))
             time.sleep(STEP_S)
         self.rest(hold_tail_s, performance)
+        if while_held is not None:
+            while_held()
         self.page.mouse.up()
         performance.released_at = time.monotonic()
         self.rest(still_after_s, performance)
@@ -139,7 +142,7 @@ def scripted_phone(browser, url: str, width: int = 390, height: int = 844):
             cdp.send("Emulation.setSensorOverrideReadings",
                      {"type": sensor, "reading": {"xyz": dict(zip("xyz", map(float, xyz)))}})
         page.goto(url)
-        page.wait_for_function("window.__workbenchRemote && window.__workbenchRemote.state().connected",
+        page.wait_for_function("() => window.__workbenchRemote && window.__workbenchRemote.state().connected",
                                timeout=15_000)
         phone = ScriptedPhone(context, page, cdp)
         phone.errors = errors

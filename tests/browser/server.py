@@ -139,6 +139,9 @@ def start_lab(base: Path, artifacts: Path = ARTIFACTS):
         JUPYTER_PATH=str(Path(sys.prefix) / "share" / "jupyter"),
         IPYTHONDIR=str(home / "ipython"),
         WORKBENCH_RECORDINGS=str(root / "recordings"),
+        # The phone source listens on this computer only, with its certificate kept here.
+        WORKBENCH_PHONE_ADDRESS="127.0.0.1",
+        XDG_DATA_HOME=str(home / "xdg-data"),
         JUPYTER_PLATFORM_DIRS="1",
         **{LAB_MARKER: lab_id},
         PYDEVD_DISABLE_FILE_VALIDATION="1",

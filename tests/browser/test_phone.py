@@ -60,7 +60,7 @@ def measure_json(path: Path) -> dict:
     return json.loads(result.stdout)
 
 
-def test_a_scripted_swipe_arrives_faithfully(phone, phone_server, tmp_path):
+def test_a_scripted_swipe_arrives_faithfully(phone, phone_server, tmp_path, artifacts):
     recording, performance = record(phone, phone_server, SWIPE, "swipe")
     assert recording.source == "phone" and recording.rate == 100.0
     assert recording.device.startswith("phone (")
@@ -87,11 +87,21 @@ def test_a_scripted_swipe_arrives_faithfully(phone, phone_server, tmp_path):
         expected = np.column_stack([np.interp(recording.t, wall + lag, scripted_g[:, a]) for a in range(3)])
         errors.append(np.sqrt(np.mean((recording.accel - expected) ** 2)))
     peak = np.abs(scripted_g[:, 0]).max()
+    # What this run measured, for docs/phone.md (written before the checks on it).
+    path = capture_io.save_recording(recording, tmp_path / "swipe.csv")
+    measured = measure_json(path)
+    (artifacts / "phone-measured.json").write_text(json.dumps({
+        "scripted_displacement_m": SWIPE.displacement_m, "measured_displacement_m": measured["displacement_m"],
+        "held_s_scripted": round(held_s, 3), "held_s_recorded": (stop - first) / 100.0,
+        "samples": recording.n_samples, "rate_hz": recording.rate,
+        "phone_events": kept["samples"], "phone_median_rate_hz": kept["median_rate_hz"],
+        "phone_largest_gap_s": kept["largest_gap_s"], "scripted_peak_g": round(float(peak), 4),
+        "rms_error_g_best_lag": round(float(min(errors)), 4),
+        "best_lag_s": round(float(np.arange(-0.08, 0.0801, 0.004)[int(np.argmin(errors))]), 3),
+    }, indent=1))
     assert min(errors) < 0.1 * peak, (min(errors), peak)
     assert abs(np.abs(recording.accel[:, 0]).max() - peak) < 0.1 * peak
     # The size, by the workbench's own measurement.
-    path = capture_io.save_recording(recording, tmp_path / "swipe.csv")
-    measured = measure_json(path)
     assert abs(measured["displacement_m"] - SWIPE.displacement_m) <= 0.1 * SWIPE.displacement_m, measured
     assert capture_io.load_recording(path).metadata["phone"] == kept
 
@@ -112,11 +122,11 @@ def test_the_page_says_what_the_workbench_does(phone, phone_server):
     assert "Press Record on the workbench" in phone.status()
     source = PhoneSource(phone_server, label="x")
     source.start()
-    phone.page.wait_for_function("window.__workbenchRemote.state().listening", timeout=5000)
+    phone.page.wait_for_function("() => window.__workbenchRemote.state().listening", timeout=5000)
     assert "listening" in phone.status()
     with pytest.raises(ValueError, match="never held"):
         source.stop()
-    phone.page.wait_for_function("!window.__workbenchRemote.state().listening", timeout=5000)
+    phone.page.wait_for_function("() => !window.__workbenchRemote.state().listening", timeout=5000)
 
 
 def test_the_page_in_a_wrong_token_or_without_one_is_refused(browser, phone_server):

@@ -236,8 +236,17 @@ async def _talk(url: str, messages, wait_s: float = 0.3):
     return received, code
 
 
+def run_async(coroutine):
+    """Run ``coroutine`` on an event loop of its own, in a thread of its own (the
+    calling thread may already run one: Playwright's, when the browser tests share the run)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as worker:
+        return worker.submit(asyncio.run, coroutine).result()
+
+
 def talk(server, messages, wait_s: float = 0.3):
-    return asyncio.run(_talk(server.url.replace("https", "wss") + "/ws", messages, wait_s))
+    return run_async(_talk(server.url.replace("https", "wss") + "/ws", messages, wait_s))
 
 
 def test_samples_reach_the_server_and_a_bad_token_is_refused(server):
@@ -247,11 +256,10 @@ def test_samples_reach_the_server_and_a_bad_token_is_refused(server):
     assert server.device == "test page"
     first, second = server.next_sample(1), server.next_sample(1)
     assert (first.t, second.accel, second.held) == (0.01, (1.0, 0.0, 9.8), True)
-    from tornado.websocket import WebSocketClosedError  # noqa: F401 - the client's own errors
     from tornado.httpclient import HTTPClientError
 
     with pytest.raises(HTTPClientError) as refused:
-        asyncio.run(_talk(f"wss://127.0.0.1:{server.port}/{'x' * 32}/ws", []))
+        run_async(_talk(f"wss://127.0.0.1:{server.port}/{'x' * 32}/ws", []))
     assert refused.value.code == 403
 
 

@@ -7,7 +7,6 @@ live plot while it streams and its order is saved as a recording."""
 from __future__ import annotations
 
 import json
-import os
 import socket
 import sys
 import threading
@@ -21,30 +20,7 @@ from workbench.ui.app import Workbench
 from workbench.ui.phone import qr_png
 
 from tests.capture.test_capture_phone import samples_message, talk
-
-
-def listening_ports() -> set[int]:
-    """TCP ports this process listens on: its socket inodes found in /proc/net/tcp{,6}
-    in state LISTEN (0A); on a system without /proc, the ports are probed instead."""
-    inodes = set()
-    for fd in os.listdir("/proc/self/fd"):
-        try:
-            target = os.readlink(f"/proc/self/fd/{fd}")
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    ports = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        try:
-            lines = open(table).read().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            fields = line.split()
-            if fields[3] == "0A" and fields[9] in inodes:
-                ports.add(int(fields[1].rsplit(":", 1)[1], 16))
-    return ports
+from tests.listening import listening_ports
 
 
 def answers(port: int) -> bool:
@@ -76,7 +52,7 @@ def test_the_server_listens_only_while_the_phone_source_is_in_use(bench):
     assert url.startswith(f"https://127.0.0.1:{port}/") and url in record.phone.address.value
     assert record.phone.qr.value == qr_png(url) and bytes(record.phone.qr.value).startswith(b"\x89PNG")
     assert record.phone.box in record.source_options.children
-    assert record.record_button.description == "Record (hold on the phone)"
+    assert record.record_button.description == "Record (phone)"
     record.source.value = "simulated"              # another source: the server stops
     assert listening_ports() == set() and not answers(port)
     assert bytes(record.phone.qr.value) == b""

@@ -61,7 +61,6 @@ import socket
 import subprocess
 import tempfile
 import threading
-import time
 import weakref
 from collections import deque
 from dataclasses import dataclass, field

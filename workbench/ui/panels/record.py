@@ -66,7 +66,7 @@ RECORD_WORDS = {
                   "Recording: the simulated remote is performing the gesture..."),
     "replay": ("Replay the file", "Plays the recording file as if it were performed now.",
                "Replaying the file..."),
-    "phone": ("Record (hold on the phone)", "Pressed: listening; the gesture is what happens while the "
+    "phone": ("Record (phone)", "Pressed: listening; the gesture is what happens while the "
               "button on the phone page is held. Click again to stop early.",
               "Recording: hold the button on the phone page while you move, let go to end."),
     "drawing": ("Record (draw on the pad)", "Draw on the pad: pen down starts, pen up ends.",
