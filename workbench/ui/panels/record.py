@@ -172,10 +172,10 @@ class RecordPanel(Panel):
                      "#1864ab")
 
     def _use_phone(self, use: bool):
-        """The phone page's server runs only while the phone source is chosen and shown."""
+        """The phone page's server runs only while the phone source is chosen and shown
+        (stopped during a recording, the samples so far are kept as a partial one)."""
         if not use:
-            if self._capture is None or self.source.value != "phone":
-                self.phone.hide()
+            self.phone.hide()
             return
         try:
             self.phone.show()
