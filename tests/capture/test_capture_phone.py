@@ -304,3 +304,25 @@ def test_a_recording_stops_at_its_sample_limit(server):
     recording = recorder.wait(5)
     assert recording.metadata["complete"] is False and "200 samples" in recording.metadata["cut"]
     assert recording.metadata["phone"]["samples"] == 200
+
+
+def test_a_page_opened_again_restarts_the_wait_and_a_lost_page_ends_the_order(server):
+    from workbench.capture.wiimote import RemoteDisconnected
+
+    still = lambda start, n, held=0: [[start + 10.0 * i, 0, 0, 9.8, held] for i in range(n)]
+    recorder = phone.PhoneRecorder(server, label="again").start()
+    talk(server, [samples_message(still(5000.0, 30))])           # an earlier page, never pressed
+    talk(server, [samples_message(still(100.0, 30)), samples_message(still(400.0, 40, 1)),
+                  samples_message(still(800.0, 50))], wait_s=1.0)  # the page again, from its t = 0
+    recording = recorder.wait(5)
+    # Only the new page's events: 30 still, 40 held, 41 until 0.4 s after the release.
+    assert recording.metadata["phone"]["samples"] == 111
+    assert recording.metadata["phone"]["original_t_s"][-1] == 1.1
+
+    recorder = phone.PhoneRecorder(server, label="cut").start()
+    talk(server, [samples_message(still(100.0, 30) + still(400.0, 30, 1))])
+    talk(server, [samples_message(still(50.0, 20, 1))], wait_s=0.5)  # reloaded while held
+    with pytest.raises(RemoteDisconnected) as ended:   # the order ends with what it has
+        recorder.wait(5)
+    assert ended.value.recording.pressed().any()
+    assert ended.value.recording.metadata["phone"]["samples"] <= 60

@@ -740,6 +740,12 @@ class PhoneRecorder(OrderThread):
                 sample = self.server.next_sample(timeout=0.1)
                 if sample is None:
                     continue
+                if order.kept and sample.t <= order.kept[-1].t:
+                    # The page was opened again: its clock starts anew.
+                    if order.state != "waiting":
+                        raise RemoteDisconnected("the phone page was reloaded during the recording")
+                    order.kept.clear()
+                    self._t0 = None
                 if self._t0 is None:
                     self._t0 = sample.t
                 in_g = np.asarray(sample.accel) @ PHONE_TO_REMOTE.T / STANDARD_GRAVITY
@@ -755,7 +761,10 @@ class PhoneRecorder(OrderThread):
         except BaseException as error:  # handed to wait()/stop() in the caller's thread
             self._error = error
         finally:
-            self._result = self._build()
+            try:
+                self._result = self._build()
+            except ValueError as error:  # too little to make a recording of
+                self._result, self._error = None, self._error or error
             self.server.set_listening(False)
             if self._result is not None:
                 self.server.tell({"type": "recorded", "seconds": round(self._result.duration, 2)})
@@ -776,7 +785,7 @@ class PhoneRecorder(OrderThread):
             if order.released_at is None:
                 order.released_at = sample.t
             order.state = "finishing"
-            if sample.t - order.released_at >= POST_ROLL_S:
+            if sample.t - order.released_at >= POST_ROLL_S - 1e-9:  # float times in ms / 1000
                 order.state = "done"
         if len(order.kept) >= self.max_samples:
             order.state = "done"
