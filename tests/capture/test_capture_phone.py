@@ -326,3 +326,28 @@ def test_a_page_opened_again_restarts_the_wait_and_a_lost_page_ends_the_order(se
         recorder.wait(5)
     assert ended.value.recording.pressed().any()
     assert ended.value.recording.metadata["phone"]["samples"] <= 60
+
+
+def test_a_server_left_running_is_stopped_when_the_process_ends(tmp_path):
+    """As at a kernel's shutdown: the process exits without calling stop()."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = f"""
+import atexit, socket
+def after_the_workbench():  # registered first, so it runs after the workbench's own exit handler
+    probe = socket.socket()
+    print('still listening' if probe.connect_ex(('127.0.0.1', server.port or port)) == 0 else 'closed')
+atexit.register(after_the_workbench)
+from workbench.capture.phone import PhoneServer
+server = PhoneServer('127.0.0.1', certificate_folder={str(tmp_path)!r}).start()
+port = server.port
+print('listening', port, flush=True)
+"""
+    root = Path(__file__).resolve().parents[2]
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
+                            cwd=root, env={**__import__("os").environ, "PYTHONPATH": str(root)})
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.split("\n")
+    assert lines[0].startswith("listening ") and lines[1] == "closed", result.stdout
