@@ -33,6 +33,7 @@ dependencies:
   - hypothesis>=6.100
   - nbval>=0.11
   - nbformat>=5.9
+  - nbclient>=0.10
   - pillow>=10
   - hmmlearn>=0.3.2,<0.4
   - threadpoolctl>=3.1
