@@ -45,3 +45,6 @@ def test_bench_command_prints_strict_json():
     assert set(report["cases"]) == {"single"}
     assert {"ratio_log", "ratio_scaling"} <= set(report["cases"]["single"])
     assert math.isfinite(report["train_vocabulary_s"]) and math.isfinite(report["recognize_one_s"])
+    for key in ("train_vocabulary", "recognize_one"):
+        assert report[f"{key}_ratio"] == pytest.approx(report[f"{key}_hmmlearn_s"] / report[f"{key}_s"])
+        assert report[f"{key}_cpu_s"] > 0 and report[f"{key}_hmmlearn_cpu_s"] > 0

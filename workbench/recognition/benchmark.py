@@ -13,9 +13,16 @@
    ``threads`` threads for all three (the arrays are small; on a shared
    machine extra BLAS threads only contend).
 2. Training the default recogniser on a 10-gesture one-sample vocabulary
-   (median of ``runs`` fits after a first one that pays the one-off imports).
-3. Recognising one gesture (resample + features + every gesture's Forward
-   pass), median of 30 after a warm-up.
+   (target < 0.5 s; median of ``runs`` fits, at least 3, after a first one
+   that pays the one-off imports), against hmmlearn's GaussianHMM training
+   the same models (same feature sequences and copies, made by the
+   workbench, same starting parameters, iteration limit and variance floor).
+3. Recognising one gesture (target < 2 ms: resample + features + every
+   gesture's Forward pass + the rejection check), median of 30 after a
+   warm-up, against the same features scored by the hmmlearn models (their
+   ``score``, which sums over every final state).
+   Both report wall-clock and processor-time medians and the ratios
+   hmmlearn / ours of each, the runs of the two interleaved.
 
 hmmlearn and threadpoolctl are test dependencies: without them the command
 says how to get them.
@@ -117,21 +124,82 @@ def _baum_welch_case(n_gestures, n_iter, runs, n_sequences=50, n_frames=40, n_fe
     }
 
 
-def _recognizer_speed(runs) -> dict:
-    from workbench.capture.simulated import GESTURES, simulate_gesture
+def _reference_recognizer(recognizer, vocabulary):
+    """The default recipe's HMMs trained by hmmlearn instead: the same feature
+    sequences (each gesture's sample and its copies, made by the workbench),
+    the same starting parameters (the left-right chain with skips, the
+    workbench's initial means and variances), the same iteration limit,
+    tolerance and variance floor. Returns (pipeline, list of hmmlearn models)."""
+    from hmmlearn.hmm import GaussianHMM
+
     from workbench.recognition.recognizer import GestureRecognizer
 
+    fitted = GestureRecognizer(n_iter=0).fit(vocabulary)   # the starting parameters
+    models = []
+    for label in fitted.labels_:
+        sample = fitted.samples_[label][0]
+        own = list(fitted.pipeline.transform([sample]))
+        seed = int(fitted.random_state) + 1000 * fitted.labels_.index(label)
+        sequences = own + fitted._copies(sample, seed * 7919)
+        start = fitted.templates_[label][0]
+        model = GaussianHMM(n_components=start.n_states, covariance_type="diag",
+                            n_iter=int(recognizer.n_iter), tol=float(recognizer.tol),
+                            min_covar=float(recognizer.min_covar), init_params="",
+                            params="stmc", implementation="scaling")
+        model.startprob_ = start.startprob_.copy()
+        model.transmat_ = start.transmat_.copy()
+        model.means_ = start.means_[:, 0, :].copy()
+        model.covars_ = start.covars_[:, 0, :].copy()
+        model.fit(np.concatenate(sequences), [len(x) for x in sequences])
+        models.append(model)
+    return fitted.pipeline, models
+
+
+def _recognizer_speed(runs) -> dict:
+    """Training the default recogniser on a 10-gesture vocabulary and
+    recognising one gesture, against the same work done with hmmlearn's
+    GaussianHMM (features and copies made by the workbench in both), in
+    interleaved runs; wall-clock and processor-time medians."""
+    from workbench.capture.simulated import GESTURES, simulate_gesture
+    from workbench.recognition.recognizer import GestureRecognizer, gesture_array
+
     vocabulary = {g: [simulate_gesture(g, seed=1)] for g in GESTURES}
-    # The first fit also pays one-off imports (scikit-learn's PCA, scipy's
-    # splines): time the fits after it and keep the median.
+    # The first fits also pay one-off imports (scikit-learn's PCA, scipy's
+    # splines): time the fits after them and keep the medians.
     recognizer = GestureRecognizer().fit(vocabulary)
-    train_s = float(np.median([_timed(lambda: GestureRecognizer().fit(vocabulary))[1]
-                               for _ in range(runs)]))
+    pipeline, reference = _reference_recognizer(recognizer, vocabulary)
     probe = simulate_gesture(GESTURES[0], seed=5)
-    recognizer.predict(probe)  # warm-up
-    times = [_timed(lambda: recognizer.predict(probe))[1] for _ in range(30)]
-    return {"vocabulary": f"{len(GESTURES)} simulated gestures, one sample each, config default",
-            "train_vocabulary_s": train_s, "recognize_one_s": float(np.median(times))}
+
+    def reference_predict():
+        features = pipeline.transform([recognizer._prepare(gesture_array(probe))])[0]
+        return int(np.argmax([model.score(features) for model in reference]))
+
+    calls = {"train": (lambda: GestureRecognizer().fit(vocabulary),
+                       lambda: _reference_recognizer(recognizer, vocabulary)),
+             "recognize": (lambda: recognizer.predict(probe), reference_predict)}
+    repeats = {"train": max(int(runs), 3), "recognize": 30}
+    out = {"vocabulary": f"{len(GESTURES)} simulated gestures, one sample each, config default"}
+    for what, (ours, theirs) in calls.items():
+        ours(), theirs()                                              # warm-up
+        times = {"ours": [], "hmmlearn": []}
+        cpu = {"ours": [], "hmmlearn": []}
+        for run in range(repeats[what]):
+            for name, call in (("ours", ours), ("hmmlearn", theirs))[::1 if run % 2 else -1]:
+                processor = time.process_time()
+                _, seconds = _timed(call)
+                cpu[name].append(time.process_time() - processor)
+                times[name].append(seconds)
+        medians = {name: float(np.median(v)) for name, v in times.items()}
+        cpu_medians = {name: float(np.median(v)) for name, v in cpu.items()}
+        key = "train_vocabulary" if what == "train" else "recognize_one"
+        out[f"{key}_s"] = medians["ours"]
+        out[f"{key}_cpu_s"] = cpu_medians["ours"]
+        out[f"{key}_hmmlearn_s"] = medians["hmmlearn"]
+        out[f"{key}_hmmlearn_cpu_s"] = cpu_medians["hmmlearn"]
+        out[f"{key}_ratio"] = medians["hmmlearn"] / medians["ours"]
+        out[f"{key}_cpu_ratio"] = cpu_medians["hmmlearn"] / max(cpu_medians["ours"], 1e-9)
+    out["targets_s"] = {"train_vocabulary": 0.5, "recognize_one": 0.002}
+    return out
 
 
 def run_benchmark(n_iter: int = 20, runs: int = 5, cases=tuple(CASES), threads: int | None = 1,

@@ -290,7 +290,14 @@ def _bench(args) -> int:
                      f"hmmlearn log {case['hmmlearn_log_s']:.3f} s ({case['ratio_log']:.1f}x), "
                      f"scaling {case['hmmlearn_scaling_s']:.3f} s ({case['ratio_scaling']:.1f}x)")
     lines += [f"full vocabulary training ({report['vocabulary']}): "
-              f"{report['train_vocabulary_s']:.3f} s",
-              f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms"]
+              f"{report['train_vocabulary_s']:.3f} s ({report['train_vocabulary_cpu_s']:.3f} s "
+              f"processor time; target 0.5 s), hmmlearn {report['train_vocabulary_hmmlearn_s']:.3f} s "
+              f"({report['train_vocabulary_ratio']:.1f}x, processor time "
+              f"{report['train_vocabulary_cpu_ratio']:.1f}x)",
+              f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms "
+              f"({1000 * report['recognize_one_cpu_s']:.2f} ms processor time; target 2 ms), "
+              f"hmmlearn {1000 * report['recognize_one_hmmlearn_s']:.2f} ms "
+              f"({report['recognize_one_ratio']:.1f}x, processor time "
+              f"{report['recognize_one_cpu_ratio']:.1f}x)"]
     _print(report, args.json, lines)
     return 0

@@ -19,6 +19,8 @@ set has rows of length 2, so this path is used on real data.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 
@@ -71,7 +73,25 @@ def resample(sequence, n_frames: int) -> np.ndarray:
     target = np.linspace(0.0, 1.0, int(n_frames))
     if n < 4:
         return np.stack([np.interp(target, source, column) for column in array.T], axis=1)
+    if n <= _CACHED_SPLINE_LENGTH:
+        return _spline_matrix(n, int(n_frames)) @ array
     return CubicSpline(source, array, axis=0)(target)
+
+
+# The not-a-knot spline's values at the targets are linear in the samples:
+# for one (n, T) they are a (T, n) matrix, computed once by resampling the
+# identity, then every gesture of that length is one matrix product (a
+# recognition resamples one short gesture; building a spline costs more).
+_CACHED_SPLINE_LENGTH = 1024
+
+
+@lru_cache(maxsize=256)
+def _spline_matrix(n: int, n_frames: int) -> np.ndarray:
+    source = np.linspace(0.0, 1.0, n)
+    target = np.linspace(0.0, 1.0, n_frames)
+    matrix = CubicSpline(source, np.eye(n), axis=0)(target)
+    matrix.setflags(write=False)
+    return matrix
 
 
 def resample_many(sequences, n_frames: int) -> np.ndarray:

@@ -435,7 +435,7 @@ class GestureRecognizer:
                                         derivatives=bool(self.derivatives),
                                         frame_step=int(self.frame_step)).fit(originals)
         self.labels_ = labels
-        self._bank = None
+        self._bank = self._bank_one_size = None
         self.templates_, self.template_sources_, self.template_histories_ = {}, {}, {}
         self.samples_ = samples
         self.n_trained_ = {label: len(arrays) for label, arrays in samples.items()}
@@ -512,7 +512,7 @@ class GestureRecognizer:
             models.append(model)
             self.template_histories_[label].append(list(model.history_))
             self.template_sources_[label] = [[i] for i in range(len(kept))]
-        self._bank = None
+        self._bank = self._bank_one_size = None
         self._calibrate()
         return self
 
@@ -536,10 +536,16 @@ class GestureRecognizer:
     def _template_scores(self, features) -> dict[str, np.ndarray]:
         """label -> (n_templates, N) log-likelihoods of features (N, T, k) or a
         list of (T_i, k) (sequences of one length are scored together)."""
-        bank = self.__dict__.get("_bank")
+        # A few sequences (one recognition): every template padded to one size,
+        # one Forward loop; many (evaluations, calibration): sizes bucketed, so
+        # that short templates do not pay for the longest one.
+        few = len(features) <= _FEW_SEQUENCES
+        key = "_bank_one_size" if few else "_bank"
+        bank = self.__dict__.get(key)
         if bank is None:
-            bank = _padded_bank([model for label in self.labels_ for model in self.templates_[label]])
-            self._bank = bank
+            bank = _padded_bank([model for label in self.labels_ for model in self.templates_[label]],
+                                one_size=few)
+            setattr(self, key, bank)
         scores = self._score_list(bank, features, self._ends())
         out, start = {}, 0
         for label in self.labels_:
@@ -742,6 +748,8 @@ def skip_transitions(n_states: int, max_skip: int, n_frames: int) -> tuple[np.nd
     return np.eye(S)[0], transmat
 
 
+# Up to this many sequences are scored with every template padded to one size.
+_FEW_SEQUENCES = 4
 # Template sizes the scoring pads to (powers of 2 and 1.5 times them).
 _STATE_BUCKETS = sorted({int(b) for k in range(1, 12) for b in (2 ** k, 1.5 * 2 ** k)})
 
@@ -768,13 +776,17 @@ def _padded(model: GaussianMixtureHMM, n_states: int) -> GaussianMixtureHMM:
                                               covariance_type=model.covariance_type)
 
 
-def _padded_bank(models) -> ModelBank:
+def _padded_bank(models, one_size: bool = False) -> ModelBank:
     """A ModelBank of the models, left-right ones of different sizes padded to
     the next size of ``_STATE_BUCKETS`` (one batched Forward pass per size
-    instead of one per template)."""
+    instead of one per template), or with ``one_size`` all to the largest
+    (one pass in all)."""
     sizes = {model.n_states for model in models}
     if len(sizes) == 1 or any(np.any(np.tril(model.transmat_, -1)) for model in models):
         return ModelBank(models)
+    if one_size:
+        largest = max(sizes)
+        return ModelBank([_padded(model, largest) for model in models])
     def bucket(S):
         return next((b for b in _STATE_BUCKETS if b >= S), S)
     return ModelBank([_padded(model, bucket(model.n_states)) for model in models])
