@@ -48,9 +48,12 @@ def test_recognises_new_repetitions_from_one_sample(trained):
 def test_rejects_gestures_left_out_of_training(trained):
     known = trained.predict_many([r for _, r in _repetitions(KNOWN)])
     others = trained.predict_many([r for _, r in _repetitions(LEFT_OUT)])
-    # the default's margin trades rejection for acceptance (the README's numbers)
-    assert np.mean([p.label == UNKNOWN for p in others]) >= 0.6
-    assert np.mean([p.accepted for p in known]) >= 0.5
+    # Measured with the default: every left-out performance rejected, 67 % of
+    # the known ones accepted (these seeds change the path's shape, not only its
+    # tilt, size and tempo; the README's numbers). The previous rule ("own",
+    # 2.0 nats) rejected 62 % and accepted all.
+    assert np.mean([p.label == UNKNOWN for p in others]) >= 0.95
+    assert np.mean([p.accepted for p in known]) >= 0.6
     # The training samples themselves are always accepted.
     for name in KNOWN:
         p = trained.predict(simulated.simulate_gesture(name, seed=1))

@@ -245,10 +245,17 @@ class FeaturePipeline:
             raise ValueError(f"gestures have {width} features per frame after "
                              f"resampling, the pipeline was fitted on {expected}")
         if isinstance(frames, list):
-            return [((f - self.scale_mean_) / self.scale_std_ - self.pca_mean_) @ self.components_.T
-                    for f in frames]
-        scaled = (frames - self.scale_mean_) / self.scale_std_
-        return (scaled - self.pca_mean_) @ self.components_.T
+            return [self.project(f) for f in frames]
+        return self.project(frames)
+
+    def project(self, frames: np.ndarray) -> np.ndarray:
+        """Standardisation and PCA of resampled frames (..., T, d') -> (..., T, k)."""
+        return ((frames - self.scale_mean_) / self.scale_std_ - self.pca_mean_) @ self.components_.T
+
+    def resampled(self, sequence) -> np.ndarray:
+        """One gesture's normalised, resampled (and differenced) frames (T, d'),
+        before standardisation and PCA."""
+        return self._frames([sequence])[0]
 
     def fit_transform(self, sequences) -> np.ndarray:
         return self.fit(sequences).transform(sequences)

@@ -89,6 +89,47 @@ class ModelBank:
         return out
 
 
+    def score_paired(self, x, own, *, end_in_last_state: bool = False) -> np.ndarray:
+        """Every model on one sequence x (T, d), and model k on its own
+        sequence own[k] (own: (K, T, d)), in one Forward pass.
+
+        Returns
+        -------
+        array, shape (K, 2)
+            Column 0: log P(x | lambda_k); column 1: log P(own[k] | lambda_k).
+            Needs models of one shape (one group); others raise ValueError.
+        """
+        if len(self.groups) != 1:
+            raise ValueError("score_paired needs models of one shape (pad them to one size)")
+        g = self.groups[0]
+        x = np.asarray(x, dtype=np.float64)
+        own = np.asarray(own, dtype=np.float64)
+        K, S, M, terms = self.n_models, g["S"], g["M"], g["terms"]
+        T, d = x.shape
+        if own.shape != (K, T, d):
+            raise ValueError(f"own must have shape {(K, T, d)}, got {own.shape}")
+        shared = mixture_log_likelihood(component_log_densities(x, terms))      # (K, T, S)
+        if terms.full:
+            # z = L^-1 o - L^-1 mu, model k's factors on its own frames only
+            flat = terms.whitening.reshape(K, S * M * d, d)
+            projected = (own @ np.swapaxes(flat, 1, 2)).reshape(K, T, S, M, d)
+            projected -= terms.whitened_means[:, None]
+            mahalanobis = np.einsum("ktsmi,ktsmi->ktsm", projected, projected)
+        else:
+            precision = (terms.whitening ** 2).reshape(K, S * M, d)
+            weighted = (terms.whitening * terms.whitened_means).reshape(K, S * M, d)
+            means = (terms.whitened_means ** 2).sum(axis=-1).reshape(K, 1, S * M)
+            flat = ((own * own) @ np.swapaxes(precision, 1, 2)
+                    - 2.0 * (own @ np.swapaxes(weighted, 1, 2)) + means)
+            mahalanobis = np.maximum(flat, 0.0).reshape(K, T, S, M)
+        paired = mixture_log_likelihood(terms.constants[:, None] - 0.5 * mahalanobis)  # (K, T, S)
+        log_b = np.stack([shared, paired], axis=1)                               # (K, 2, T, S)
+        out = np.empty((K, 2))
+        out[g["indices"]] = forward_scores(g["startprob"], g["transmat"], log_b,
+                                           end_in_last_state=end_in_last_state)
+        return out
+
+
 def score_models(models, X, *, max_cells: int = 2_000_000) -> np.ndarray:
     """``ModelBank(models).score(X)``: shape (K, N), every model's Forward
     log-likelihood of every sequence of X (N, T, d)."""

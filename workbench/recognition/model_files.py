@@ -33,11 +33,16 @@ import numpy as np
 
 from workbench.storage import MAX_LABEL_LENGTH, atomic_output, atomic_write, is_valid_label
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "LIMITS", "ModelFileError", "read_model_file",
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "READABLE_VERSIONS", "LIMITS", "ModelFileError", "read_model_file",
            "write_model_file"]
 
 FORMAT_NAME = "workbench-gesture-recognizer"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+# Versions this workbench reads. 3 added threshold_rule "normalized" (the
+# rejection compares the gesture held like the sample and made its size); a
+# version 2 file has the same fields, its rule ("own" or "calibrated") is in
+# its settings and still applies.
+READABLE_VERSIONS = (2, 3)
 
 # Documented in docs/limits.md ("Model files"); generous for real models
 # (the bundled recipes use well under 1 % of each).
@@ -381,9 +386,11 @@ def _validate(state, path) -> dict:
     check.dict(state, "file")
     if state.get("format") != FORMAT_NAME:
         check.fail("format", f"not a {FORMAT_NAME} file")
-    if state.get("version") != FORMAT_VERSION:
-        raise ModelFileError(f"{path}: recognizer file format version {_short(state.get('version'))}; "
-                             f"this workbench reads version {FORMAT_VERSION} (train and save the "
+    version = state.get("version")
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
+        raise ModelFileError(f"{path}: recognizer file format version {_short(version)}; "
+                             f"this workbench reads versions "
+                             f"{', '.join(str(v) for v in READABLE_VERSIONS)} (train and save the "
                              "model again)")
     check.dict(state, "file", ("config", "random_state", "settings", "labels", "groups",
                                "thresholds", "pipeline", "templates"))

@@ -39,14 +39,23 @@ Any keyword given to :class:`GestureRecognizer` overrides the configuration.
 
 Rejection
 ---------
-Scores are compared per frame (log-likelihood / T). ``threshold_rule="own"``
-(the default recipe): a gesture's threshold is ``rejection_slack`` nats per
-frame below the worst score of its own kept samples under its templates (each
-sample's best template, its own included). On one simulated person's
-repetitions a known gesture stays within about 1.3 nats per frame of its
-sample and another gesture falls 1.6 or more below, but people and the
-bundled vocabulary's tilted performances differ (the README's numbers): 2.0
-trades rejecting unknown gestures for accepting known ones. ``threshold_rule="calibrated"`` (the
+Scores are compared per frame (log-likelihood / T). ``threshold_rule="normalized"``
+(the default recipe): the best gesture's best template scores the
+performance again after :func:`match_pose` has held it like that template's
+sample (the shortest rotation between their mean readings, which are
+gravity in the remote's frame) and made it the sample's size (RMS of the
+movement about the mean); the gesture is accepted when that score is at most
+``rejection_slack`` nats per frame below the worst score of the gesture's own
+samples under its templates (a sample matched to itself is unchanged). The
+plain scores still pick the label: size and tilt tell gestures apart (a
+bigger push is still a push, but on the UCR recordings amplitude separates
+the classes), while the check asks only whether the movement's shape is the
+gesture's. Tilt and size are what make a person's later performances score
+below their sample. The slack, 1.2 nats per frame, is the largest that
+still rejects at least 90 % of the gestures left out of training on every
+per-person protocol measured (simulated people, the bundled vocabulary),
+which keeps the fewest known performances rejected (the README's numbers). ``threshold_rule="own"``: the same threshold on the plain
+score (the previous default, 2.0 nats). ``threshold_rule="calibrated"`` (the
 ``paper`` and ``resampled`` recipes): for each gesture c the
 training originals give *positives* (samples of c under c's models; a sample's
 own template is left out when c has others) and *negatives* (samples of the
@@ -55,12 +64,14 @@ made with seeds the training never used, join the positives as stand-ins for
 new performances. The threshold is ``rejection_slack`` nats per frame below the
 worst positive, or lower when the negatives come close: never above the point
 ``rejection`` of the way from the best negative up to the worst positive.
-A gesture whose best score is below that gesture's threshold is "unknown".
+A gesture whose check is below that gesture's threshold is "unknown"
+(:class:`Prediction` gives the check and the line the plain score must reach).
 
 Files
 -----
 ``save(path)``: ``.json`` writes JSON, anything else NPZ (``allow_pickle=False``).
-Both hold the format name, ``FORMAT_VERSION``, the settings, the feature
+Both hold the format name, ``FORMAT_VERSION`` (version 2 files, from before
+the "normalized" rule, are read too: their rule is in their settings), the settings, the feature
 pipeline, every template's parameters and history, the thresholds and the
 label -> limb group map. Another version or a damaged file raises ValueError
 naming the file.
@@ -82,7 +93,8 @@ from workbench.recognition.model_files import (FORMAT_NAME, FORMAT_VERSION, Mode
                                                read_model_file, write_model_file)
 
 __all__ = ["GestureRecognizer", "Prediction", "RECIPES", "CONFIGS", "FORMAT_NAME",
-           "FORMAT_VERSION", "UNKNOWN", "gesture_array", "skip_transitions", "trim_still_ends"]
+           "FORMAT_VERSION", "UNKNOWN", "gesture_array", "match_pose", "skip_transitions",
+           "trim_still_ends"]
 
 UNKNOWN = "unknown"
 
@@ -93,7 +105,8 @@ _DEFAULTS = dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-ri
                  n_components=None, standardize=False, normalize="none", derivatives=False,
                  trim=True, n_copies=10, snr=4.0, noise="gaussian", time_warp=0.3, rotation=10.0,
                  amplitude=0.2, augment_space="raw", templates="sample", max_templates=10,
-                 threshold_rule="own", rejection=0.5, rejection_slack=2.0, random_state=0)
+                 threshold_rule="normalized", rejection=0.5, rejection_slack=1.2,
+                 random_state=0)
 RECIPES: dict[str, dict] = {
     "paper": dict(_DEFAULTS, n_states=3, n_mix=3, covariance_type="full", topology="ergodic",
                   max_skip=0, end_state=False, n_iter=20, min_covar=1e-3, n_frames=40,
@@ -116,6 +129,7 @@ RECIPES["size-invariant"] = dict(RECIPES["default"], normalize="rms", trim=False
 CONFIGS = RECIPES  # the name the app's settings menu uses
 TEMPLATE_MODES = ("class", "sample")
 VARIANCE_FLOORS = ("fixed", "noise")
+THRESHOLD_RULES = ("normalized", "own", "calibrated")
 
 
 def gesture_array(item) -> np.ndarray:
@@ -148,7 +162,14 @@ class Prediction:
     log_likelihoods : label -> log P(O | lambda) (the best template's), every gesture.
     accepted : whether the best score passed that gesture's threshold.
     best_label : the gesture with the highest log-likelihood, even when rejected.
-    per_frame : the best log-likelihood / T; threshold : the best gesture's threshold (per frame).
+    per_frame : the best log-likelihood / T.
+    check : the score the rejection compares with the best gesture's threshold
+        (per frame): ``per_frame`` itself, or with ``threshold_rule="normalized"``
+        the gesture's per-frame score after :func:`match_pose`.
+    threshold : the line ``per_frame`` must reach to be accepted: the best
+        gesture's threshold plus ``per_frame - check`` (the threshold itself
+        unless the rule is "normalized"), so ``accepted`` is
+        ``per_frame >= threshold`` (and the gesture moved).
     """
 
     label: str
@@ -158,6 +179,7 @@ class Prediction:
     per_frame: float = float("nan")
     threshold: float = float("nan")
     ranking: list = field(default_factory=list)
+    check: float = float("nan")
 
 
 class GestureRecognizer:
@@ -211,7 +233,7 @@ class GestureRecognizer:
         With "sample": the most templates a gesture keeps when :meth:`adapt`
         adds confirmed performances (the training samples always stay; the
         oldest adapted one goes first).
-    threshold_rule : {"own", "calibrated"}
+    threshold_rule : {"normalized", "own", "calibrated"}
     rejection, rejection_slack : float
         Where the rejection thresholds sit (module docstring).
     random_state : int
@@ -235,8 +257,8 @@ class GestureRecognizer:
                  n_components=None, standardize=False, normalize="none", derivatives=False,
                  trim=True, n_copies=10, snr=4.0, noise="gaussian",
                  time_warp=0.3, rotation=10.0, amplitude=0.2, augment_space="raw",
-                 templates="sample", max_templates=10, threshold_rule="own", rejection=0.5,
-                 rejection_slack=2.0,
+                 templates="sample", max_templates=10, threshold_rule="normalized",
+                 rejection=0.5, rejection_slack=1.2,
                  random_state=0):
         self.n_states = n_states
         self.n_mix = n_mix
@@ -323,8 +345,9 @@ class GestureRecognizer:
         if int(self.max_skip) < 0 or (int(self.max_skip) and self.topology != "left-right"):
             raise ValueError(f"max_skip must be >= 0 and needs topology='left-right', got "
                              f"{self.max_skip} with {self.topology!r}")
-        if self.threshold_rule not in ("own", "calibrated"):
-            raise ValueError(f"threshold_rule must be 'own' or 'calibrated', got {self.threshold_rule!r}")
+        if self.threshold_rule not in THRESHOLD_RULES:
+            raise ValueError(f"threshold_rule must be one of {THRESHOLD_RULES}, "
+                             f"got {self.threshold_rule!r}")
         if int(self.max_templates) < 1:
             raise ValueError(f"max_templates must be >= 1, got {self.max_templates}")
 
@@ -435,7 +458,8 @@ class GestureRecognizer:
                                         derivatives=bool(self.derivatives),
                                         frame_step=int(self.frame_step)).fit(originals)
         self.labels_ = labels
-        self._bank = self._bank_one_size = None
+        self._bank = self._bank_one_size = self._poses = None
+        self._template_banks = {}
         self.templates_, self.template_sources_, self.template_histories_ = {}, {}, {}
         self.samples_ = samples
         self.n_trained_ = {label: len(arrays) for label, arrays in samples.items()}
@@ -512,7 +536,8 @@ class GestureRecognizer:
             models.append(model)
             self.template_histories_[label].append(list(model.history_))
             self.template_sources_[label] = [[i] for i in range(len(kept))]
-        self._bank = self._bank_one_size = None
+        self._bank = self._bank_one_size = self._poses = None
+        self._template_banks = {}
         self._calibrate()
         return self
 
@@ -581,12 +606,87 @@ class GestureRecognizer:
         shape (N, n_labels), columns in the order of ``labels_``."""
         return self._scores_and_lengths(gestures)[0]
 
-    def _scores_and_lengths(self, gestures):
-        features = self.features(gestures)
+    def _scores_and_lengths(self, gestures, per_template_out=None, prepared=None):
+        if prepared is None:
+            features = self.features(gestures)
+        else:
+            self._check_fitted()
+            features = self.pipeline.transform(prepared)
         per_template = self._template_scores(features)
+        if per_template_out is not None:
+            per_template_out.update(per_template)
         lengths = np.array([f.shape[0] for f in features], dtype=np.float64)
         return (np.stack([per_template[label].max(axis=0) for label in self.labels_], axis=1),
                 lengths)
+
+    def _scores_with_checks(self, prepared):
+        """For a few prepared gestures: the (N, n_labels) scores, lengths (N,)
+        and the normalized checks (N,), in one Forward pass per gesture: every
+        template (padded to one size) scores the gesture itself and the
+        gesture matched to that template's sample (:func:`match_poses`); the
+        check is the best label's best template on its matched gesture."""
+        bank = self.__dict__.get("_bank_one_size")
+        if bank is None:
+            bank = self._bank_one_size = _padded_bank(
+                [model for label in self.labels_ for model in self.templates_[label]], one_size=True)
+        poses = self.__dict__.get("_poses")
+        if poses is None:
+            found = [pose_of(self._template_sample(label, t)) for label in self.labels_
+                     for t in range(len(self.templates_[label]))]
+            poses = self._poses = (np.array([m for m, _ in found]), np.array([z for _, z in found]))
+        spans, start = [], 0
+        for label in self.labels_:
+            spans.append((start, start + len(self.templates_[label])))
+            start = spans[-1][1]
+        scores = np.empty((len(prepared), len(self.labels_)))
+        lengths, checks = np.empty(len(prepared)), np.empty(len(prepared))
+        for row, array in enumerate(prepared):
+            if self.pipeline.normalize == "none" and not self.pipeline.derivatives:
+                # the maps are affine per frame: apply them to the resampled frames
+                frames = self.pipeline.resampled(array)
+                plain_features = self.pipeline.project(frames)
+                matched = self.pipeline.project(pose_maps(array, *poses)(frames))
+            else:
+                features = self.pipeline.transform([array, *match_poses(array, *poses)])
+                plain_features, matched = features[0], features[1:]
+            both = bank.score_paired(plain_features, matched,
+                                     end_in_last_state=self._ends())        # (K, 2)
+            plain = both[:, 0]
+            lengths[row] = plain_features.shape[0]
+            scores[row] = [plain[a:b].max() for a, b in spans]
+            a, b = spans[int(np.argmax(scores[row]))]
+            template = a + int(np.argmax(plain[a:b]))
+            checks[row] = both[template, 1] / lengths[row]
+        return scores, lengths, checks
+
+    def _template_sample(self, label: str, template: int) -> np.ndarray:
+        """The prepared sample (n, d) a template was trained on (its first one)."""
+        return self.samples_[label][self.template_sources_[label][template][0]]
+
+    def normalized_scores(self, gestures, labels, templates) -> np.ndarray:
+        """Per-frame log-likelihood of each gesture under one template, after the
+        gesture is held like that template's sample and made its size
+        (:func:`match_pose`): shape (N,). ``labels`` and ``templates`` give, per
+        gesture, the gesture label and the index of its template."""
+        arrays = [self._prepare(gesture_array(g)) for g in gestures]
+        return self._normalized_scores(arrays, labels, templates)
+
+    def _normalized_scores(self, arrays, labels, templates) -> np.ndarray:
+        """:meth:`normalized_scores` of prepared gestures (n, d)."""
+        out = np.empty(len(arrays))
+        groups: dict[tuple, list[int]] = {}
+        for index, key in enumerate(zip(labels, templates)):
+            groups.setdefault((str(key[0]), int(key[1])), []).append(index)
+        banks = self.__dict__.setdefault("_template_banks", {})
+        for (label, template), members in groups.items():
+            bank = banks.get((label, template))
+            if bank is None:
+                bank = banks[(label, template)] = ModelBank([self.templates_[label][template]])
+            sample = self._template_sample(label, template)
+            features = self.pipeline.transform([match_pose(arrays[i], sample) for i in members])
+            scores = self._score_list(bank, features, self._ends())[0]
+            out[members] = scores / np.array([f.shape[0] for f in features], dtype=np.float64)
+        return out
 
     def _calibrate(self):
         samples = self.samples_
@@ -595,7 +695,9 @@ class GestureRecognizer:
         T = np.array([f.shape[0] for f in features], dtype=np.float64)
         per_template = self._template_scores(features)
         self.thresholds_ = {}
-        if self.threshold_rule == "own":
+        if self.threshold_rule in ("own", "normalized"):
+            # A sample held like itself and of its own size is unchanged by
+            # match_pose: both rules start from the sample's own score.
             for label in self.labels_:
                 own = [per_template[label][:, column].max() / T[column]
                        for column, (owner, _) in enumerate(owners) if owner == label]
@@ -630,21 +732,41 @@ class GestureRecognizer:
     def predict_many(self, gestures) -> list[Prediction]:
         """:meth:`predict` for several gestures at once (one batch per template).
         A gesture without any movement is never accepted."""
-        gestures = list(gestures)
-        scores, lengths = self._scores_and_lengths(gestures)
+        self._check_fitted()
+        raw = [gesture_array(g) for g in gestures]
+        prepared = [self._prepare(array) for array in raw]
+        normalized = self.threshold_rule == "normalized"
+        if normalized and 0 < len(raw) <= _FEW_SEQUENCES:
+            scores, lengths, checks = self._scores_with_checks(prepared)
+            orders = np.argsort(-scores, axis=1, kind="stable")
+            best_labels = [self.labels_[int(order[0])] for order in orders]
+        else:
+            per_template = {}
+            scores, lengths = self._scores_and_lengths(raw, per_template, prepared)
+            orders = np.argsort(-scores, axis=1, kind="stable")
+            best_labels = [self.labels_[int(order[0])] for order in orders]
+            checks = scores[np.arange(len(raw)), orders[:, 0]] / lengths if raw else []
+            if normalized and raw:
+                best_templates = [int(np.argmax(per_template[label][:, column]))
+                                  for column, label in enumerate(best_labels)]
+                checks = self._normalized_scores(prepared, best_labels, best_templates)
         predictions = []
-        for row, T, gesture in zip(scores, lengths, gestures):
-            order = np.argsort(-row, kind="stable")
-            best = self.labels_[int(order[0])]
+        for row, T, array, order, best, check in zip(scores, lengths, raw, orders,
+                                                     best_labels, checks):
             per_frame = float(row[order[0]] / T)
-            threshold = float(self.thresholds_[best])
-            accepted = bool(np.isfinite(per_frame) and per_frame >= threshold
-                            and not is_motionless(gesture_array(gesture)))
+            # The line per_frame must reach: the gesture's threshold, moved by how
+            # far the check's score lies from the plain one (zero unless
+            # threshold_rule="normalized"), so that per_frame >= threshold
+            # exactly when the gesture is accepted.
+            threshold = float(self.thresholds_[best]) + (per_frame - float(check))
+            accepted = bool(np.isfinite(per_frame) and np.isfinite(check)
+                            and float(check) >= float(self.thresholds_[best])
+                            and not is_motionless(array))
             predictions.append(Prediction(
                 label=best if accepted else UNKNOWN,
                 log_likelihoods={label: float(value) for label, value in zip(self.labels_, row)},
                 accepted=accepted, best_label=best, per_frame=per_frame, threshold=threshold,
-                ranking=[self.labels_[int(i)] for i in order]))
+                ranking=[self.labels_[int(i)] for i in order], check=float(check)))
         return predictions
 
     def predict(self, recording) -> Prediction:
@@ -790,6 +912,81 @@ def _padded_bank(models, one_size: bool = False) -> ModelBank:
     def bucket(S):
         return next((b for b in _STATE_BUCKETS if b >= S), S)
     return ModelBank([_padded(model, bucket(model.n_states)) for model in models])
+
+
+def match_pose(gesture: np.ndarray, sample: np.ndarray) -> np.ndarray:
+    """The gesture (n, d) held like the sample (m, d) and made its size.
+
+    Over a press window that starts and ends at rest the movement's
+    acceleration averages to about zero (the hand's velocity returns to zero),
+    so a 3-axis gesture's mean reading is gravity in the remote's frame: the
+    shortest rotation taking the gesture's mean direction onto the sample's is
+    the change of tilt, and it turns the whole gesture. Then the movement about
+    the mean is scaled to the sample's RMS size. A sample matched to itself is
+    unchanged. Other axis counts are only scaled; a still gesture keeps its size.
+    """
+    sample = np.asarray(sample, dtype=np.float64)
+    mean, size = pose_of(sample)
+    return match_poses(gesture, mean[None], size[None])[0]
+
+
+def pose_of(sample: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A sample's (n, d) mean reading (d,) and RMS size of its movement about it ()."""
+    sample = np.asarray(sample, dtype=np.float64)
+    mean = sample.mean(axis=0)
+    return mean, np.sqrt(np.mean(np.sum((sample - mean) ** 2, axis=1)))
+
+
+def match_poses(gesture: np.ndarray, means: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """:func:`match_pose` against K samples given by their :func:`pose_of`:
+    means (K, d) and sizes (K,); returns (K, n, d)."""
+    gesture = np.asarray(gesture, dtype=np.float64)
+    if gesture.shape[0] == 0:
+        return np.broadcast_to(gesture, (len(means),) + gesture.shape).copy()
+    return pose_maps(gesture, means, sizes)(gesture)
+
+
+def pose_maps(gesture: np.ndarray, means: np.ndarray, sizes: np.ndarray):
+    """The K maps of :func:`match_poses` for this gesture (n, d), as one
+    function of frames (..., T, d) -> (K, ..., T, d). Each is affine per
+    frame (a rotation and a scaling about the gesture's mean), so it may be
+    applied to the gesture's resampled frames instead of its samples (a
+    spline through the samples reproduces affine maps of them)."""
+    gesture = np.asarray(gesture, dtype=np.float64)
+    means = np.asarray(means, dtype=np.float64)
+    K, d = means.shape
+    mean = gesture.mean(axis=0)
+    rotation = np.broadcast_to(np.eye(d), (K, d, d)).copy()
+    if d == 3:
+        norm = float(np.sqrt(mean @ mean))
+        norms = np.sqrt(np.einsum("kd,kd->k", means, means))
+        if norm > 1e-9:
+            u = mean / norm
+            v = means / np.maximum(norms, 1e-300)[:, None]
+            axis = np.cross(u, v)                                        # sin * unit axis
+            sine = np.sqrt(np.einsum("kd,kd->k", axis, axis))
+            cosine = v @ u
+            turn = (norms > 1e-9) & (sine > 1e-12)
+            k = axis / np.where(sine > 1e-12, sine, 1.0)[:, None]
+            cross = np.zeros((K, 3, 3))
+            cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+            cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+            turned = (np.eye(3) + sine[:, None, None] * cross
+                      + (1.0 - cosine)[:, None, None] * cross @ cross)
+            rotation[turn] = turned[turn]
+    size = float(np.sqrt(np.mean(np.sum((gesture - mean) ** 2, axis=1))))   # rotations keep it
+    sizes = np.asarray(sizes, dtype=np.float64)
+    factor = np.where((sizes > 1e-9) & (size > 1e-9), sizes / max(size, 1e-300), 1.0)
+    linear = np.swapaxes(rotation, 1, 2) * factor[:, None, None]             # x -> x @ linear
+    moved = np.einsum("d,kde->ke", mean, np.swapaxes(rotation, 1, 2))        # R mean
+
+    def apply(frames):
+        frames = np.asarray(frames, dtype=np.float64)
+        centred = frames - mean
+        out = np.einsum("...td,kde->k...te", centred, linear)
+        return out + moved.reshape((K,) + (1,) * (frames.ndim - 1) + (d,))
+
+    return apply
 
 
 # Still ends: a sample belongs to the movement once the acceleration differs
