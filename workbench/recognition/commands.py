@@ -207,6 +207,8 @@ def _recognize(args) -> int:
     report = {"label": prediction.label, "accepted": prediction.accepted,
               "best_label": prediction.best_label, "log_likelihoods": prediction.log_likelihoods,
               "per_frame": prediction.per_frame, "threshold": prediction.threshold,
+              "check": prediction.check,
+              "gesture_threshold": recognizer.thresholds_.get(prediction.best_label),
               "group": recognizer.groups.get(prediction.best_label)}
     lines = [f"{prediction.label}" + ("" if prediction.accepted else
                                       f" (closest: {prediction.best_label})")]
