@@ -88,6 +88,7 @@ import numpy as np
 from workbench.checks import NotFittedError
 from workbench.recognition.augment import augment
 from workbench.recognition.features import FeaturePipeline
+from workbench.motion.rotations import shortest_arc_matrices
 from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
 from workbench.recognition.model_files import (FORMAT_NAME, FORMAT_VERSION, ModelFileError,
                                                read_model_file, write_model_file)
@@ -960,20 +961,9 @@ def pose_maps(gesture: np.ndarray, means: np.ndarray, sizes: np.ndarray):
     if d == 3:
         norm = float(np.sqrt(mean @ mean))
         norms = np.sqrt(np.einsum("kd,kd->k", means, means))
-        if norm > 1e-9:
-            u = mean / norm
-            v = means / np.maximum(norms, 1e-300)[:, None]
-            axis = np.cross(u, v)                                        # sin * unit axis
-            sine = np.sqrt(np.einsum("kd,kd->k", axis, axis))
-            cosine = v @ u
-            turn = (norms > 1e-9) & (sine > 1e-12)
-            k = axis / np.where(sine > 1e-12, sine, 1.0)[:, None]
-            cross = np.zeros((K, 3, 3))
-            cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-            cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
-            turned = (np.eye(3) + sine[:, None, None] * cross
-                      + (1.0 - cosine)[:, None, None] * cross @ cross)
-            rotation[turn] = turned[turn]
+        turn = norms > 1e-9
+        if norm > 1e-9 and np.any(turn):
+            rotation[turn] = shortest_arc_matrices(mean / norm, means[turn] / norms[turn, None])
     size = float(np.sqrt(np.mean(np.sum((gesture - mean) ** 2, axis=1))))   # rotations keep it
     sizes = np.asarray(sizes, dtype=np.float64)
     factor = np.where((sizes > 1e-9) & (size > 1e-9), sizes / max(size, 1e-300), 1.0)
