@@ -85,6 +85,13 @@ def prepare(name: str) -> Path:
         link = folder / entry
         if not link.is_symlink():
             link.symlink_to(ROOT / entry, target_is_directory=True)
+    # mutmut copies the package's Python files into mutants/, not its links to the
+    # bundled folders; the package then finds them beside itself (workbench.resources).
+    (folder / "mutants").mkdir(exist_ok=True)
+    for entry in ("sample_data", "notebooks"):
+        link = folder / "mutants" / entry
+        if not link.is_symlink():
+            link.symlink_to(ROOT / entry, target_is_directory=True)
     pyproject = (ROOT / "pyproject.toml").read_text()
     pyproject = re.sub(r"(?ms)^\[tool\.mutmut\].*?(?=^\[|\Z)", "", pyproject)
     (folder / "pyproject.toml").write_text(pyproject + mutmut_config(files, tests))
