@@ -141,6 +141,9 @@ def test_properties(order, seed):
         # B > 1 is the peak of F; B < 1 (a damping) its trough.
         extreme = F[:, solved].max(axis=0) if order.magnitude > 1 else F[:, solved].min(axis=0)
         np.testing.assert_allclose(extreme, order.magnitude, rtol=1e-6)
+        if order.smooth:  # the larger lobe carries B: 2 - B <= F <= B (B <= F <= 2 - B)
+            other = F[:, solved].min(axis=0) if order.magnitude > 1 else F[:, solved].max(axis=0)
+            assert np.all(np.abs(other - 1) <= abs(order.magnitude - 1) * (1 + 1e-6))
     np.testing.assert_allclose(F[:, ~solved], 1.0)
     if order.magnitude != 1.0:
         assert len(result.fallbacks) == int((~solved).sum())

@@ -1,0 +1,323 @@
+"""The velocity-curve exaggeration against values worked out independently.
+
+The trajectories here are polynomials in t, so every integral of the method
+(I1, I2, J1, J2, s_e) is computed exactly with numpy's polynomial algebra, not
+with the spline and Gauss quadrature the implementation uses. Around them: the
+window's frame arithmetic and its messages, the fall-back thresholds at their
+boundaries, and the invariances a user relies on (file unit, place of the
+character, frame rate).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from numpy.polynomial import polynomial as poly
+
+from workbench.exaggeration.velocity import (
+    MAGNITUDE_LIMIT, ExaggerationOrder, ExaggerationResult, _smooth_extremes, _solve_paper,
+    exaggerate, segment_stretch, window_frames,
+)
+from workbench.motion.bodymap import BodyMap, LimbGroup, Segment
+
+GROUP = LimbGroup("left_arm", 0, 1, (0, 1), ("left_forearm",), ((0, 1),))
+BODY = BodyMap(segments={"left_forearm": Segment("left_forearm", 0, 1)},
+               groups={"left_arm": GROUP}, how="test")
+
+
+def rig(curves, T, n_frames=401, offset=(0.0, 0.0, 0.0)):
+    """A root at rest and a child whose x, y, z follow polynomials in t (coefficients,
+    lowest first; None for a still coordinate) over [0, T]."""
+    t = np.linspace(0.0, T, n_frames)
+    positions = np.zeros((n_frames, 2, 3)) + np.asarray(offset)
+    positions[:, 1, 1] += 1.0
+    for axis, c in enumerate(curves):
+        if c is not None:
+            positions[:, 1, axis] += poly.polyval(t, c)
+    return positions, t[1] - t[0], t
+
+
+def integral(c, T):
+    return poly.polyval(T, poly.polyint(c))
+
+
+def paper_by_hand(s, T, B):
+    """a, b, I1, I2 and the exaggerated trajectory's coefficients for s(t) = poly s."""
+    v = poly.polyder(s)
+    I1, I2 = integral(poly.polymul([0, 1], v), T), integral(poly.polymul([0, 0, 1], v), T)
+    b, a = 4 * (B - 1) * I1 / I2, -4 * (B - 1) * I1 ** 2 / I2 ** 2
+    return a, b, I1, I2, poly.polyint(poly.polymul([1, b, a], v))
+
+
+def smooth_by_hand(s, T, B):
+    """lam, J1, J2, F's coefficients in t and s_e's, with the lobes found on a dense grid."""
+    v = poly.polyder(s)
+    u = np.array([0, 1 / T])            # u = t / T
+    one_minus_u = np.array([1, -1 / T])
+    J1 = integral(poly.polymul(poly.polymul(u, one_minus_u), v), T)
+    J2 = integral(poly.polymul(poly.polymul(poly.polymul(u, u), one_minus_u), v), T)
+    h = poly.polymul(poly.polymul(u, one_minus_u), [J2, -J1 / T])
+    grid = poly.polyval(np.linspace(0, T, 200001), h)
+    lobe = grid.max() if grid.max() >= -grid.min() else grid.min()
+    lam = (B - 1) / lobe
+    F = poly.polyadd([1.0], lam * h)
+    return lam, J1, J2, F, poly.polyint(poly.polymul(F, v))
+
+
+@pytest.mark.parametrize("B", [1.5, 2.0, 3.0, 0.5])
+def test_paper_quadratic_on_an_accelerating_joint_by_hand(B):
+    # x = 3 (t/2)^2 on T = 2 s: v = 1.5 t, I1 = 4, I2 = 6, t* = 0.75 s; nothing falls back.
+    T = 2.0
+    s = [0.0, 0.0, 0.75]
+    positions, dt, t = rig([s, None, None], T)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", B, 0.0, T))
+    a, b, I1, I2, s_e = paper_by_hand(s, T, B)
+    assert (I1, I2) == pytest.approx((4.0, 6.0))
+    d = result.details
+    assert d["I1"][0] == pytest.approx(I1, rel=1e-9) and d["I2"][0] == pytest.approx(I2, rel=1e-9)
+    assert d["a"][0] == pytest.approx(a, rel=1e-9) and d["b"][0] == pytest.approx(b, rel=1e-9)
+    np.testing.assert_allclose(result.factor[:, 1, 0], poly.polyval(t, [1, b, a]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result.positions[:, 1, 0], poly.polyval(t, s_e), rtol=0, atol=1e-9)
+    assert [f for f in result.fallbacks if f["axis"] == "x"] == []
+    np.testing.assert_array_equal(result.positions[:, :, 1:], positions[:, :, 1:])
+
+
+@pytest.mark.parametrize("B", [2.0, 3.0, 0.5])
+def test_smooth_cubic_on_an_accelerating_joint_by_hand(B):
+    T = 2.0
+    s = [0.0, 0.0, 0.75]
+    positions, dt, t = rig([s, None, None], T)
+    order = ExaggerationOrder("left_arm", B, 0.0, T, smooth=True)
+    result = exaggerate(positions, dt, BODY, order)
+    lam, J1, J2, F, s_e = smooth_by_hand(s, T, B)
+    d = result.details
+    assert d["J1"][0] == pytest.approx(J1, rel=1e-9) and d["J2"][0] == pytest.approx(J2, rel=1e-9)
+    assert d["lam"][0] == pytest.approx(lam, rel=1e-6)
+    np.testing.assert_allclose(result.factor[:, 1, 0], poly.polyval(t, F), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(result.positions[:, 1, 0], poly.polyval(t, s_e), rtol=0, atol=1e-6)
+    assert {(f["axis"], f["reason"]) for f in result.fallbacks} == {("y", "still"), ("z", "still")}
+    # The larger lobe carries B: the other keeps F within 2 - B of 1.
+    F_dense = poly.polyval(np.linspace(0, T, 20001), F)
+    extreme, other = (F_dense.max(), F_dense.min()) if B > 1 else (F_dense.min(), F_dense.max())
+    assert extreme == pytest.approx(B, abs=1e-6)
+    assert abs(other - 1) < abs(B - 1)
+
+
+def overshoot_case(alpha, B=2.0, T=1.0, big=None):
+    """x = u - alpha u^2 (u = t / T): the closer alpha is to 2/3, the earlier the
+    quadratic's peak and the farther its far end takes the joint."""
+    s = [0.0, 1.0 / T, -alpha / T ** 2]
+    positions, dt, t = rig([s, None, big], T)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", B, 0.0, T))
+    a, b, I1, I2, s_e = paper_by_hand(s, T, B)
+    departure = np.abs(poly.polyval(t, s_e) - poly.polyval(t, s)).max() / np.ptp(poly.polyval(t, s))
+    return result, departure, poly.polyval(t, s_e)
+
+
+def test_a_departure_of_1_5_extents_at_B_2_is_kept():
+    # The limit at B = 2 is 2 x max(|B - 1|, 0.5) = 2 extents.
+    result, departure, s_e = overshoot_case(0.614)
+    assert 1.4 < departure < 1.6
+    assert [f for f in result.fallbacks if f["axis"] == "x"] == []
+    np.testing.assert_allclose(result.positions[:, 1, 0], s_e, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("big", [None, [0.0, 1000.0]])
+def test_a_departure_of_2_5_extents_at_B_2_falls_back_per_coordinate(big):
+    # alpha = 5/8: the peak is at T / 8, the joint leaves its path by 2.56 extents.
+    # A large move on another coordinate (z, 1000 units) does not hide it: the
+    # limit is measured on each coordinate's own extent.
+    result, departure, _ = overshoot_case(0.625, big=big)
+    assert 2.5 < departure < 2.6
+    assert {"point": 1, "axis": "x", "reason": "overshoot"} in result.fallbacks
+    positions = result.original
+    np.testing.assert_array_equal(result.positions[:, 1, 0], positions[:, 1, 0])
+    assert np.all(result.factor[:, 1, 0] == 1.0)
+    assert result.details["a"][0] == 0.0 and result.details["b"][0] == 0.0
+    if big is not None:
+        assert not result.details["solved"][0, 0] and result.details["solved"][0, 2]
+
+
+def test_a_peak_before_a_twentieth_of_the_window_falls_back():
+    # alpha = 0.655 puts the peak at 0.046 T.
+    s = [0.0, 1.0, -0.655]
+    positions, dt, _ = rig([s, None, None], 1.0)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", 2.0, 0.0, 1.0))
+    assert {"point": 1, "axis": "x", "reason": "peak outside"} in result.fallbacks
+    np.testing.assert_array_equal(result.positions, positions)
+
+
+# A cubic whose J1 and J2 are both zero: u - 5/2 u^2 + 5/3 u^3 (worked out by hand
+# from J1 = -int (1 - 2u) f du, J2 = -int (2u - 3u^2) f du).
+NO_SMOOTH_PEAK = np.array([0.0, 1.0, -2.5, 5 / 3])
+
+
+def test_smooth_without_a_peak_falls_back_and_keeps_F_at_exactly_1():
+    T = 1.0
+    positions, dt, _ = rig([1e4 * NO_SMOOTH_PEAK, None, None], T)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", 2.0, 0.0, T, smooth=True))
+    assert {(f["axis"], f["reason"]) for f in result.fallbacks} == {
+        ("x", "no peak"), ("y", "still"), ("z", "still")}
+    np.testing.assert_array_equal(result.positions, positions)
+    assert np.all(result.factor == 1.0)
+    assert np.all(result.details["lam"] == 0.0)
+    # The paper's quadratic does have a peak for it (I1 = T / 12, I2 = T^2 / 30).
+    paper = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", 2.0, 0.0, T))
+    assert [f for f in paper.fallbacks if f["axis"] == "x"] == []
+
+
+@pytest.mark.parametrize("T", [0.5, 30.0])
+def test_no_peak_thresholds_follow_the_window_length(T):
+    # x: sin(2 pi u) + 1e-10 u, out and back (I1 = 5e-11 T, against the threshold
+    # 1e-9 T x its travel of 4); y: u - (2/3 - 2e-11) u^2, whose I2 is 1e-11 T^2
+    # (threshold 1e-9 T^2 x its travel of 0.42). Both have no peak at any T.
+    n = int(round(T * 30)) + 1
+    t = np.linspace(0.0, T, n)
+    u = t / T
+    positions = np.zeros((n, 2, 3))
+    positions[:, 1, 0] = np.sin(2 * np.pi * u) + 1e-10 * u
+    positions[:, 1, 1] = 1.0 + u - (2 / 3 - 2e-11) * u ** 2
+    result = exaggerate(positions, t[1], BODY, ExaggerationOrder("left_arm", 2.0, 0.0, T))
+    reasons = {f["axis"]: f["reason"] for f in result.fallbacks}
+    assert reasons == {"x": "no peak", "y": "no peak", "z": "still"}
+    np.testing.assert_array_equal(result.positions, positions)
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+@pytest.mark.parametrize("unit", [1e-12, 1e6])
+def test_the_result_does_not_depend_on_the_file_unit(unit, smooth):
+    s = [0.0, 0.3, 0.75, -0.2]
+    positions, dt, _ = rig([s, [0.0, 0.0, 0.4], None], 2.0)
+    order = ExaggerationOrder("left_arm", 2.5, 0.0, 2.0, smooth=smooth)
+    reference = exaggerate(positions, dt, BODY, order)
+    scaled = exaggerate(positions * unit, dt, BODY, order)
+    np.testing.assert_allclose(scaled.positions / unit, reference.positions, rtol=1e-9, atol=1e-9)
+    assert scaled.fallbacks == reference.fallbacks == [{"point": 1, "axis": "z", "reason": "still"}]
+
+
+def test_a_small_move_far_from_the_origin_is_exaggerated_like_at_the_origin():
+    # Stillness is judged against the body's size (1 unit), not its distance from
+    # the origin (1e6 units): a 1e-4 move is a move.
+    s = [0.0, 0.0, 1e-4]
+    here, dt, _ = rig([s, None, None], 1.0)
+    there, _, _ = rig([s, None, None], 1.0, offset=(1e6, 0.0, -1e6))
+    order = ExaggerationOrder("left_arm", 2.0, 0.0, 1.0)
+    a, b = exaggerate(here, dt, BODY, order), exaggerate(there, dt, BODY, order)
+    assert [f["axis"] for f in a.fallbacks] == [f["axis"] for f in b.fallbacks] == ["y", "z"]
+    np.testing.assert_allclose(b.positions - there, a.positions - here, rtol=0, atol=1e-9)
+    assert np.ptp(a.positions[:, 1, 0] - here[:, 1, 0]) > 1e-5
+
+
+def test_the_frame_rate_does_not_change_the_exaggerated_path():
+    # The same polynomial sampled at 30 and 120 frames per second over 1 s.
+    s = [0.0, 0.2, 0.9, -0.5]
+    order = ExaggerationOrder("left_arm", 2.0, 0.0, 1.0)
+    a, b, I1, I2, s_e = paper_by_hand(s, 1.0, 2.0)
+    for n in (31, 121):
+        positions, dt, t = rig([s, None, None], 1.0, n_frames=n)
+        result = exaggerate(positions, dt, BODY, order)
+        np.testing.assert_allclose(result.positions[:, 1, 0], poly.polyval(t, s_e), atol=1e-9)
+
+
+# ---------------------------------------------------------------------------
+# The thresholds at their boundaries (the fall-back rules of the module docstring)
+
+
+def test_paper_thresholds_are_strict_and_the_peak_window_is_closed():
+    T, B, moving = 1.0, 2.0, np.array([1.0])
+    # |I1| exactly at 1e-9 T x travel is not below it: solved (t* = T / 2 inside).
+    _, _, reasons = _solve_paper(T, np.array([1e-9]), np.array([1e-9]), B, moving)
+    assert list(reasons) == [""]
+    _, _, reasons = _solve_paper(T, np.array([0.5]), np.array([1e-9]), B, moving)
+    assert list(reasons) == ["peak outside"]  # I2 at the threshold: solved, t* = 1e-9 s
+    # t* = I2 / (2 I1) exactly at T / 20 and at T: inside; just beyond either: outside.
+    for I1, I2, reason in ((1.0, 0.1, ""), (1.0, 2.0, ""), (1.0, 0.1 * 20 / 20.5, "peak outside"),
+                           (1.0, 2.000001, "peak outside")):
+        _, _, reasons = _solve_paper(T, np.array([I1]), np.array([I2]), B, moving)
+        assert list(reasons) == [reason], (I1, I2)
+
+
+def test_paper_solution_with_a_zero_I2_warns_nothing():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a, b, reasons = _solve_paper(1.0, np.array([1.0, 0.0]), np.array([0.0, 0.0]), 2.0,
+                                     np.array([1.0, 0.0]))
+    assert list(reasons) == ["no peak", "no peak"]
+
+
+def test_smooth_extremes_against_a_dense_grid():
+    u = np.linspace(0.0, 1.0, 200001)[:, None]
+    J1 = np.array([1.0, 1.0, -2.0, 0.3, 0.0, 0.0])
+    J2 = np.array([0.5, 0.2, 0.7, -1.1, 1.0, -3.0])  # two lobes, one lobe, ..., J1 = 0 (linear)
+    h = u * (1 - u) * (J2 - J1 * u)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        high, low = _smooth_extremes(J1, J2)
+    np.testing.assert_allclose(high, h.max(axis=0), atol=1e-9)
+    np.testing.assert_allclose(low, h.min(axis=0), atol=1e-9)
+    assert high[4] == pytest.approx(0.25) and low[5] == pytest.approx(-0.75)
+
+
+# ---------------------------------------------------------------------------
+# The window and the errors
+
+
+def test_window_frames_counts_and_clips():
+    assert window_frames(100, 0.1, 0.0, 0.2) == (0, 3)  # exactly 3 frames is enough
+    assert window_frames(100, 0.1, -1.0, 2.0) == (0, 11)  # a start before the clip is clipped
+    assert window_frames(100, 0.1, 9.7, 5.0) == (97, 100)
+    with pytest.raises(ValueError) as error:
+        window_frames(100, 0.1, 0.5, 0.1)
+    assert str(error.value) == ("the window [0.5 s, 0.6 s] holds 2 frame(s) of a 10 s clip "
+                                "(100 frames); it needs at least 3")
+    with pytest.raises(ValueError, match=r"holds 1 frame\(s\)"):
+        window_frames(100, 0.1, 0.0, 0.01)
+
+
+@pytest.mark.parametrize("start, duration", [(float("nan"), 1.0), (0.0, float("inf")), (0.0, 0.0)])
+def test_window_frames_refuses_a_window_that_is_not_one(start, duration):
+    with pytest.raises(ValueError, match="finite start and a positive duration"):
+        window_frames(100, 0.1, start, duration)
+
+
+def test_window_frames_of_a_huge_numpy_start_warns_nothing():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"holds 0 frame\(s\)"):
+            window_frames(100, 0.01, np.float64(1e307), np.float64(1e307))
+
+
+def test_group_errors_name_the_groups_and_the_points():
+    positions, dt, _ = rig([[0.0, 1.0], None, None], 1.0)
+    body = BodyMap(segments={}, groups={"left_arm": GROUP, "right_arm": GROUP})
+    with pytest.raises(ValueError, match="unknown limb group 'tail'; expected one of left_arm, right_arm$"):
+        exaggerate(positions, dt, body, ExaggerationOrder("tail", 2.0, 0.0, 1.0))
+    for points in ((0,), (0, 2), (0, 1, 7)):
+        lonely = BodyMap(segments={}, groups={"left_arm": LimbGroup("left_arm", 0, 0, points, (), ())})
+        with pytest.raises(ValueError, match="group 'left_arm' has no points inside positions of 2 points"):
+            exaggerate(positions, dt, lonely, ExaggerationOrder("left_arm", 2.0, 0.0, 1.0))
+
+
+def test_the_largest_magnitude_is_allowed():
+    positions, dt, _ = rig([[0.0, 0.0, 1.0], None, None], 1.0)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", MAGNITUDE_LIMIT, 0.0, 1.0))
+    assert result.details["solved"][0, 0]
+    with pytest.raises(ValueError, match="magnitude must be a positive number up to 100"):
+        exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", MAGNITUDE_LIMIT * 1.01, 0.0, 1.0))
+
+
+def test_segment_stretch_by_hand():
+    # A forearm 0.5 units long, 0.75 long in the second frame of the result, and a
+    # segment of length 0 (both ends on one point), which reports 1.
+    original = np.array([[[0, 0, 0], [0.5, 0, 0]], [[0, 0, 0], [0, 0.5, 0]]], dtype=float)
+    positions = np.array([[[0, 0, 0], [0.5, 0, 0]], [[0, 0, 0], [0, 0.75, 0]]], dtype=float)
+    body = BodyMap(segments={"left_forearm": Segment("left_forearm", 0, 1),
+                             "left_hand": Segment("left_hand", 1, 1)},
+                   groups={"left_arm": LimbGroup("left_arm", 0, 1, (0, 1),
+                                                 ("left_forearm", "left_hand"), ((0, 1),))})
+    result = ExaggerationResult(original=original, positions=positions, frame_time=0.1,
+                                order=ExaggerationOrder("left_arm", 2.0, 0.0, 0.1), window=(0, 2),
+                                fade=np.ones(2), factor=np.ones_like(original))
+    assert segment_stretch(result, body) == {"left_forearm": pytest.approx(1.5), "left_hand": 1.0}
