@@ -321,3 +321,50 @@ def test_segment_stretch_by_hand():
                                 order=ExaggerationOrder("left_arm", 2.0, 0.0, 0.1), window=(0, 2),
                                 fade=np.ones(2), factor=np.ones_like(original))
     assert segment_stretch(result, body) == {"left_forearm": pytest.approx(1.5), "left_hand": 1.0}
+
+
+def test_fade_velocities_and_fallbacks_by_hand():
+    # A chain root -> elbow -> hand placed away from the origin and rising, the
+    # window in the second and third seconds of a 3 s clip. The elbow moves as 0.75 (t - 1)^2 on x over the window
+    # [1 s, 3 s]; the hand follows the elbow except on x, where it stays put (its x
+    # relative to the root is still: a fall-back on the second point's x).
+    T, first, n = 2.0, 30, 91
+    dt = 1 / 30
+    time = np.arange(n) * dt
+    tw = np.clip(time - 1.0, 0.0, None)
+    positions = np.zeros((n, 3, 3)) + np.array([5.0, 2.0, -3.0])
+    positions[:, 1] += [0.0, 1.0, 0.0]
+    positions[:, 1, 0] += 0.75 * tw ** 2
+    positions[:, 1, 2] += 0.5 * time  # z moves over the whole clip
+    positions[:, 2] = positions[:, 1] + [0.0, 0.5, 0.0]
+    positions[:, 2, 0] = 5.0
+    positions[:, :, 1] += 0.3 * time[:, None]  # the whole chain rises: nothing moves relative to it
+    body = BodyMap(segments={}, groups={"left_arm": LimbGroup("left_arm", 0, 1, (0, 1, 2), (),
+                                                               ((0, 1, 2),))})
+    order = ExaggerationOrder("left_arm", 2.0, 1.0, T)
+    result = exaggerate(positions, dt, body, order)
+    assert result.window == (first, n) and result.frame_time == dt
+    np.testing.assert_allclose(result.times, time)
+    assert result.details["points"].tolist() == [1, 2]
+    assert {"point": 2, "axis": "x", "reason": "still"} in result.fallbacks
+    assert {"point": 1, "axis": "x", "reason": "still"} not in result.fallbacks
+    # fade: the median over the solved coordinates of (F - 1) / (B - 1), in [0, 1].
+    a, b, _, _, _ = paper_by_hand([0.0, 0.0, 0.75], T, 2.0)
+    t = time[first:] - 1.0
+    solved = result.details["solved"]
+    assert solved.tolist() == [[True, False, True], [False, False, True]]
+    z = 0.5 * t  # z moves at constant velocity: its quadratic has b = 6 / T, a = -9 / T^2
+    ratios = np.stack([b * t + a * t ** 2, (6 / T) * t - (9 / T ** 2) * t ** 2,
+                       (6 / T) * t - (9 / T ** 2) * t ** 2])
+    assert np.abs(np.diff(z)).min() > 0
+    np.testing.assert_allclose(result.fade[first:], np.clip(np.median(ratios, axis=0), 0, 1), atol=1e-9)
+    assert np.all(result.fade[:first] == 0)
+    # Velocities relative to the root: the spline's derivative in the window, finite
+    # differences outside it (exact here: the motion is linear there), 0 for the root.
+    v = result.velocities_original
+    assert np.all(v[:, 0] == 0.0)
+    np.testing.assert_allclose(v[first:, 1, 0], 1.5 * t, atol=1e-9)
+    np.testing.assert_allclose(v[:, 1, 2], 0.5, atol=1e-9)
+    np.testing.assert_allclose(v[:first, 1, 0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(v[:, 2, 0], np.gradient(5.0 - positions[:, 0, 0], dt), atol=1e-9)
+    np.testing.assert_allclose(result.velocities_exaggerated, result.factor * v, atol=1e-12)
