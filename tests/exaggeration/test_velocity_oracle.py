@@ -368,3 +368,20 @@ def test_fade_velocities_and_fallbacks_by_hand():
     np.testing.assert_allclose(v[:first, 1, 0], 0.0, atol=1e-9)
     np.testing.assert_allclose(v[:, 2, 0], np.gradient(5.0 - positions[:, 0, 0], dt), atol=1e-9)
     np.testing.assert_allclose(result.velocities_exaggerated, result.factor * v, atol=1e-12)
+
+
+def test_stillness_and_segment_thresholds_are_strict():
+    # A body 1 unit tall whose child moves exactly 1e-9 units on x in one step: not
+    # below 1e-9 x the size, so not still: it is solved.
+    positions, dt, _ = rig([None, None, None], 1.0, n_frames=11)
+    positions[6:, 1, 0] = 1e-9
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", 2.0, 0.0, 1.0))
+    assert result.details["solved"][0, 0]
+    assert {f["axis"] for f in result.fallbacks} == {"y", "z"}
+    # A segment exactly 1e-9 long is too short to measure a stretch on: 1.
+    original = np.array([[[0, 0, 0], [1e-9, 0, 0]]])
+    moved = np.array([[[0, 0, 0], [3e-9, 0, 0]]])
+    stretched = ExaggerationResult(original=original, positions=moved, frame_time=0.1,
+                                   order=ExaggerationOrder("left_arm", 2.0, 0.0, 0.1), window=(0, 1),
+                                   fade=np.ones(1), factor=np.ones_like(original))
+    assert segment_stretch(stretched, BODY) == {"left_forearm": 1.0}
