@@ -302,3 +302,13 @@ def test_a_fade_of_the_wrong_length_and_an_empty_clip_are_refused():
                        (0, 0), np.zeros(0))
     with pytest.raises(ValueError, match=r"positions must have shape \(F, P, 3\) with F >= 1"):
         deform(character, empty, bmap)
+
+
+def test_one_frame_by_its_index_and_a_fade_given_as_integers():
+    character, d = deformed()
+    np.testing.assert_allclose(d.world_vertices(2), d.world_vertices()[2], atol=1e-12)
+    _, bmap = one_bone()
+    original = np.stack([pose((0, 0, 0)), pose((0, -2, 0))])
+    result = FakeResult(original, original, 1 / 30, Order("left_arm", MAGNITUDE), (0, 2), [0, 1])
+    d = deform(character, result, bmap, ms_unit=MS_UNIT)
+    assert d.fade.dtype == np.float64 and d.fade.tolist() == [0.0, 1.0]
