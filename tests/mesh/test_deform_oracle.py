@@ -224,8 +224,8 @@ def test_a_bone_of_no_length_keeps_its_rest_direction(length):
 
 def test_segment_frames_says_how_many_points_it_needs():
     with pytest.raises(ValueError) as error:
-        segment_frames(turned_bone(), np.zeros((2, 3, 3)))
-    assert str(error.value) == "positions have 3 points; the character's body map needs 4"
+        segment_frames(turned_bone(), np.zeros((2, 2, 3)))
+    assert str(error.value) == "positions have 2 points; the character's body map needs 4"
     rotations, _, _ = segment_frames(turned_bone(), turned_pose(Rotation.identity(),
                                                                 REST_DIRECTION)[None])
     assert rotations.shape == (1, 1, 3, 3)
@@ -243,9 +243,10 @@ def test_quaternions_against_scipy_and_sign_continuous():
         expected *= np.sign(expected[0] @ scipy_quat(turns[0]))
         np.testing.assert_allclose(q, expected, atol=1e-12)
     # Two frames, the second a flip of sign in scipy's form: continued.
-    pair = Rotation.from_rotvec([[0.0, 0.0, 3.0], [0.0, 0.0, 3.3]])
-    q = rotation_quaternions(pair.as_matrix())
-    assert q[0] @ q[1] > 0.9
+    pair = Rotation.from_rotvec(np.outer([4.4, 4.6], [0.6, 0.0, 0.8])).as_matrix()
+    assert Rotation.from_matrix(pair[0]).as_quat() @ Rotation.from_matrix(pair[1]).as_quat() < 0
+    q = rotation_quaternions(pair)
+    assert q[0] @ q[1] > 0.99
     # A single rotation (3, 3) and a half-turn exactly orthogonal to the identity.
     np.testing.assert_allclose(rotation_quaternions(np.eye(3)), [0, 0, 0, 1])
     half = Rotation.from_rotvec([np.pi, 0.0, 0.0])
