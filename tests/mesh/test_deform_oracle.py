@@ -249,9 +249,10 @@ def test_quaternions_against_scipy_and_sign_continuous():
     assert q[0] @ q[1] > 0.99
     # A single rotation (3, 3) and a half-turn exactly orthogonal to the identity.
     np.testing.assert_allclose(rotation_quaternions(np.eye(3)), [0, 0, 0, 1])
-    half = Rotation.from_rotvec([np.pi, 0.0, 0.0])
-    q = rotation_quaternions(np.stack([np.eye(3), half.as_matrix()]))
-    np.testing.assert_allclose(q, [[0, 0, 0, 1], scipy_quat(half)], atol=1e-12)
+    half = np.diag([1.0, -1.0, -1.0])  # a half turn about x: quaternion (1, 0, 0, 0), w exactly 0
+    q = rotation_quaternions(np.stack([np.eye(3), half]))
+    np.testing.assert_array_equal(q, [[0, 0, 0, 1], scipy_quat(Rotation.from_matrix(half))])
+    assert q[1, 0] == 1.0
 
 
 def scipy_quat(rotation: Rotation) -> np.ndarray:
