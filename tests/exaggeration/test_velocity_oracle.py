@@ -341,7 +341,8 @@ def test_fade_velocities_and_fallbacks_by_hand():
     positions[:, :, 1] += 0.3 * time[:, None]  # the whole chain rises: nothing moves relative to it
     body = BodyMap(segments={}, groups={"left_arm": LimbGroup("left_arm", 0, 1, (0, 1, 2), (),
                                                                ((0, 1, 2),))})
-    order = ExaggerationOrder("left_arm", 2.0, 1.0, T)
+    B = 3.0
+    order = ExaggerationOrder("left_arm", B, 1.0, T)
     result = exaggerate(positions, dt, body, order)
     assert result.window == (first, n) and result.frame_time == dt
     np.testing.assert_allclose(result.times, time)
@@ -349,12 +350,12 @@ def test_fade_velocities_and_fallbacks_by_hand():
     assert {"point": 2, "axis": "x", "reason": "still"} in result.fallbacks
     assert {"point": 1, "axis": "x", "reason": "still"} not in result.fallbacks
     # fade: the median over the solved coordinates of (F - 1) / (B - 1), in [0, 1].
-    a, b, _, _, _ = paper_by_hand([0.0, 0.0, 0.75], T, 2.0)
+    a, b, _, _, _ = paper_by_hand([0.0, 0.0, 0.75], T, B)
     t = time[first:] - 1.0
     solved = result.details["solved"]
     assert solved.tolist() == [[True, False, True], [False, False, True]]
-    z = 0.5 * t  # z moves at constant velocity: its quadratic has b = 6 / T, a = -9 / T^2
-    ratios = np.stack([b * t + a * t ** 2, (6 / T) * t - (9 / T ** 2) * t ** 2,
+    z = 0.5 * t  # z at constant velocity: (F - 1) / (B - 1) = 6 t / T - 9 t^2 / T^2
+    ratios = np.stack([(b * t + a * t ** 2) / (B - 1), (6 / T) * t - (9 / T ** 2) * t ** 2,
                        (6 / T) * t - (9 / T ** 2) * t ** 2])
     assert np.abs(np.diff(z)).min() > 0
     np.testing.assert_allclose(result.fade[first:], np.clip(np.median(ratios, axis=0), 0, 1), atol=1e-9)
@@ -366,6 +367,7 @@ def test_fade_velocities_and_fallbacks_by_hand():
     np.testing.assert_allclose(v[first:, 1, 0], 1.5 * t, atol=1e-9)
     np.testing.assert_allclose(v[:, 1, 2], 0.5, atol=1e-9)
     np.testing.assert_allclose(v[:first, 1, 0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(v[:, 1:, 1], 0.0, atol=1e-9)  # y rises with the root
     np.testing.assert_allclose(v[:, 2, 0], np.gradient(5.0 - positions[:, 0, 0], dt), atol=1e-9)
     np.testing.assert_allclose(result.velocities_exaggerated, result.factor * v, atol=1e-12)
 
