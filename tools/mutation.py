@@ -145,10 +145,13 @@ def diffs(folder: Path, names: list[str]) -> dict[str, str]:
 
 
 def equivalents() -> set[str]:
-    """The mutants docs/mutation.md explains as equivalent (their names in backticks)."""
+    """The mutants docs/mutation.md explains as equivalent (their names in backticks),
+    leaving out the paragraphs that list the ones not yet killed."""
     if not EQUIVALENTS.exists():
         return set()
-    return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", EQUIVALENTS.read_text()))
+    paragraphs = re.split(r"\n\s*\n", EQUIVALENTS.read_text())
+    explained = [p for p in paragraphs if not p.lstrip().startswith("Not yet killed")]
+    return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", "\n\n".join(explained)))
 
 
 def run_module(name: str, children: int) -> dict:
