@@ -152,3 +152,63 @@ def test_non_finite_amplitude_is_refused():
     with pytest.raises(ValueError, match="amplitude must be finite, got nan"):
         cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.0, 0.3),
                        amplitude=float("nan"))
+
+
+def test_dominant_frequency_of_a_four_frame_window_by_hand():
+    # x = 0, 1, 0, -1: minus its trend (slope -0.4 per frame) -0.6, 0.8, 0.2, -0.4; times
+    # the Hann window (0, 0.75, 0.75, 0): 0, 0.6, 0.15, 0. Bin 1 has |-0.15 - 0.6i|^2 =
+    # 0.3825, bin 2 |-0.45|^2 = 0.2025: bin 1, 1 / (4 x 0.1 s) = 2.5 Hz.
+    assert dominant_frequency(np.array([[0.0], [1.0], [0.0], [-1.0]]), 0.1) == 2.5
+    assert dominant_frequency(np.array([[0.0], [1.0], [0.0]]), 0.1) == 0.0  # too short to tell
+
+
+def test_dominant_frequency_sums_the_power_of_the_coordinates():
+    # x: amplitude 1 at 2 cycles per window; y and z: amplitude 0.75 at 6 cycles. Summed
+    # power: 1 against 2 x 0.75^2 = 1.125, so 6 cycles win (a sum of |X|^3 would
+    # give 1 against 0.84 and pick 2).
+    n = 64
+    u = np.arange(n) / n
+    x = np.column_stack([np.cos(2 * np.pi * 2 * u), 0.75 * np.cos(2 * np.pi * 6 * u),
+                         0.75 * np.sin(2 * np.pi * 6 * u + 0.3)])
+    assert dominant_frequency(x, DT) == pytest.approx(6 / (n * DT))
+    assert dominant_frequency(x[:, :1], DT) == pytest.approx(2 / (n * DT))
+
+
+def test_stillness_threshold_is_1e_20_times_the_unit_square():
+    # Summed power (mean and trend removed, Hann window) of a small swing, scaled so that
+    # it is 1.5e-20: above 1e-20 x max(1, max|x|^2) = 1e-20, so it moves.
+    n = 32
+    u = np.arange(n) / n
+    x = np.cos(2 * np.pi * 3 * u)[:, None]
+    t = np.arange(n) - (n - 1) / 2
+    d = x - x.mean() - ((t[:, None] * (x - x.mean())).sum() / (t ** 2).sum()) * t[:, None]
+    power = (np.abs(np.fft.rfft(d * np.hanning(n)[:, None], axis=0)) ** 2).sum(axis=1)[1:].max()
+    small = x * np.sqrt(1.5e-20 / power)
+    assert dominant_frequency(small, DT) == pytest.approx(3 / (n * DT))
+    assert dominant_frequency(small * np.sqrt(0.5 / 1.5), DT) == 0.0  # 0.5e-20: still
+
+
+@pytest.mark.parametrize("n, expected", [
+    (6, [0, 1, 1, 1, 1, 0]),                      # ramp min(6 // 4, 2 sigma) = 1 frame
+    (10, [0, 0.5, 1, 1, 1, 1, 1, 1, 0.5, 0]),     # ramp 10 // 4 = 2 frames: smoothstep(1/2)
+])
+def test_taper_of_short_windows_by_hand(n, expected):
+    # A 1 Hz swing at 100 frames per second: sigma = 22.5 frames, far above n / 4.
+    _, positions, bmap = arm(1.0, 200)
+    result = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.5, (n - 1) * DT))
+    first, stop = result.window
+    assert stop - first == n
+    np.testing.assert_allclose(result.fade[first:stop], expected, atol=1e-12)
+
+
+def test_at_the_clip_start_the_filter_sees_the_first_frame_held():
+    # The same swing with 100 copies of its first frame put before it: the window at the
+    # clip's start comes out as the window 100 frames later in the longer clip.
+    _, positions, bmap = arm(1.5, 300)
+    held = np.concatenate([np.repeat(positions[:1], 100, axis=0), positions])
+    a = cartoon_filter(positions, DT, bmap, ExaggerationOrder("left_arm", 3.0, 0.0, 1.5))
+    b = cartoon_filter(held, DT, bmap, ExaggerationOrder("left_arm", 3.0, 1.0, 1.5))
+    assert a.details["frequency"] == b.details["frequency"] > 0
+    first, stop = a.window
+    np.testing.assert_allclose(a.positions[first:stop], b.positions[first + 100:stop + 100], atol=1e-9)
+    assert np.abs(a.positions - positions).max() > 1e-3
