@@ -133,3 +133,18 @@ def test_wrong_column_count_is_refused():
         forward_kinematics_values(skeleton, np.zeros((2, n + 1)))
     positions = forward_kinematics_values(skeleton, np.zeros(n))      # one frame, 1-D
     assert positions.shape == (1, skeleton.n_points, 3)
+
+
+def test_rest_pose_of_a_rig_whose_root_is_off_the_origin_and_offsets_given_as_integers():
+    # Root OFFSET (0, 95, 0); its child 10 along x, that child's End Site 5 along y.
+    # Integer OFFSETs still take a fractional position channel.
+    from workbench.motion.skeleton import Skeleton
+
+    skeleton = Skeleton(names=("hips", "leg", "leg_end"), parents=np.array([-1, 0, 1]),
+                        offsets=np.array([[0, 95, 0], [10, 0, 0], [0, 5, 0]]),
+                        channels=(("Xposition", "Yposition", "Zposition"), (), ()),
+                        is_end_site=np.array([False, False, True]))
+    np.testing.assert_allclose(rest_positions(skeleton), [[0, 95, 0], [10, 95, 0], [10, 100, 0]])
+    positions = forward_kinematics_values(skeleton, np.array([[1.5, 90.25, -0.5]]))
+    np.testing.assert_allclose(positions[0], [[1.5, 90.25, -0.5], [11.5, 90.25, -0.5],
+                                              [11.5, 95.25, -0.5]], atol=1e-12)
