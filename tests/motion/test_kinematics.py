@@ -148,3 +148,11 @@ def test_rest_pose_of_a_rig_whose_root_is_off_the_origin_and_offsets_given_as_in
     positions = forward_kinematics_values(skeleton, np.array([[1.5, 90.25, -0.5]]))
     np.testing.assert_allclose(positions[0], [[1.5, 90.25, -0.5], [11.5, 90.25, -0.5],
                                               [11.5, 95.25, -0.5]], atol=1e-12)
+
+
+def test_axis_rotation_of_single_precision_angles_is_computed_in_double():
+    # Angles read as float32 (33.3 degrees is not exact in either precision): the
+    # rotation is the double-precision one of the same float32 value.
+    degrees = np.array([33.3, -71.7], dtype=np.float32)
+    expected = Rotation.from_euler("z", degrees.astype(np.float64)[:, None], degrees=True).as_matrix()
+    np.testing.assert_allclose(axis_rotation("Z", degrees), expected, rtol=0, atol=1e-15)
