@@ -146,11 +146,12 @@ def diffs(folder: Path, names: list[str]) -> dict[str, str]:
 
 def equivalents() -> set[str]:
     """The mutants docs/mutation.md explains as equivalent (their names in backticks),
-    leaving out the paragraphs that list the ones not yet killed."""
+    leaving out the paragraphs that list the ones killed after the run or not yet killed."""
     if not EQUIVALENTS.exists():
         return set()
     paragraphs = re.split(r"\n\s*\n", EQUIVALENTS.read_text())
-    explained = [p for p in paragraphs if not p.lstrip().startswith("Not yet killed")]
+    explained = [p for p in paragraphs
+                 if not p.lstrip().startswith(("Not yet killed", "Killed after"))]
     return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", "\n\n".join(explained)))
 
 
