@@ -46,7 +46,8 @@ MODULES = {
     "recognizer": (["workbench/recognition/recognizer.py"],
                    ["tests/recognition/test_recognizer.py"]),
     "velocity": (["workbench/exaggeration/velocity.py"],
-                 ["tests/exaggeration/test_velocity.py"]),
+                 ["tests/exaggeration/test_velocity.py",
+                  "tests/exaggeration/test_velocity_oracle.py"]),
     "caf": (["workbench/exaggeration/caf.py"],
             ["tests/exaggeration/test_caf.py", "tests/exaggeration/test_caf_oracle.py"]),
     "deform": (["workbench/mesh/deform.py"],
@@ -83,6 +84,13 @@ def prepare(name: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     for entry in ("workbench", "tests", "sample_data"):
         link = folder / entry
+        if not link.is_symlink():
+            link.symlink_to(ROOT / entry, target_is_directory=True)
+    # mutmut copies the package's Python files into mutants/, not its links to the
+    # bundled folders; the package then finds them beside itself (workbench.resources).
+    (folder / "mutants").mkdir(exist_ok=True)
+    for entry in ("sample_data", "notebooks"):
+        link = folder / "mutants" / entry
         if not link.is_symlink():
             link.symlink_to(ROOT / entry, target_is_directory=True)
     pyproject = (ROOT / "pyproject.toml").read_text()
@@ -137,10 +145,14 @@ def diffs(folder: Path, names: list[str]) -> dict[str, str]:
 
 
 def equivalents() -> set[str]:
-    """The mutants docs/mutation.md explains as equivalent (their names in backticks)."""
+    """The mutants docs/mutation.md explains as equivalent (their names in backticks),
+    leaving out the paragraphs that list the ones killed after the run or not yet killed."""
     if not EQUIVALENTS.exists():
         return set()
-    return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", EQUIVALENTS.read_text()))
+    paragraphs = re.split(r"\n\s*\n", EQUIVALENTS.read_text())
+    explained = [p for p in paragraphs
+                 if not p.lstrip().startswith(("Not yet killed", "Killed after"))]
+    return set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", "\n\n".join(explained)))
 
 
 def run_module(name: str, children: int) -> dict:
