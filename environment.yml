@@ -21,6 +21,7 @@ dependencies:
   - bqplot>=0.13.1,<0.14
   - traitlets>=5.9,<6
   - ipycanvas>=0.14,<0.15
+  - anywidget>=0.9,<1
   - ipython>=8.12
   - platformdirs>=4,<5
   # the tests

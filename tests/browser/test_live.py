@@ -33,10 +33,6 @@ def _kernel_time(page, wall_ms: float) -> float:
     return float(lab.kernel_eval(page, f"print(app.panel('live').live.playhead.time_at_wall({wall_ms / 1000!r}))"))
 
 
-@pytest.mark.xfail(reason="measured here: the kernel's clip-time arithmetic and the time the browser "
-                          "shows differ by 0.1-1.7 s, because this headless Chromium draws the 3D view "
-                          "with software WebGL about once a second on a loaded 2-core machine and its "
-                          "animation mixer does not advance at the wall clock's rate", strict=False)
 def test_the_kernel_knows_the_time_the_browser_shows(live_page):
     page, action_id = live_page
     assert lab.widget_object(page, action_id)
@@ -48,6 +44,15 @@ def test_the_kernel_knows_the_time_the_browser_shows(live_page):
         errors.append(_circular(_kernel_time(page, shown["wall"]), shown["time"], duration))
         page.wait_for_timeout(300)
     assert max(errors) < FRAME_S, f"kernel and browser disagree by {max(errors) * 1000:.0f} ms"
+    # and now: the time the kernel would start a new action at (or move the slider to)
+    page.evaluate(_SAMPLE_JS, action_id)
+    page.wait_for_timeout(200)
+    wall, now = (float(v) for v in lab.kernel_eval(
+        page, "import time as _t\n_h = app.panel('live').live.playhead\nprint(_t.time(), _h.time())").split())
+    page.wait_for_timeout(200)
+    shown = _shown_at(page, wall)
+    assert _circular(now, shown, duration) < FRAME_S, \
+        f"the kernel's present time is {now:.3f} s, the page showed {shown:.3f} s"
 
 
 _SAMPLE_JS = """(modelId) => {
@@ -58,9 +63,15 @@ _SAMPLE_JS = """(modelId) => {
 }"""
 
 
-@pytest.mark.xfail(reason="measured here: the order's start and the playhead's time at the press "
-                          "differ by about 0.28 s in the browser (0.005 s against 0.286 s); the "
-                          "kernel's press time is not yet the time the browser showed", strict=False)
+def _shown_at(page, wall_s: float) -> float:
+    """What the sampled action showed at ``wall_s`` (time.time() seconds): the
+    sample of the last frame drawn before it, advanced at the wall clock's rate."""
+    samples = page.evaluate("() => { clearInterval(window.__sampler); return window.__samples; }")
+    before = [s for s in samples if s["wall"] <= wall_s * 1000] or samples[:1]
+    last = max(before, key=lambda s: s["wall"])
+    return last["time"] + (wall_s * 1000 - last["wall"]) / 1000
+
+
 def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     page, action_id = live_page
     assert lab.widget_object(page, action_id)
@@ -69,16 +80,13 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
     count = "print(len(app.panel('live').live.orders))"
     assert lab.wait_kernel_output(page, count, "1", timeout_s=30) == "1"
-    samples = page.evaluate("() => { clearInterval(window.__sampler); return window.__samples; }")
     press_wall, start = (float(v) for v in lab.kernel_eval(
         page, "_l = app.panel('live').live\nprint(_l.press_wall, _l.orders[0].start)").split())
-    nearest = min(samples, key=lambda s: abs(s["wall"] - press_wall * 1000))
-    shown_at_press = nearest["time"] + (press_wall * 1000 - nearest["wall"]) / 1000
+    shown_at_press = _shown_at(page, press_wall)
+    difference = _circular(start, shown_at_press, duration)
     print(f"order starts at {start:.3f} s; the browser showed {shown_at_press:.3f} s at the press "
-          f"(difference {_circular(start, shown_at_press, duration) * 1000:.0f} ms)")
-    kernel_at_press = float(lab.kernel_eval(
-        page, f"print(app.panel('live').live.playhead.time_at_wall({press_wall!r}))"))
-    assert _circular(start, kernel_at_press, duration) < FRAME_S  # the playhead's time at the press
+          f"(difference {difference * 1000:.0f} ms)")
+    assert difference < FRAME_S, f"the order starts {difference * 1000:.0f} ms away from the press"
     # the order is on the timeline, and the new motion plays on without a restart
     rows = page.locator(".jp-OutputArea-output .widget-html:visible", has_text=" at ")
     assert rows.count() >= 1 and f"{start:.2f} s" in rows.first.inner_text()

@@ -12,7 +12,7 @@ from tests.conftest import BVH_DIR, real_bvh_clips, require_shared
 from workbench.mesh.character import build_character, character_for_motion, segment_ends
 from workbench.mesh.deform import deform, hierarchy_index
 from workbench.mesh.gltf import (
-    ValidatorUnavailable, export_glb, look_at_quaternion, read_glb, validate_glb,
+    ValidatorUnavailable, export_glb, look_at_quaternion, read_accessor, read_glb, validate_glb,
 )
 from workbench.motion.bodymap import body_map
 
@@ -30,13 +30,7 @@ def _validator_report(path):
         pytest.skip(f"glTF validator unavailable ({exc}); install it with `make node-tools`")
 
 
-def _accessor(doc, data, index):
-    acc = doc["accessors"][index]
-    view = doc["bufferViews"][acc["bufferView"]]
-    dtype = {5126: "<f4", 5123: "<u2", 5125: "<u4"}[acc["componentType"]]
-    width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[acc["type"]]
-    raw = np.frombuffer(data, dtype=dtype, count=acc["count"] * width, offset=view["byteOffset"])
-    return raw.reshape(acc["count"], width) if width > 1 else raw
+_accessor = read_accessor
 
 
 @pytest.fixture(scope="module")

@@ -130,3 +130,62 @@ def test_unrecognised_or_too_late_gestures_give_no_order(live):
     assert release.order is None and "fewer than" in release.message
     assert live.orders == []
     assert "fewer than" in live.status.value
+
+
+WALK_ORDERS = (("swipe_left", "left_arm", 3.0, 0.2, 0.6), ("push", "right_leg", 2.5, 0.9, 0.6))
+
+
+@pytest.fixture
+def walk_performance(recognizer):
+    """The walk with two orders on two groups that move in it."""
+    from workbench.pipeline.orders import TimedOrder
+
+    walk = SAMPLE / "clips" / "walk.bvh"
+    if not walk.exists():
+        pytest.skip(f"bundled clip not found at {walk}")
+    live = LivePerformance.from_bvh(walk, recognizer, realtime=False)
+    for values in WALK_ORDERS:
+        live.performance.add(TimedOrder(*values))
+    live.show()
+    return live
+
+
+def test_the_exported_gltf_swells_every_order_s_group(walk_performance, tmp_path):
+    """Each order's group swells while that order is on (read back from the
+    file), nothing else does, and the file lists every order."""
+    from workbench.mesh.gltf import read_accessor, read_glb
+
+    live = walk_performance
+    groups = {group: live.performance.orders[i] for i, (_, group, *_) in enumerate(WALK_ORDERS)}
+    doc, data = read_glb(live.export("glb", tmp_path))
+    assert [o["group"] for o in doc["extras"]["orders"]] == list(groups)
+    assert [o["start"] for o in doc["extras"]["orders"]] == pytest.approx([o[3] for o in WALK_ORDERS])
+    animation = doc["animations"][0]
+    times = read_accessor(doc, data, animation["samplers"][0]["input"])
+    girth = {}
+    for channel in animation["channels"]:
+        if channel["target"]["path"] == "weights":
+            name = doc["nodes"][channel["target"]["node"]]["name"]
+            girth[name] = read_accessor(doc, data, animation["samplers"][channel["sampler"]]["output"])[1::2]
+    for group, order in groups.items():
+        inside = (times > order.start) & (times < order.start + order.duration)
+        frame = live.performance.frame_time  # the window's frames round to the clip's
+        outside = (times < order.start - frame) | (times > order.start + order.duration + frame)
+        members = set(live.body_map.groups[group].segments)
+        assert members and members <= set(girth), group
+        for segment in members:
+            assert girth[segment][inside].max() > 0.5, f"{segment} ({group}) is not swollen during its order"
+            assert np.abs(girth[segment][outside]).max() < 1e-6, f"{segment} swells outside its order"
+    others = set(girth) - set().union(*(live.body_map.groups[g].segments for g in groups))
+    assert others and all(np.abs(girth[s]).max() < 1e-6 for s in others)
+
+
+def test_the_exported_page_lists_every_order(walk_performance, tmp_path):
+    from workbench.ui.export import assets_missing
+
+    reason = assets_missing()
+    if reason:
+        pytest.skip(reason)
+    page = walk_performance.export("html", tmp_path).read_text()
+    for gesture, group, magnitude, start, _ in WALK_ORDERS:
+        assert f"<code>{gesture}<\\/code> at {start:.2f} s &rarr; <code>{group}<\\/code>, B = {magnitude:.2f}" in page

@@ -86,3 +86,55 @@ def test_unchanged_tracks_are_not_sent_again():
     # the moved point's sphere and the bone ending there (whose length and turn changed)
     assert new == ["xb2.quaternion", "xb2.scale", "xj2.position"]
     assert "xj0.position" in same and "xb1.position" in same
+
+
+def _report(playhead, time, wall, scale=1.0, epoch=None):
+    """A report as the page's script sends it (wall in milliseconds)."""
+    browser = playhead.browser
+    content = {"action": playhead.followed_action().model_id, "time": time, "wall": wall * 1000.0,
+               "scale": scale, "duration": playhead.duration,
+               "epoch": browser.epoch if epoch is None else epoch}
+    browser._on_report(browser, content, [])
+
+
+def test_the_page_reports_what_it_shows_and_the_kernel_follows_it():
+    import time
+
+    playhead = Playhead(tick_s=None)  # the real clock: reports are in wall-clock time
+    view = _view(playhead)
+    duration = playhead.duration
+    assert duration == pytest.approx(2.0)
+    playhead.play()
+    browser = playhead.browser
+    assert browser.action is view.stage.action and browser.epoch >= 1
+    now = time.time()
+    # the page applied the play late and a frame later: it shows 0.4 s behind the kernel's arithmetic
+    kernel_guess = playhead.time()
+    _report(playhead, 0.1, now - 0.5)
+    assert playhead.time() == pytest.approx(0.6, abs=0.02)
+    assert abs(playhead.time() - kernel_guess) > 0.3
+    assert playhead.time_at_wall(now - 0.2) == pytest.approx(0.4, abs=1e-6)
+    # it loops at the clip's duration
+    assert playhead.time_at_wall(now - 0.5 + duration + 0.25) == pytest.approx(0.35, abs=1e-6)
+    # a report sent before the page applied the kernel's latest move is history, not the present
+    playhead.seek(1.5)
+    _report(playhead, 0.7, now + 0.1, epoch=browser.epoch - 1)
+    assert playhead.time() == pytest.approx(1.5, abs=0.05)  # the kernel's own move, not yet confirmed
+    assert playhead.time_at_wall(now + 0.2) == pytest.approx(0.8, abs=1e-6)  # what the page showed then
+    _report(playhead, 1.5, now + 0.3)
+    assert playhead.time_at_wall(now + 0.5) == pytest.approx(1.7, abs=1e-6)
+    # a report of another action (the one before a new clip) does not count for the new one
+    old = view.stage.action
+    view.show(np.cumsum(np.random.default_rng(3).normal(scale=0.1, size=(61, 3, 3)), axis=0), 1 / 30,
+              [-1, 0, 1])
+    assert browser.action is view.stage.action is not old
+    browser._on_report(browser, {"action": old.model_id, "epoch": browser.epoch, "time": 0.0,
+                                 "wall": time.time() * 1000, "scale": 1.0, "duration": duration}, [])
+    assert browser.current() is None
+    # held: the page's held time
+    playhead.pause()
+    _report(playhead, 0.9, time.time(), scale=0.0)
+    assert playhead.time() == pytest.approx(0.9)
+    # what is not a report is ignored
+    browser._on_report(browser, {"something": "else"}, [])
+    assert playhead.time() == pytest.approx(0.9)

@@ -197,6 +197,9 @@ class DeformedFrames:
     frame_time : float
     group : str
     magnitude : float
+    swell : array, shape (F, S), optional
+        A performance of several orders: per frame and segment the largest
+        fade * MS_i of its orders (``deform``'s ``swellings``); None for one order.
     """
 
     character: Character
@@ -212,6 +215,7 @@ class DeformedFrames:
     frame_time: float
     group: str
     magnitude: float
+    swell: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -225,8 +229,10 @@ class DeformedFrames:
 
     @property
     def growth(self) -> np.ndarray:
-        """(F, S) MS_i * newLength / originalLength * fade: equation 9's factor, MS units."""
-        return self.fade[:, None] * self.mesh_scale[None, :] * self.ratio
+        """(F, S) MS_i * newLength / originalLength * fade: equation 9's factor, MS units
+        (with ``swell``, the performance's combined fade * MS_i in place of the one order's)."""
+        swell = self.fade[:, None] * self.mesh_scale[None, :] if self.swell is None else self.swell
+        return swell * self.ratio
 
     @property
     def stretch(self) -> np.ndarray:
@@ -286,7 +292,7 @@ class DeformedFrames:
 
 
 def deform(character: Character, result, body_map, expansion: float = DEFAULT_EXPANSION, *,
-           ms_unit: float | None = None) -> DeformedFrames:
+           ms_unit: float | None = None, swellings=None) -> DeformedFrames:
     """Deform the character by an exaggeration result (paper section 5.2).
 
     Parameters
@@ -301,6 +307,11 @@ def deform(character: Character, result, body_map, expansion: float = DEFAULT_EX
         The expansion factor F of equation 8.
     ms_unit : float, optional
         File units per MS unit; default ``MS_UNIT_FRACTION * character.height``.
+    swellings : sequence of (group, magnitude, fade (F,)), optional
+        Every order of a performance (``workbench.pipeline.orders``): each
+        swells its own group by its own magnitude while its fade is on; where
+        orders overlap on a segment the largest swelling holds. Default: the
+        result's own order and fade.
     """
     positions = np.asarray(result.positions, dtype=np.float64)
     original = np.asarray(result.original, dtype=np.float64)
@@ -318,11 +329,21 @@ def deform(character: Character, result, body_map, expansion: float = DEFAULT_EX
     rotations, translations, lengths = segment_frames(character, positions)
     L0 = np.linalg.norm(np.subtract(*segment_ends(character, original)[::-1]), axis=-1)
     unit = MS_UNIT_FRACTION * character.height if ms_unit is None else float(ms_unit)
+    swell = None
+    if swellings is not None:
+        swell = np.zeros((positions.shape[0], len(character.segments)))
+        for group, magnitude, part_fade in swellings:
+            part_fade = np.asarray(part_fade, dtype=np.float64)
+            if part_fade.shape != fade.shape:
+                raise ValueError(f"the fade of the {group!r} order has shape {part_fade.shape}, "
+                                 f"expected {fade.shape}")
+            part = mesh_scale(hierarchy_index(character, body_map, group), magnitude, expansion)
+            np.maximum(swell, part_fade[:, None] * part[None, :], out=swell)
     return DeformedFrames(character=character, rotations=rotations, translations=translations,
                           lengths=lengths, original_lengths=L0, fade=fade, hierarchy=hierarchy,
                           mesh_scale=scale, ms_unit=unit, expansion=float(expansion),
                           frame_time=float(result.frame_time), group=str(order.group),
-                          magnitude=float(order.magnitude))
+                          magnitude=float(order.magnitude), swell=swell)
 
 
 @dataclass(frozen=True, eq=False)

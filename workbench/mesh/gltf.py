@@ -32,7 +32,7 @@ from workbench.mesh.deform import DEFAULT_EXPANSION, deform, morph_targets
 from workbench.motion.rotations import look_at_quaternion
 from workbench.resources import node_package, node_tools_hint
 
-__all__ = ["export_glb", "glb_document", "read_glb", "validate_glb", "look_at_quaternion",
+__all__ = ["export_glb", "glb_document", "read_glb", "read_accessor", "validate_glb", "look_at_quaternion",
            "validation_summary", "validator_missing", "ValidatorUnavailable", "GLB_MAGIC"]
 
 GLB_MAGIC = 0x46546C67  # "glTF"
@@ -103,7 +103,8 @@ def _camera_fields(camera) -> tuple:
         raise ValueError("camera must have position, target, up and fov_deg") from exc
 
 
-def glb_document(deformed, *, camera=None, frames=None, name: str = "character") -> tuple[dict, bytes]:
+def glb_document(deformed, *, camera=None, frames=None, name: str = "character",
+                 extras: dict | None = None) -> tuple[dict, bytes]:
     """The glTF JSON document and binary chunk of a deformation.
 
     Parameters
@@ -112,6 +113,8 @@ def glb_document(deformed, *, camera=None, frames=None, name: str = "character")
     camera : object or dict with position, target, up (file units) and fov_deg, optional
     frames : index array, optional
         The keyframes to write (all frames by default); must be increasing.
+    extras : dict, optional
+        More entries for the document's ``extras`` (JSON values).
     """
     character = deformed.character
     scale = character.unit_scale
@@ -163,7 +166,7 @@ def glb_document(deformed, *, camera=None, frames=None, name: str = "character")
         "animations": [{"name": "exaggeration", "samplers": samplers, "channels": channels}],
         "extras": {"group": deformed.group, "magnitude": deformed.magnitude,
                    "expansion": deformed.expansion, "ms_unit_m": deformed.ms_unit * scale,
-                   "frame_time": deformed.frame_time},
+                   "frame_time": deformed.frame_time, **(extras or {})},
     }
     if camera is not None:
         position, target, up, fov = _camera_fields(camera)
@@ -199,7 +202,8 @@ def _write_glb(path: Path, doc: dict, data: bytes) -> None:
 
 
 def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXPANSION,
-               camera=None, *, max_fps: float | None = None) -> Path:
+               camera=None, *, max_fps: float | None = None, swellings=None,
+               extras: dict | None = None) -> Path:
     """Write the exaggerated, deformed character as a binary glTF 2.0 file.
 
     Parameters
@@ -217,16 +221,20 @@ def export_glb(path, result, body_map, character, expansion: float = DEFAULT_EXP
     camera : CameraPlacement-like, optional
     max_fps : float, optional
         Keep about this many keyframes per second (all frames by default).
+    swellings : sequence of (group, magnitude, fade), optional
+        Every order of a performance, each swelling its own group (``deform``).
+    extras : dict, optional
+        More entries for the document's ``extras`` (for example the orders).
     """
     path = Path(path)
     if not isinstance(character, Character):
         character = build_character(None, body_map, np.asarray(result.original)[0],
                                     unit_scale=float(character))
-    deformed = deform(character, result, body_map, expansion)
+    deformed = deform(character, result, body_map, expansion, swellings=swellings)
     frames = None
     if max_fps is not None:
         frames = keyframes(deformed.n_frames, deformed.frame_time, max_fps)
-    doc, data = glb_document(deformed, camera=camera, frames=frames)
+    doc, data = glb_document(deformed, camera=camera, frames=frames, extras=extras)
     _write_glb(path, doc, data)
     return path
 
@@ -252,6 +260,17 @@ def read_glb(path) -> tuple[dict, bytes]:
             raise ValueError(f"{path}: second chunk is not BIN")
         data = raw[offset + 8:offset + 8 + blength]
     return doc, data
+
+
+def read_accessor(doc: dict, data: bytes, index: int) -> np.ndarray:
+    """Accessor ``index`` of a document this module wrote: (count,) or (count, width)."""
+    accessor = doc["accessors"][index]
+    view = doc["bufferViews"][accessor["bufferView"]]
+    dtype = {_FLOAT: "<f4", _USHORT: "<u2", _UINT: "<u4"}[accessor["componentType"]]
+    width = {v: k for k, v in _TYPES.items()}[accessor["type"]]
+    offset = view.get("byteOffset", 0) + accessor.get("byteOffset", 0)
+    raw = np.frombuffer(data, dtype=dtype, count=accessor["count"] * width, offset=offset)
+    return raw.reshape(accessor["count"], width) if width > 1 else raw
 
 
 def validate_glb(path, *, node: str | None = None, validator_dir=None, timeout: float = 120.0

@@ -335,7 +335,9 @@ def run(clip, order: ExaggerationOrder, method: str = "paper", *, ground: bool =
 
 
 def export_glb(result, clip: Clip, path, expansion: float = DEFAULT_EXPANSION, camera=None,
-               character=None) -> Path:
-    """The (final) result's deformed character, and the camera if given, as binary glTF."""
+               character=None, *, swellings=None, extras: dict | None = None) -> Path:
+    """The (final) result's deformed character, and the camera if given, as binary glTF
+    (``swellings``: every order of a performance, see ``workbench.mesh.deform.deform``)."""
     character = clip_character(clip) if character is None else character
-    return write_glb(path, result, clip.body_map, character, expansion=expansion, camera=camera)
+    return write_glb(path, result, clip.body_map, character, expansion=expansion, camera=camera,
+                     swellings=swellings, extras=extras)

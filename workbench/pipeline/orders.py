@@ -151,6 +151,17 @@ class Performance:
     def clear(self) -> None:
         self.orders, self.results = [], []
 
+    def swellings(self) -> list[tuple]:
+        """(group, magnitude B, fade (F,)) of every order, for the mesh: each order
+        swells its own group (``workbench.mesh.deform.deform``)."""
+        return [(r.order.group, float(r.order.magnitude), np.asarray(r.fade)) for r in self.results]
+
+    def describe(self) -> list[dict]:
+        """Every order as JSON values (gesture, group, magnitude, start, duration)."""
+        return [{"gesture": o.gesture, "group": o.group, "magnitude": round(float(o.magnitude), 4),
+                 "start": round(float(o.start), 4), "duration": round(float(o.duration), 4)}
+                for o in self.orders]
+
     def result(self) -> ExaggerationResult | None:
         """The whole performance as one ExaggerationResult (``combine_results``)."""
         return combine_results(self.original, self.results)

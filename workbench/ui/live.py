@@ -163,9 +163,10 @@ class LivePerformance:
         self.playhead.play()
 
     def press(self) -> float:
-        """B went down: note the clip time the browser shows now."""
-        self.pressed_at = self.playhead.time()
+        """B went down: note the clip time the browser shows now (from the page's
+        own report when there is one, see ``workbench.ui.playhead``)."""
         self.press_wall = time.time()
+        self.pressed_at = self.playhead.time_at_wall(self.press_wall)
         self.say(f"B pressed at {self.pressed_at:.2f} s of the clip: perform the gesture, then release")
         return self.pressed_at
 
@@ -316,8 +317,9 @@ class LivePerformance:
     # -- export ------------------------------------------------------------------
     def export(self, kind: str, folder, *, expansion: float = 2.0, camera=None) -> Path:
         """The whole performance (the clip with every order) as ``kind``: "bvh",
-        "glb" (with the deformed mesh, swelling the last order's group) or
-        "html" (the view's page, playing without a kernel)."""
+        "glb" (with the deformed mesh, each order swelling its own group while
+        it is on, and the orders listed in the file's ``extras``) or "html" (the
+        view's page, playing without a kernel, with the list of orders)."""
         result = self.final
         if result is None:
             raise ValueError("nothing to export yet: perform at least one gesture")
@@ -329,11 +331,14 @@ class LivePerformance:
         if kind == "bvh":
             return Path(pipeline.export_bvh(result, self.clip, path))
         if kind == "glb":
-            return Path(pipeline.export_glb(result, self.clip, path, expansion=expansion, camera=camera))
+            return Path(pipeline.export_glb(result, self.clip, path, expansion=expansion, camera=camera,
+                                            swellings=self.performance.swellings(),
+                                            extras={"orders": self.performance.describe()}))
         if kind == "html":
             from workbench.ui.export import standalone_html
 
-            return standalone_html(widgets.VBox([self.view.page_widget]), path,
+            listing = widgets.HTML(self._orders_html(), layout={"width": f"{VIEW_SIZE[0]}px"})
+            return standalone_html(widgets.VBox([self.view.page_widget, listing]), path,
                                    title=f"{stem} (cartoon-motion workbench)")
         raise ValueError(f"unknown export kind {kind!r}: expected 'bvh', 'glb' or 'html'")
 
@@ -397,6 +402,15 @@ class LivePerformance:
         if not rows:
             rows = [self._empty_row]
         self.order_rows.children = rows
+
+    def _orders_html(self) -> str:
+        """The orders as an HTML list (for the exported page)."""
+        items = "".join(
+            f"<li><code>{html.escape(o.gesture)}</code> at {o.start:.2f} s &rarr; "
+            f"<code>{html.escape(o.group)}</code>, B = {o.magnitude:.2f}, {o.duration:.2f} s</li>"
+            for o in self.performance.orders)
+        return (f"<div style='font-size:16px'><b>{len(self.performance.orders)} orders</b>, applied in "
+                f"this order:<ol>{items}</ol></div>")
 
     def say(self, message: str, color: str = "#2b8a3e"):
         self.status.value = f"<span style='font-size:16px;color:{color}'>{html.escape(message)}</span>"

@@ -4,18 +4,28 @@ of the step and a cursor on every time plot.
 How the kernel knows the browser's playback time
 ------------------------------------------------
 The browser plays each view's AnimationAction on its own (three.js advances it
-by the wall-clock time between frames), so nothing is sent per frame. The
-kernel is the one that starts, stops and moves the action, so it keeps the
-clip-time arithmetic: when it last (re)started or moved the action it noted the
-clip time ``t0`` and its own clock ``c0``; while playing, the browser shows
+by the wall-clock time between the frames it draws), so nothing is sent per
+frame. The kernel cannot compute what the page shows from its own clock: a time
+it sends is applied a message latency later, and three.js then adds the whole
+time since the last frame drawn (up to a second with software WebGL on a
+loaded machine). So the page reports it: ``workbench.ui.browserclock`` follows
+the action of the step's first view and sends (action time, frame wall clock)
+whenever the picture stops following its last report. The playhead's time is
+
+    t(w) = (time + (w - wall) * scale) mod duration
+
+from the page's latest report once that report shows the kernel's latest move;
+until then (and without a browser, as in the tests) the kernel's own
+clip-time arithmetic: it noted the clip time ``t0`` and its clock ``c0`` when
+it last (re)started or moved the action, and assumes
 
     t(c) = (t0 + (c - c0)) mod duration         (paused: t0)
 
-to within the message latency (the time between the kernel's send and the
-browser applying it, about a millisecond on one machine, far under the 33 ms
-frame of a 30 fps clip; tests/browser/test_live.py reads the browser's action
-time and compares). A new action (a parameter change, a live order) is started
-at ``t(now)``, so the picture continues where it was instead of jumping to 0.
+``shown(wall)`` is what the page showed at a past instant (the report in force
+then): a live order's press is timed with it. A new action (a parameter
+change, a live order) is started at the current time, so the picture continues
+where it was instead of jumping to 0. tests/browser/test_live.py reads the
+action's time in the page and compares with the kernel's.
 
 While playing, a ticker thread moves the slider and the plot cursors about ten
 times a second (the slider follows Play); a value the user drags in moves every
@@ -89,6 +99,7 @@ class Playhead:
         self._stop = threading.Event()
         self._lock = threading.RLock()
         self._writing = False
+        self.browser = None  # the page's reports (a BrowserClock), made with the first action
         self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
         self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
         self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=max(self.duration, 0.01), step=0.01,
@@ -101,17 +112,30 @@ class Playhead:
 
     # -- the clock ---------------------------------------------------------------
     def time(self, at: float | None = None) -> float:
-        """Clip time in seconds the browser shows at clock time ``at`` (default now)."""
+        """Clip time in seconds the browser shows at clock time ``at`` (default
+        now): from the page's report when it shows the kernel's latest move,
+        else the kernel's arithmetic."""
+        report = self.browser.current() if self.browser is not None else None
         with self._lock:
-            if not self.playing or self.duration <= 0:
+            if self.duration <= 0:
+                return 0.0
+            if report is not None and self.clock is _time.monotonic:
+                wall = _time.time() if at is None else _time.time() - (self.clock() - float(at))
+                return min(report.at(wall), self.duration)
+            if not self.playing:
                 return min(self._t0, self.duration)
             now = self.clock() if at is None else float(at)
             return float((self._t0 + (now - self._c0)) % self.duration)
 
     def time_at_wall(self, wall_seconds: float) -> float:
-        """``time`` at a wall-clock instant (``time.time()`` seconds), for
-        comparing with the browser's ``Date.now()``; assumes ``clock`` is
-        ``time.monotonic``."""
+        """Clip time the page showed at a wall-clock instant (``time.time()``
+        seconds, comparable with the page's ``performance.timeOrigin +
+        performance.now()``): from the page's report in force then; without
+        reports the kernel's arithmetic (which assumes ``clock`` is
+        ``time.monotonic``)."""
+        shown = self.browser.shown(wall_seconds) if self.browser is not None else None
+        if shown is not None:
+            return min(shown, self.duration)
         return self.time(self.clock() - (_time.time() - float(wall_seconds)))
 
     def _anchor(self, seconds: float, playing: bool) -> float:
@@ -163,6 +187,26 @@ class Playhead:
     def sync(self, view) -> None:
         """Put one view (for example one that just made a new action) where the playhead is."""
         view.sync_to(self.playing, self.time())
+        self._confirm()
+
+    def followed_action(self):
+        """The AnimationAction whose time the page reports: the first view's."""
+        for view in self.views:
+            action = getattr(getattr(view, "stage", None), "action", None)
+            if action is not None:
+                return action
+        return None
+
+    def _confirm(self) -> None:
+        """Tell the page's clock that the kernel moved the views (after the moves were sent)."""
+        action = self.followed_action()
+        if action is None:
+            return
+        if self.browser is None:
+            from workbench.ui.browserclock import BrowserClock
+
+            self.browser = BrowserClock()
+        self.browser.confirm(action)
 
     def add_cursor(self, figure):
         cursor = add_cursor(figure)
@@ -173,6 +217,7 @@ class Playhead:
     def _apply(self, seconds: float) -> None:
         for view in self.views:
             view.sync_to(self.playing, seconds)
+        self._confirm()
         for listener in self.listeners:
             listener(seconds)
 
