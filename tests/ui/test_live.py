@@ -189,3 +189,33 @@ def test_the_exported_page_lists_every_order(walk_performance, tmp_path):
     page = walk_performance.export("html", tmp_path).read_text()
     for gesture, group, magnitude, start, _ in WALK_ORDERS:
         assert f"<code>{gesture}<\\/code> at {start:.2f} s &rarr; <code>{group}<\\/code>, B = {magnitude:.2f}" in page
+
+
+def test_a_stroke_on_the_drawing_pad_orders_from_the_pen_down(live):
+    """The drawing pad as a live source: pen down notes the clip time (the press),
+    pen up recognises the stroke; the order starts at the pen-down time."""
+    live.source.value = "drawing"
+    assert live.pad_box.layout.display is None and live.perform_button.layout.display == "none"
+    live.playhead.play()
+    live.clock.now += 0.9  # the clip has played 0.9 s when the pen goes down
+    ticks = iter(np.arange(0, 10, 0.02))
+    live.pad.clock = lambda: float(next(ticks))
+    canvas = live.pad.canvas
+
+    def event(kind, x, y):  # what the browser's canvas sends
+        canvas._handle_frontend_event(None, {"event": kind, "x": x, "y": y}, [])
+
+    event("mouse_down", 40, 150)
+    assert live.pressed_at == pytest.approx(0.9)
+    live.clock.now += 0.6  # the clip plays on while the stroke is drawn
+    for x in range(50, 390, 10):  # a swipe to the right
+        event("mouse_move", x, 150)
+    event("mouse_up", 390, 150)
+    release = live.releases[-1]
+    assert live.last_recording.source == "drawing"
+    assert release.order is not None, release.message
+    assert release.order.start == pytest.approx(0.9)
+    assert release.order.gesture == release.label and live.orders == [release.order]
+    assert f"{release.label}" in live.order_rows.children[0].children[0].value
+    live.source.value = "simulated"
+    assert live.pad_box.layout.display == "none" and live.perform_button.layout.display is None

@@ -138,3 +138,21 @@ def test_the_page_reports_what_it_shows_and_the_kernel_follows_it():
     # what is not a report is ignored
     browser._on_report(browser, {"something": "else"}, [])
     assert playhead.time() == pytest.approx(0.9)
+
+
+def test_the_slider_s_own_values_coming_back_from_the_page_do_not_seek():
+    """The page sends the ticker's slider values back, rounded its own way and a
+    round trip late: those must not move the views back; a user's drag does."""
+    clock = Clock()
+    playhead = Playhead(clock=clock, tick_s=None)
+    view = _view(playhead)
+    playhead.play()
+    clock.now += 0.22
+    playhead.tick()  # the slider shows 0.22
+    clock.now += 0.3
+    playhead.tick()
+    action_time = view.stage.action.time
+    playhead.scrub.value = 0.21999999999999997  # the page's echo of 0.22, late
+    assert playhead.time() == pytest.approx(0.52) and view.stage.action.time == action_time
+    playhead.scrub.value = 1.4  # the user drags the slider
+    assert playhead.time() == pytest.approx(1.4) and view.stage.action.time == pytest.approx(1.4)

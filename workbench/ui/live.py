@@ -6,8 +6,9 @@ they like, orders an exaggeration with the remote. Here:
 
 1. the clip loops in a ``SkeletonView`` (grey ghost: the clip as it was);
 2. a gesture comes from any capture source (the simulated remote's button, a
-   Wii Remote or Joy-Con held on B, a replayed recording, a drawing-pad
-   stroke); the moment B is pressed, the playhead's clip time is noted
+   Wii Remote or Joy-Con held on B, a replayed recording, a stroke on the
+   drawing pad of ``workbench.ui.drawingpad``, pen down standing for the
+   press); the moment B is pressed, the playhead's clip time is noted
    (``press``; see ``workbench.ui.playhead`` for how the kernel knows it);
 3. on release the recording is recognised (``GestureRecognizer.predict``) and
    measured (``workbench.capture.measure``): the order is the recognised
@@ -47,8 +48,10 @@ from workbench.ui.view3d import SkeletonView
 
 __all__ = ["LivePerformance", "Release", "SOURCES"]
 
-SOURCES = (("Simulated remote (its B button)", "simulated"), ("Replay the last recording", "replay"),
-           ("Wii Remote (hold B)", "wiimote"), ("Joy-Con (hold B)", "joycon"))
+SOURCES = (("Simulated remote (its B button)", "simulated"), ("Drawing pad (draw the gesture)", "drawing"),
+           ("Replay the last recording", "replay"), ("Wii Remote (hold B)", "wiimote"),
+           ("Joy-Con (hold B)", "joycon"))
+PAD_SIZE = (420, 220)
 VIEW_SIZE = (560, 400)
 
 
@@ -106,6 +109,16 @@ class LivePerformance:
         self.perform_button = widgets.Button(description="Perform (press B)", button_style="primary",
                                              layout={"width": "180px"})
         self.perform_button.on_click(lambda _: self._guarded(self.perform))
+        # The drawing pad: pen down is the press (the clip time is noted), pen up the release.
+        from workbench.ui.drawingpad import DrawingPad
+
+        self.pad = DrawingPad(lambda xy, t: self._guarded(self.perform_stroke, xy, t),
+                              on_down=lambda: self._guarded(self.press), size=PAD_SIZE)
+        self.pad_box = widgets.VBox([
+            widgets.HTML("<span style='font-size:15px'>Draw the gesture here while the clip plays: the "
+                         "order starts where the clip was when the pen went down.</span>"),
+            self.pad.canvas], layout={"display": "none"})
+        self.source.observe(lambda _: self._show_source(), "value")
         self.method = widgets.ToggleButtons(options=[("Paper", "paper"), ("Smoothed", "smooth"),
                                                      ("Cartoon Animation Filter", "caf")], value=method,
                                             style={"button_width": "170px"})
@@ -118,7 +131,8 @@ class LivePerformance:
                                        "gesture while the clip plays.</span>")
         self.widget = widgets.VBox([
             self.view.widget, self.timeline_figure, self.order_rows,
-            widgets.HBox([self.source, self.gesture, self.perform_button]), self.method, self.status])
+            widgets.HBox([self.source, self.gesture, self.perform_button]), self.pad_box, self.method,
+            self.status])
         self.show()
 
     @classmethod
@@ -165,8 +179,7 @@ class LivePerformance:
     def press(self) -> float:
         """B went down: note the clip time the browser shows now (from the page's
         own report when there is one, see ``workbench.ui.playhead``)."""
-        self.press_wall = time.time()
-        self.pressed_at = self.playhead.time_at_wall(self.press_wall)
+        self.press_wall, self.pressed_at = self.playhead.shown_now()
         self.say(f"B pressed at {self.pressed_at:.2f} s of the clip: perform the gesture, then release")
         return self.pressed_at
 
@@ -296,14 +309,25 @@ class LivePerformance:
     def perform_stroke(self, xy, t, pressed_at: float | None = None) -> Release:
         """A drawing-pad stroke: pixels (n, 2) at times (n,) seconds; the order
         starts at ``pressed_at`` (the clip time when the pen went down; default
-        the time ``press`` noted)."""
+        the time ``press`` noted at pen down)."""
         from workbench.capture.sources import drawing_to_recording
 
-        return self.release(drawing_to_recording(xy, t), pressed_at)
+        return self.release(drawing_to_recording(xy, t, label="drawing"), pressed_at)
+
+    def _show_source(self):
+        """The controls of the chosen source: the pad for drawing, the gesture for the simulated remote."""
+        kind = self.source.value
+        self.pad_box.layout.display = None if kind == "drawing" else "none"
+        self.gesture.layout.display = None if kind == "simulated" else "none"
+        self.perform_button.layout.display = "none" if kind == "drawing" else None
+        if kind == "drawing":
+            self.say("Draw the gesture on the pad: pen down is the press, pen up the release.", "#1864ab")
 
     def perform(self):
         """What the Perform button does, with the chosen source."""
         kind = self.source.value
+        if kind == "drawing":
+            raise ValueError("the drawing pad performs by itself: draw the gesture on it")
         if kind == "simulated":
             return self.perform_simulated(self.gesture.value)
         if kind == "replay":

@@ -29,7 +29,8 @@ action's time in the page and compares with the kernel's.
 
 While playing, a ticker thread moves the slider and the plot cursors about ten
 times a second (the slider follows Play); a value the user drags in moves every
-view there (``seek``). The ticker's own writes are told apart by a flag, so they
+view there (``seek``). The ticker's own writes are told apart (a flag while
+writing, and the values written lately when the page sends them back), so they
 do not seek.
 """
 
@@ -37,6 +38,7 @@ from __future__ import annotations
 
 import threading
 import time as _time
+from collections import deque
 
 import ipywidgets as widgets
 import numpy as np
@@ -44,6 +46,10 @@ import numpy as np
 __all__ = ["Playhead", "sync_action", "add_cursor", "CURSOR_COLOR"]
 
 CURSOR_COLOR = "#212529"
+# A slider value from the page within ECHO_TOLERANCE of one the kernel wrote in
+# the last ECHO_WINDOW_S seconds is that write coming back, not the user's.
+ECHO_WINDOW_S = 5.0
+ECHO_TOLERANCE = 0.004  # under the slider's step (0.01), over float rounding
 
 
 def sync_action(action, playing: bool, seconds: float) -> None:
@@ -99,6 +105,7 @@ class Playhead:
         self._stop = threading.Event()
         self._lock = threading.RLock()
         self._writing = False
+        self._written = deque(maxlen=64)  # (clock, value) of the kernel's latest slider writes
         self.browser = None  # the page's reports (a BrowserClock), made with the first action
         self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
         self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
@@ -137,6 +144,13 @@ class Playhead:
         if shown is not None:
             return min(shown, self.duration)
         return self.time(self.clock() - (_time.time() - float(wall_seconds)))
+
+    def shown_now(self) -> tuple[float, float]:
+        """(wall, clip time): what the page shows at this wall-clock instant
+        (``time.time()``), from its report in force now, else ``time()``."""
+        wall = _time.time()
+        shown = self.browser.shown(wall) if self.browser is not None else None
+        return wall, (self.time() if shown is None else min(shown, self.duration))
 
     def _anchor(self, seconds: float, playing: bool) -> float:
         seconds = float(np.clip(seconds, 0.0, self.duration))
@@ -223,16 +237,32 @@ class Playhead:
 
     def _show(self, seconds: float) -> None:
         """Slider and cursors to ``seconds`` without seeking."""
+        value = round(float(seconds), 2)
+        with self._lock:
+            self._written.append((self.clock(), value))
         self._writing = True
         try:
-            self.scrub.value = round(float(seconds), 2)
+            self.scrub.value = value
         finally:
             self._writing = False
         for cursor in self.cursors:
             cursor.x = np.full(2, float(seconds))
 
+    def _is_echo(self, value: float) -> bool:
+        """Whether a slider value from the page is one the kernel wrote lately.
+
+        The page's slider sends back what the kernel wrote, rounded its own way
+        (0.22 comes back as 0.21999999999999997) and a round trip late, when
+        the ticker has moved on: taken as the user's, it would seek every view
+        back to where the clip was a moment ago, again and again while playing.
+        """
+        now = self.clock()
+        with self._lock:
+            return any(now - at < ECHO_WINDOW_S and abs(value - written) < ECHO_TOLERANCE
+                       for at, written in self._written)
+
     def _on_scrub(self, change):
-        if not self._writing:
+        if not self._writing and not self._is_echo(float(change["new"])):
             self.seek(change["new"])
 
     def tick(self) -> float:

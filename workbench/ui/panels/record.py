@@ -39,12 +39,12 @@ from workbench.motion.bodymap import DEFAULT_GROUP, GROUP_NAMES
 from workbench.resources import sample_data
 from workbench.storage import RECORDINGS_ENV, default_recordings_dir  # noqa: F401 - re-exported
 from workbench.ui import plots
+from workbench.ui.drawingpad import PAD_SIZE
 from workbench.ui.panels.base import Panel
 
 SOURCES = {"wiimote": "Wii Remote", "replay": "Replay a file", "simulated": "Simulated remote",
            "drawing": "Drawing pad (mouse or pen)"}
 LIVE_EVERY = 5
-PAD_SIZE = (420, 300)
 
 
 def _find_remotes() -> list:
@@ -123,20 +123,13 @@ class RecordPanel(Panel):
 
     # -- sources ------------------------------------------------------------------
     def _make_pad(self):
-        from ipycanvas import Canvas
+        from workbench.ui.drawingpad import DrawingPad
 
         self.clock = time.monotonic  # seconds; the stroke's timing
-        canvas = Canvas(width=PAD_SIZE[0], height=PAD_SIZE[1], layout={"border": "1px solid #999"})
-        self._stroke: list = []
-        self._stroke_t0 = None
-        canvas.on_mouse_down(self._pad_down)
-        canvas.on_mouse_move(self._pad_move)
-        canvas.on_mouse_up(self._pad_up)
-        canvas.on_touch_start(lambda touches: self._pad_down(*touches[0]))
-        canvas.on_touch_move(lambda touches: self._pad_move(*touches[0]))
-        canvas.on_touch_end(lambda touches: self._pad_up(*touches[0]))
-        self.canvas = canvas
-        return canvas
+        self.drawing_pad = DrawingPad(lambda xy, t: self.run(self.keep_stroke, xy, t),
+                                      size=PAD_SIZE, clock=lambda: self.clock())
+        self.canvas = self.drawing_pad.canvas
+        return self.canvas
 
     def _follow_gesture(self, old, new):
         if self.label.value in ("", old):
@@ -282,28 +275,6 @@ class RecordPanel(Panel):
         return recording
 
     # -- drawing pad --------------------------------------------------------------
-    def _pad_down(self, x, y):
-        self._stroke = [(x, y, 0.0)]
-        self._stroke_t0 = self.clock()
-        self.canvas.clear()
-        self.canvas.stroke_style = "#d9480f"
-        self.canvas.line_width = 4
-
-    def _pad_move(self, x, y):
-        if self._stroke_t0 is None:
-            return
-        last = self._stroke[-1]
-        self._stroke.append((x, y, self.clock() - self._stroke_t0))
-        self.canvas.stroke_line(last[0], last[1], x, y)
-
-    def _pad_up(self, x, y):
-        if self._stroke_t0 is None:
-            return
-        self._stroke.append((x, y, self.clock() - self._stroke_t0))
-        self._stroke_t0 = None
-        stroke = np.array(self._stroke, dtype=np.float64)
-        self.run(self.keep_stroke, stroke[:, :2], stroke[:, 2])
-
     def keep_stroke(self, xy, t):
         """Turn a drawn stroke (xy (n, 2) pixels, t (n,) seconds) into a saved recording."""
         label = self.label.value.strip()
