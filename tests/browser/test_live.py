@@ -29,11 +29,24 @@ def live_page(lab_server, browser, artifacts):
         yield page, session.open_live_step(page)
 
 
+def _screen(page, artifacts, name: str) -> None:
+    """What a 1280 x 800 screen shows of the Live step (side bar closed, the
+    step's heading at the top), saved as ``name``.png."""
+    page.set_viewport_size({"width": 1280, "height": 800})
+    page.evaluate("() => window.jupyterapp.shell.collapseLeft()")
+    heading = page.locator(".jp-OutputArea-output h3:visible", has_text=session.LIVE_STEP).first
+    heading.evaluate("(element) => element.scrollIntoView({block: 'start'})")
+    page.wait_for_timeout(1500)
+    lab.save_screenshot(page, artifacts, name)
+    page.evaluate("() => window.jupyterapp.shell.expandLeft()")
+    page.set_viewport_size({"width": 1280, "height": 2000})
+
+
 def _kernel_time(page, wall_ms: float) -> float:
     return float(lab.kernel_eval(page, f"print(app.panel('live').live.playhead.time_at_wall({wall_ms / 1000!r}))"))
 
 
-def test_the_kernel_knows_the_time_the_browser_shows(live_page):
+def test_the_kernel_knows_the_time_the_browser_shows(live_page, artifacts):
     page, action_id = live_page
     assert lab.widget_object(page, action_id)
     duration = float(lab.kernel_eval(page, "print(app.panel('live').live.playhead.duration)"))
@@ -53,6 +66,7 @@ def test_the_kernel_knows_the_time_the_browser_shows(live_page):
     shown = _shown_at(page, wall)
     assert _circular(now, shown, duration) < FRAME_S, \
         f"the kernel's present time is {now:.3f} s, the page showed {shown:.3f} s"
+    _screen(page, artifacts, "live-before-1280x800")
 
 
 _SAMPLE_JS = """(modelId) => {
@@ -88,14 +102,55 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
           f"(difference {difference * 1000:.0f} ms)")
     assert difference < FRAME_S, f"the order starts {difference * 1000:.0f} ms away from the press"
     # the order is on the timeline, and the new motion plays on without a restart
-    rows = page.locator(".jp-OutputArea-output .widget-html:visible", has_text=" at ")
-    assert rows.count() >= 1 and f"{start:.2f} s" in rows.first.inner_text()
+    rows = page.locator(".jp-OutputArea-output .widget-html:visible", has_text=f"at {start:.2f} s \u2192")
+    assert rows.count() == 1, "the timeline does not list the order at its start"
     new_id = lab.kernel_eval(page, "print(app.panel('live').live.view.stage.action.model_id)").strip()
     assert new_id != action_id and lab.widget_object(page, new_id)
     page.wait_for_timeout(500)
     assert lab.action_time(page, new_id)["running"]
     lab.save_screenshot(page, artifacts, "workbench-live")
     session.save_app_screenshot(page, artifacts / "workbench-live-step.png")
+    _screen(page, artifacts, "live-after-1280x800")
+    assert page.console_log.errors() == []
+
+
+def test_a_stroke_on_the_live_drawing_pad_orders_from_the_pen_down(live_page, artifacts):
+    page, _ = live_page
+    live = "app.panel('live').live"
+    before = int(lab.kernel_eval(page, f"print(len({live}.releases))"))
+    source = page.locator(".widget-dropdown:visible", has=page.locator(".widget-label", has_text="perform with"))
+    source.locator("select").select_option(label="Drawing pad (draw the gesture)")
+    pad = page.locator(".jp-OutputArea-output .widget-vbox > canvas:visible").first
+    pad.wait_for(state="visible")
+    assert page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").count() == 0
+    action_id = lab.kernel_eval(page, f"print({live}.view.stage.action.model_id)").strip()
+    assert lab.widget_object(page, action_id)
+    page.evaluate(_SAMPLE_JS, action_id)
+    pad.scroll_into_view_if_needed()  # the mouse draws on what is on screen
+    box = pad.bounding_box()
+    x0, y0 = box["x"] + 30, box["y"] + box["height"] / 2
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for step in range(1, 31):  # a swipe to the right, about 0.6 s long
+        page.mouse.move(x0 + step * 12, y0)
+        page.wait_for_timeout(20)
+    page.mouse.up()
+    count = f"print(len({live}.releases))"
+    if lab.wait_kernel_output(page, count, str(before + 1), timeout_s=30) != str(before + 1):
+        lab.save_screenshot(page, artifacts, "workbench-live-drawing")
+        status = lab.kernel_eval(page, f"print({live}.status.value, {live}.pad._stroke[:3], {live}.pressed_at)")
+        raise AssertionError(f"the stroke was not performed; status: {status}")
+    out = lab.kernel_eval(page, f"_r = {live}.releases[-1]\n"
+                                f"print({live}.last_recording.source, {live}.press_wall, "
+                                "_r.order is not None and _r.order.start, repr(_r.message))")
+    source_name, press_wall, start, message = out.split(maxsplit=3)
+    duration = float(lab.kernel_eval(page, f"print({live}.playhead.duration)"))
+    shown = _shown_at(page, float(press_wall))
+    lab.save_screenshot(page, artifacts, "workbench-live-drawing")
+    assert source_name == "drawing"
+    assert start != "False", f"the stroke gave no order: {message}"
+    assert _circular(float(start), shown, duration) < FRAME_S, \
+        f"the order starts at {float(start):.3f} s, the page showed {shown:.3f} s at pen down"
     assert page.console_log.errors() == []
 
 

@@ -20,7 +20,6 @@ set has rows of length 2, so this path is used on real data.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from workbench.checks import NotFittedError
 
@@ -71,6 +70,10 @@ def resample(sequence, n_frames: int) -> np.ndarray:
     target = np.linspace(0.0, 1.0, int(n_frames))
     if n < 4:
         return np.stack([np.interp(target, source, column) for column in array.T], axis=1)
+    # imported here: scipy.interpolate costs seconds at a cold start and the app
+    # needs it only when it trains or recognises
+    from scipy.interpolate import CubicSpline
+
     return CubicSpline(source, array, axis=0)(target)
 
 

@@ -44,6 +44,7 @@ from workbench.motion.bodymap import GROUP_NAMES
 from workbench.pipeline import core as pipeline
 from workbench.pipeline.orders import Performance, TimedOrder
 from workbench.ui import palette
+from workbench.ui.panels.base import widen_descriptions
 from workbench.ui.view3d import SkeletonView
 
 __all__ = ["LivePerformance", "Release", "SOURCES"]
@@ -51,7 +52,9 @@ __all__ = ["LivePerformance", "Release", "SOURCES"]
 SOURCES = (("Simulated remote (its B button)", "simulated"), ("Drawing pad (draw the gesture)", "drawing"),
            ("Replay the last recording", "replay"), ("Wii Remote (hold B)", "wiimote"),
            ("Joy-Con (hold B)", "joycon"))
-PAD_SIZE = (420, 220)
+PAD_SIZE = (320, 200)
+SIDE_WIDTH = 340
+MIN_LANES = 3  # the timeline's height holds this many orders before its lanes get thinner
 VIEW_SIZE = (560, 400)
 
 
@@ -104,10 +107,11 @@ class LivePerformance:
         self._busy = threading.Lock()
         self._thread = None
         self.status = widgets.HTML("")
-        self.source = widgets.Dropdown(options=SOURCES, description="perform with")
+        self.source = widgets.Dropdown(options=SOURCES, description="perform with",
+                                       style={"description_width": "initial"}, layout={"width": "320px"})
         self.gesture = widgets.Dropdown(options=self._gestures(), description="gesture")
         self.perform_button = widgets.Button(description="Perform (press B)", button_style="primary",
-                                             layout={"width": "180px"})
+                                             layout={"width": "200px", "margin": "4px 0 4px 0"})
         self.perform_button.on_click(lambda _: self._guarded(self.perform))
         # The drawing pad: pen down is the press (the clip time is noted), pen up the release.
         from workbench.ui.drawingpad import DrawingPad
@@ -115,13 +119,14 @@ class LivePerformance:
         self.pad = DrawingPad(lambda xy, t: self._guarded(self.perform_stroke, xy, t),
                               on_down=lambda: self._guarded(self.press), size=PAD_SIZE)
         self.pad_box = widgets.VBox([
-            widgets.HTML("<span style='font-size:15px'>Draw the gesture here while the clip plays: the "
-                         "order starts where the clip was when the pen went down.</span>"),
+            widgets.HTML("<span style='font-size:15px'>Draw the gesture here while the clip plays; the "
+                         "order starts where the clip was when the pen went down.</span>",
+                         layout={"width": f"{PAD_SIZE[0]}px"}),
             self.pad.canvas], layout={"display": "none"})
         self.source.observe(lambda _: self._show_source(), "value")
         self.method = widgets.ToggleButtons(options=[("Paper", "paper"), ("Smoothed", "smooth"),
                                                      ("Cartoon Animation Filter", "caf")], value=method,
-                                            style={"button_width": "170px"})
+                                            style={"button_width": "300px"})
         self.method.observe(lambda change: self._guarded(self.set_method, change["new"]), "value")
         self.timeline_figure, self.timeline_lines = self._timeline_figure()
         self.playhead.add_cursor(self.timeline_figure)
@@ -129,10 +134,16 @@ class LivePerformance:
         self._rows: list = []  # (order, row widget) shown on the timeline
         self._empty_row = widgets.HTML("<span style='font-size:16px;color:#555'>No orders yet: perform a "
                                        "gesture while the clip plays.</span>")
-        self.widget = widgets.VBox([
-            self.view.widget, self.timeline_figure, self.order_rows,
-            widgets.HBox([self.source, self.gesture, self.perform_button]), self.pad_box, self.method,
-            self.status])
+        # The view and its timeline on the left; how to perform, and what happened, on the right,
+        # beside the view (on a 1280 x 800 screen both are seen without scrolling).
+        side = widgets.VBox([
+            widgets.HTML("<b style='font-size:16px'>Perform</b>"), self.source, self.gesture,
+            self.perform_button, self.pad_box, self.status,
+            widgets.HTML("<b style='font-size:16px'>Method</b>"), self.method],
+            layout={"width": f"{SIDE_WIDTH}px", "margin": "0 0 0 12px"})
+        self.widget = widgets.HBox([widgets.VBox([self.view.widget, self.timeline_figure, self.order_rows]),
+                                    side])
+        widen_descriptions(self.widget)
         self.show()
 
     @classmethod
@@ -380,33 +391,40 @@ class LivePerformance:
         self.gesture.options = self._gestures()
 
     def _timeline_figure(self):
+        """The orders as bars on the clip's time axis, one lane each (the first on
+        top), each labelled with its number, gesture, group and B."""
         import bqplot as bq
 
         x_scale = bq.LinearScale(min=0.0, max=max(self.performance.duration, 0.01))
-        y_scale = bq.LinearScale(min=-0.5, max=len(GROUP_NAMES) - 0.5)
-        lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales={"x": x_scale, "y": y_scale},
-                         colors=[palette.NEUTRAL], stroke_width=12, visible=False)
+        y_scale = bq.LinearScale(min=-0.6, max=MIN_LANES - 0.4, reverse=True)
+        scales = {"x": x_scale, "y": y_scale}
+        lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales=scales,
+                         colors=[palette.NEUTRAL], stroke_width=10, visible=False)
+        self.timeline_labels = bq.Label(x=[0.0], y=[0.0], text=[""], scales=scales, colors=["#212529"],
+                                        default_size=14, align="start", y_offset=-9, visible=False)
         axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
-                        label_offset="34px", tick_format=".3~g"),
-                bq.Axis(scale=y_scale, orientation="vertical", tick_values=np.arange(len(GROUP_NAMES)),
-                        tick_format="d", tick_style={"font-size": "12px"}, label="group",
-                        label_offset="-40px")]
-        figure = bq.Figure(marks=[lines], axes=axes, title="Orders on the clip's timeline",
-                           title_style={"font-size": "16px"},
-                           fig_margin={"top": 36, "bottom": 44, "left": 60, "right": 16},
+                        label_offset="34px", tick_format=".3~g")]
+        figure = bq.Figure(marks=[lines, self.timeline_labels], axes=axes,
+                           title="Orders on the clip's timeline", title_style={"font-size": "16px"},
+                           fig_margin={"top": 36, "bottom": 44, "left": 24, "right": 24},
                            layout={"width": f"{VIEW_SIZE[0]}px", "height": "170px"})
         return figure, lines
 
     def _draw_timeline(self):
         orders = self.performance.orders
         colors = palette.gesture_colors([*self._gestures(), *(o.gesture for o in orders)])
-        with self.timeline_lines.hold_sync():
+        lanes = np.arange(len(orders), dtype=np.float64)
+        with self.timeline_lines.hold_sync(), self.timeline_labels.hold_sync():
             if orders:
                 self.timeline_lines.x = np.array([[o.start, o.start + o.duration] for o in orders])
-                rows = [float(GROUP_NAMES.index(o.group)) for o in orders]
-                self.timeline_lines.y = np.array([[r, r] for r in rows])
+                self.timeline_lines.y = np.stack([lanes, lanes], axis=1)
                 self.timeline_lines.colors = [colors[o.gesture] for o in orders]
-            self.timeline_lines.visible = bool(orders)
+                self.timeline_labels.x = np.array([o.start for o in orders])
+                self.timeline_labels.y = lanes
+                self.timeline_labels.text = [f"{k + 1}. {o.gesture} \u2192 {o.group}, B {o.magnitude:.2f}"
+                                             for k, o in enumerate(orders)]
+            self.timeline_lines.visible = self.timeline_labels.visible = bool(orders)
+        self.timeline_lines.scales["y"].max = max(len(orders), MIN_LANES) - 0.4
         rows = []
         kept = {id(order): row for order, row in self._rows}  # a row is made once per order
         self._rows = []
@@ -415,7 +433,7 @@ class LivePerformance:
             if row is None:
                 button = widgets.Button(description="Remove", layout={"width": "90px"})
                 button.on_click(lambda _, order=order: self._guarded(self._remove_order, order))
-                row = widgets.HBox([widgets.HTML(layout={"width": "470px"}), button])
+                row = widgets.HBox([widgets.HTML(layout={"width": f"{VIEW_SIZE[0] - 100}px"}), button])
             row.children[0].value = (
                 f"<span style='font-size:16px'><b style='color:{colors[order.gesture]}'>&#9632;</b> "
                 f"{index + 1}. <code>{html.escape(order.gesture)}</code> at {order.start:.2f} s &rarr; "

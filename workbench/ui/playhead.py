@@ -108,10 +108,11 @@ class Playhead:
         self._written = deque(maxlen=64)  # (clock, value) of the kernel's latest slider writes
         self.browser = None  # the page's reports (a BrowserClock), made with the first action
         self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
-        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
+        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "105px"})
         self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=max(self.duration, 0.01), step=0.01,
                                          description="time (s)", continuous_update=True,
-                                         readout_format=".2f", layout={"width": "60%"})
+                                         readout_format=".2f", layout={"width": "340px"},
+                                         style={"description_width": "initial"})
         self.play_button.on_click(lambda _: self.play())
         self.pause_button.on_click(lambda _: self.pause())
         self.scrub.observe(self._on_scrub, "value")
