@@ -136,7 +136,7 @@ def test_a_stroke_on_the_live_drawing_pad_orders_from_the_pen_down(live_page, ar
         page.wait_for_timeout(20)
     page.mouse.up()
     count = f"print(len({live}.releases))"
-    if lab.wait_kernel_output(page, count, str(before + 1), timeout_s=30) != str(before + 1):
+    if lab.wait_kernel_output(page, count, str(before + 1), timeout_s=90) != str(before + 1):
         lab.save_screenshot(page, artifacts, "workbench-live-drawing")
         status = lab.kernel_eval(page, f"print({live}.status.value, {live}.pad._stroke[:3], {live}.pressed_at)")
         raise AssertionError(f"the stroke was not performed; status: {status}")

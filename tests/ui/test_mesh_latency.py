@@ -158,11 +158,13 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     sent = Sent(monkeypatch)
     view.scrub.value = 0.5
     assert action.time == pytest.approx(0.5) and action.timeScale == 0.0 and not action.paused
-    # one state update (the time; the time scale is already 0: the view is held), then play
+    # one state update (the time; the time scale is already 0: the view is held), and no
+    # play: the action was started when it was made (each play makes the page send every
+    # node back); the page's clock is told the kernel moved the view
     assert [sorted(state) for state in sent.updates(action)] == [["time"]]
     customs = [msg["content"] for w, msg, _ in sent.messages if w is action and msg["method"] == "custom"]
-    assert customs == [{"type": "play"}]
-    assert all(w is action or w is view.scrub for w, _, _ in sent.messages)
+    assert customs == []
+    assert all(w is action or w is view.scrub or w is view.playhead.browser for w, _, _ in sent.messages)
     view.seek(5.0)  # past the end: held on the last frame
     assert action.time == pytest.approx(view.duration)
     view.play()

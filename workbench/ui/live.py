@@ -372,6 +372,7 @@ class LivePerformance:
         if kind == "html":
             from workbench.ui.export import standalone_html
 
+            self.view.set_still_pose(self.playhead.time())
             listing = widgets.HTML(self._orders_html(), layout={"width": f"{VIEW_SIZE[0]}px"})
             return standalone_html(widgets.VBox([self.view.page_widget, listing]), path,
                                    title=f"{stem} (cartoon-motion workbench)")

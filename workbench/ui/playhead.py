@@ -57,13 +57,24 @@ def sync_action(action, playing: bool, seconds: float) -> None:
 
     Held is a time scale of 0 on a running action: pythreejs's play() always
     unpauses in the browser, and a paused three.js action does not apply a new
-    time to the pose. One state message (time scale, time) and one ``play``.
+    time to the pose. One state message (time scale, time); ``play`` only the
+    first time: in the page every play (and pause, stop) sends the state of
+    every node under the action's root back to the kernel, about a hundred
+    messages for a skeleton, each echoed back to the page. The time is sent
+    even when the kernel's value did not change, since the page's action has
+    moved on from the value last sent.
     """
+    seconds = float(seconds)
+    unchanged = action.time == seconds
     with action.hold_sync():
         action.paused = False
         action.timeScale = 1.0 if playing else 0.0
-        action.time = float(seconds)
-    action.play()
+        action.time = seconds
+    if unchanged:
+        action.send_state("time")
+    if not getattr(action, "_started", False):
+        action._started = True
+        action.play()
 
 
 def add_cursor(figure, color: str = CURSOR_COLOR):

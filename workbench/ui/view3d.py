@@ -190,6 +190,7 @@ class SkeletonView:
         self._track_widgets: dict = {}  # track name -> (times, values, widget) last sent
         self._trails: dict = {}  # (prefix, point) -> Line whose positions are updated in place
         self.duration = 0.0
+        self.still_time = 0.0
         self.tracks: list[dict] = []
         # Play, Pause and the time slider are the playhead's (one per step: a
         # step with several views gives them the same one, ``use_playhead``).
@@ -297,7 +298,11 @@ class SkeletonView:
             stage.world.children = children
         self.tracks = tracks
         duration = description["duration"]
-        self._pose(self.tracks, still_time)
+        self.still_time = float(still_time)
+        if self.duration == 0.0:
+            # the first clip: its still pose is what shows before the animation runs; later
+            # clips play at once (each node set here would send its matrix back, ~100 messages)
+            self._pose(self.tracks, still_time)
         clip = three.AnimationClip(name="clip", tracks=track_widgets, duration=float(max(duration, 1e-3)))
         self.action_box.children = (stage.play_clip(clip),)
         first_clip = self.duration == 0.0
@@ -312,6 +317,13 @@ class SkeletonView:
             first, stop = (0, len(both)) if window is None else (int(window[0]), int(window[1]))
             stage.frame(both[first:stop] if stop > first else both)
         return stage.action
+
+    def set_still_pose(self, seconds: float | None = None) -> None:
+        """The nodes' own transforms to the current clip's pose at ``seconds``
+        (default the ``still_time`` of the last ``show``): what a page without a
+        kernel shows before its Play is pressed. Call before writing such a page."""
+        if self.tracks:
+            self._pose(self.tracks, self.still_time if seconds is None else seconds)
 
     def _pose(self, tracks, seconds: float = 0.0):
         """Put every node at its keyframe nearest ``seconds``, so the still picture

@@ -192,6 +192,7 @@ class CameraPanel(Panel):
         elif kind == "html":
             from workbench.ui.export import standalone_html
 
+            self.view.set_still_pose()
             for prepare in self.before_page:
                 prepare()
             standalone_html(widgets.VBox(list(self.page_views)), path,
