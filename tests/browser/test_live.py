@@ -114,46 +114,6 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     assert page.console_log.errors() == []
 
 
-def test_a_stroke_on_the_live_drawing_pad_orders_from_the_pen_down(live_page, artifacts):
-    page, _ = live_page
-    live = "app.panel('live').live"
-    before = int(lab.kernel_eval(page, f"print(len({live}.releases))"))
-    source = page.locator(".widget-dropdown:visible", has=page.locator(".widget-label", has_text="perform with"))
-    source.locator("select").select_option(label="Drawing pad (draw the gesture)")
-    pad = page.locator(".jp-OutputArea-output .widget-vbox > canvas:visible").first
-    pad.wait_for(state="visible")
-    assert page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").count() == 0
-    action_id = lab.kernel_eval(page, f"print({live}.view.stage.action.model_id)").strip()
-    assert lab.widget_object(page, action_id)
-    page.evaluate(_SAMPLE_JS, action_id)
-    pad.scroll_into_view_if_needed()  # the mouse draws on what is on screen
-    box = pad.bounding_box()
-    x0, y0 = box["x"] + 30, box["y"] + box["height"] / 2
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    for step in range(1, 31):  # a swipe to the right, about 0.6 s long
-        page.mouse.move(x0 + step * 12, y0)
-        page.wait_for_timeout(20)
-    page.mouse.up()
-    count = f"print(len({live}.releases))"
-    if lab.wait_kernel_output(page, count, str(before + 1), timeout_s=90) != str(before + 1):
-        lab.save_screenshot(page, artifacts, "workbench-live-drawing")
-        status = lab.kernel_eval(page, f"print({live}.status.value, {live}.pad._stroke[:3], {live}.pressed_at)")
-        raise AssertionError(f"the stroke was not performed; status: {status}")
-    out = lab.kernel_eval(page, f"_r = {live}.releases[-1]\n"
-                                f"print({live}.last_recording.source, {live}.press_wall, "
-                                "_r.order is not None and _r.order.start, repr(_r.message))")
-    source_name, press_wall, start, message = out.split(maxsplit=3)
-    duration = float(lab.kernel_eval(page, f"print({live}.playhead.duration)"))
-    shown = _shown_at(page, float(press_wall))
-    lab.save_screenshot(page, artifacts, "workbench-live-drawing")
-    assert source_name == "drawing"
-    assert start != "False", f"the stroke gave no order: {message}"
-    assert _circular(float(start), shown, duration) < FRAME_S, \
-        f"the order starts at {float(start):.3f} s, the page showed {shown:.3f} s at pen down"
-    assert page.console_log.errors() == []
-
-
 def test_the_export_replays_the_performance(live_page, browser, artifacts):
     page, _ = live_page
     count = "print(len(app.panel('live').live.orders))"

@@ -402,7 +402,7 @@ class LivePerformance:
         lines = bq.Lines(x=np.zeros((1, 2)), y=np.full((1, 2), -10.0), scales=scales,
                          colors=[palette.NEUTRAL], stroke_width=10, visible=False)
         self.timeline_labels = bq.Label(x=[0.0], y=[0.0], text=[""], scales=scales, colors=["#212529"],
-                                        default_size=14, align="start", y_offset=-9, visible=False)
+                                        default_size=14, align="start", y_offset=-13, visible=False)
         axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
                         label_offset="34px", tick_format=".3~g")]
         figure = bq.Figure(marks=[lines, self.timeline_labels], axes=axes,
