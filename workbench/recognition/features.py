@@ -22,7 +22,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from workbench.checks import NotFittedError
 
@@ -75,6 +74,10 @@ def resample(sequence, n_frames: int) -> np.ndarray:
         return np.stack([np.interp(target, source, column) for column in array.T], axis=1)
     if n <= _CACHED_SPLINE_LENGTH:
         return _spline_matrix(n, int(n_frames)) @ array
+    # imported here: scipy.interpolate costs seconds at a cold start and the app
+    # needs it only when it trains or recognises
+    from scipy.interpolate import CubicSpline
+
     return CubicSpline(source, array, axis=0)(target)
 
 
@@ -87,6 +90,8 @@ _CACHED_SPLINE_LENGTH = 1024
 
 @lru_cache(maxsize=256)
 def _spline_matrix(n: int, n_frames: int) -> np.ndarray:
+    from scipy.interpolate import CubicSpline  # late, as in resample
+
     source = np.linspace(0.0, 1.0, n)
     target = np.linspace(0.0, 1.0, n_frames)
     matrix = CubicSpline(source, np.eye(n), axis=0)(target)
