@@ -207,6 +207,8 @@ def _recognize(args) -> int:
     report = {"label": prediction.label, "accepted": prediction.accepted,
               "best_label": prediction.best_label, "log_likelihoods": prediction.log_likelihoods,
               "per_frame": prediction.per_frame, "threshold": prediction.threshold,
+              "check": prediction.check,
+              "gesture_threshold": recognizer.thresholds_.get(prediction.best_label),
               "group": recognizer.groups.get(prediction.best_label)}
     lines = [f"{prediction.label}" + ("" if prediction.accepted else
                                       f" (closest: {prediction.best_label})")]
@@ -290,7 +292,14 @@ def _bench(args) -> int:
                      f"hmmlearn log {case['hmmlearn_log_s']:.3f} s ({case['ratio_log']:.1f}x), "
                      f"scaling {case['hmmlearn_scaling_s']:.3f} s ({case['ratio_scaling']:.1f}x)")
     lines += [f"full vocabulary training ({report['vocabulary']}): "
-              f"{report['train_vocabulary_s']:.3f} s",
-              f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms"]
+              f"{report['train_vocabulary_s']:.3f} s ({report['train_vocabulary_cpu_s']:.3f} s "
+              f"processor time; target 0.5 s), hmmlearn {report['train_vocabulary_hmmlearn_s']:.3f} s "
+              f"({report['train_vocabulary_ratio']:.1f}x, processor time "
+              f"{report['train_vocabulary_cpu_ratio']:.1f}x)",
+              f"recognise one gesture: {1000 * report['recognize_one_s']:.2f} ms "
+              f"({1000 * report['recognize_one_cpu_s']:.2f} ms processor time; target 2 ms), "
+              f"hmmlearn {1000 * report['recognize_one_hmmlearn_s']:.2f} ms "
+              f"({report['recognize_one_ratio']:.1f}x, processor time "
+              f"{report['recognize_one_cpu_ratio']:.1f}x)"]
     _print(report, args.json, lines)
     return 0

@@ -19,8 +19,9 @@ set has rows of length 2, so this path is used on real data.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from workbench.checks import NotFittedError
 
@@ -71,7 +72,31 @@ def resample(sequence, n_frames: int) -> np.ndarray:
     target = np.linspace(0.0, 1.0, int(n_frames))
     if n < 4:
         return np.stack([np.interp(target, source, column) for column in array.T], axis=1)
+    if n <= _CACHED_SPLINE_LENGTH:
+        return _spline_matrix(n, int(n_frames)) @ array
+    # imported here: scipy.interpolate costs seconds at a cold start and the app
+    # needs it only when it trains or recognises
+    from scipy.interpolate import CubicSpline
+
     return CubicSpline(source, array, axis=0)(target)
+
+
+# The not-a-knot spline's values at the targets are linear in the samples:
+# for one (n, T) they are a (T, n) matrix, computed once by resampling the
+# identity, then every gesture of that length is one matrix product (a
+# recognition resamples one short gesture; building a spline costs more).
+_CACHED_SPLINE_LENGTH = 1024
+
+
+@lru_cache(maxsize=256)
+def _spline_matrix(n: int, n_frames: int) -> np.ndarray:
+    from scipy.interpolate import CubicSpline  # late, as in resample
+
+    source = np.linspace(0.0, 1.0, n)
+    target = np.linspace(0.0, 1.0, n_frames)
+    matrix = CubicSpline(source, np.eye(n), axis=0)(target)
+    matrix.setflags(write=False)
+    return matrix
 
 
 def resample_many(sequences, n_frames: int) -> np.ndarray:
@@ -225,10 +250,17 @@ class FeaturePipeline:
             raise ValueError(f"gestures have {width} features per frame after "
                              f"resampling, the pipeline was fitted on {expected}")
         if isinstance(frames, list):
-            return [((f - self.scale_mean_) / self.scale_std_ - self.pca_mean_) @ self.components_.T
-                    for f in frames]
-        scaled = (frames - self.scale_mean_) / self.scale_std_
-        return (scaled - self.pca_mean_) @ self.components_.T
+            return [self.project(f) for f in frames]
+        return self.project(frames)
+
+    def project(self, frames: np.ndarray) -> np.ndarray:
+        """Standardisation and PCA of resampled frames (..., T, d') -> (..., T, k)."""
+        return ((frames - self.scale_mean_) / self.scale_std_ - self.pca_mean_) @ self.components_.T
+
+    def resampled(self, sequence) -> np.ndarray:
+        """One gesture's normalised, resampled (and differenced) frames (T, d'),
+        before standardisation and PCA."""
+        return self._frames([sequence])[0]
 
     def fit_transform(self, sequences) -> np.ndarray:
         return self.fit(sequences).transform(sequences)

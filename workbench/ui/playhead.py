@@ -4,22 +4,33 @@ of the step and a cursor on every time plot.
 How the kernel knows the browser's playback time
 ------------------------------------------------
 The browser plays each view's AnimationAction on its own (three.js advances it
-by the wall-clock time between frames), so nothing is sent per frame. The
-kernel is the one that starts, stops and moves the action, so it keeps the
-clip-time arithmetic: when it last (re)started or moved the action it noted the
-clip time ``t0`` and its own clock ``c0``; while playing, the browser shows
+by the wall-clock time between the frames it draws), so nothing is sent per
+frame. The kernel cannot compute what the page shows from its own clock: a time
+it sends is applied a message latency later, and three.js then adds the whole
+time since the last frame drawn (up to a second with software WebGL on a
+loaded machine). So the page reports it: ``workbench.ui.browserclock`` follows
+the action of the step's first view and sends (action time, frame wall clock)
+whenever the picture stops following its last report. The playhead's time is
+
+    t(w) = (time + (w - wall) * scale) mod duration
+
+from the page's latest report once that report shows the kernel's latest move;
+until then (and without a browser, as in the tests) the kernel's own
+clip-time arithmetic: it noted the clip time ``t0`` and its clock ``c0`` when
+it last (re)started or moved the action, and assumes
 
     t(c) = (t0 + (c - c0)) mod duration         (paused: t0)
 
-to within the message latency (the time between the kernel's send and the
-browser applying it, about a millisecond on one machine, far under the 33 ms
-frame of a 30 fps clip; tests/browser/test_live.py reads the browser's action
-time and compares). A new action (a parameter change, a live order) is started
-at ``t(now)``, so the picture continues where it was instead of jumping to 0.
+``shown(wall)`` is what the page showed at a past instant (the report in force
+then): a live order's press is timed with it. A new action (a parameter
+change, a live order) is started at the current time, so the picture continues
+where it was instead of jumping to 0. tests/browser/test_live.py reads the
+action's time in the page and compares with the kernel's.
 
 While playing, a ticker thread moves the slider and the plot cursors about ten
 times a second (the slider follows Play); a value the user drags in moves every
-view there (``seek``). The ticker's own writes are told apart by a flag, so they
+view there (``seek``). The ticker's own writes are told apart (a flag while
+writing, and the values written lately when the page sends them back), so they
 do not seek.
 """
 
@@ -27,6 +38,7 @@ from __future__ import annotations
 
 import threading
 import time as _time
+from collections import deque
 
 import ipywidgets as widgets
 import numpy as np
@@ -34,6 +46,10 @@ import numpy as np
 __all__ = ["Playhead", "sync_action", "add_cursor", "CURSOR_COLOR"]
 
 CURSOR_COLOR = "#212529"
+# A slider value from the page within ECHO_TOLERANCE of one the kernel wrote in
+# the last ECHO_WINDOW_S seconds is that write coming back, not the user's.
+ECHO_WINDOW_S = 5.0
+ECHO_TOLERANCE = 0.004  # under the slider's step (0.01), over float rounding
 
 
 def sync_action(action, playing: bool, seconds: float) -> None:
@@ -41,13 +57,24 @@ def sync_action(action, playing: bool, seconds: float) -> None:
 
     Held is a time scale of 0 on a running action: pythreejs's play() always
     unpauses in the browser, and a paused three.js action does not apply a new
-    time to the pose. One state message (time scale, time) and one ``play``.
+    time to the pose. One state message (time scale, time); ``play`` only the
+    first time: in the page every play (and pause, stop) sends the state of
+    every node under the action's root back to the kernel, about a hundred
+    messages for a skeleton, each echoed back to the page. The time is sent
+    even when the kernel's value did not change, since the page's action has
+    moved on from the value last sent.
     """
+    seconds = float(seconds)
+    unchanged = action.time == seconds
     with action.hold_sync():
         action.paused = False
         action.timeScale = 1.0 if playing else 0.0
-        action.time = float(seconds)
-    action.play()
+        action.time = seconds
+    if unchanged:
+        action.send_state("time")
+    if not getattr(action, "_started", False):
+        action._started = True
+        action.play()
 
 
 def add_cursor(figure, color: str = CURSOR_COLOR):
@@ -89,11 +116,14 @@ class Playhead:
         self._stop = threading.Event()
         self._lock = threading.RLock()
         self._writing = False
+        self._written = deque(maxlen=64)  # (clock, value) of the kernel's latest slider writes
+        self.browser = None  # the page's reports (a BrowserClock), made with the first action
         self.play_button = widgets.Button(description="\u25b6 Play", layout={"width": "90px"})
-        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "90px"})
+        self.pause_button = widgets.Button(description="\u275a\u275a Pause", layout={"width": "105px"})
         self.scrub = widgets.FloatSlider(value=0.0, min=0.0, max=max(self.duration, 0.01), step=0.01,
                                          description="time (s)", continuous_update=True,
-                                         readout_format=".2f", layout={"width": "60%"})
+                                         readout_format=".2f", layout={"width": "340px"},
+                                         style={"description_width": "initial"})
         self.play_button.on_click(lambda _: self.play())
         self.pause_button.on_click(lambda _: self.pause())
         self.scrub.observe(self._on_scrub, "value")
@@ -101,18 +131,38 @@ class Playhead:
 
     # -- the clock ---------------------------------------------------------------
     def time(self, at: float | None = None) -> float:
-        """Clip time in seconds the browser shows at clock time ``at`` (default now)."""
+        """Clip time in seconds the browser shows at clock time ``at`` (default
+        now): from the page's report when it shows the kernel's latest move,
+        else the kernel's arithmetic."""
+        report = self.browser.current() if self.browser is not None else None
         with self._lock:
-            if not self.playing or self.duration <= 0:
+            if self.duration <= 0:
+                return 0.0
+            if report is not None and self.clock is _time.monotonic:
+                wall = _time.time() if at is None else _time.time() - (self.clock() - float(at))
+                return min(report.at(wall), self.duration)
+            if not self.playing:
                 return min(self._t0, self.duration)
             now = self.clock() if at is None else float(at)
             return float((self._t0 + (now - self._c0)) % self.duration)
 
     def time_at_wall(self, wall_seconds: float) -> float:
-        """``time`` at a wall-clock instant (``time.time()`` seconds), for
-        comparing with the browser's ``Date.now()``; assumes ``clock`` is
-        ``time.monotonic``."""
+        """Clip time the page showed at a wall-clock instant (``time.time()``
+        seconds, comparable with the page's ``performance.timeOrigin +
+        performance.now()``): from the page's report in force then; without
+        reports the kernel's arithmetic (which assumes ``clock`` is
+        ``time.monotonic``)."""
+        shown = self.browser.shown(wall_seconds) if self.browser is not None else None
+        if shown is not None:
+            return min(shown, self.duration)
         return self.time(self.clock() - (_time.time() - float(wall_seconds)))
+
+    def shown_now(self) -> tuple[float, float]:
+        """(wall, clip time): what the page shows at this wall-clock instant
+        (``time.time()``), from its report in force now, else ``time()``."""
+        wall = _time.time()
+        shown = self.browser.shown(wall) if self.browser is not None else None
+        return wall, (self.time() if shown is None else min(shown, self.duration))
 
     def _anchor(self, seconds: float, playing: bool) -> float:
         seconds = float(np.clip(seconds, 0.0, self.duration))
@@ -163,6 +213,26 @@ class Playhead:
     def sync(self, view) -> None:
         """Put one view (for example one that just made a new action) where the playhead is."""
         view.sync_to(self.playing, self.time())
+        self._confirm()
+
+    def followed_action(self):
+        """The AnimationAction whose time the page reports: the first view's."""
+        for view in self.views:
+            action = getattr(getattr(view, "stage", None), "action", None)
+            if action is not None:
+                return action
+        return None
+
+    def _confirm(self) -> None:
+        """Tell the page's clock that the kernel moved the views (after the moves were sent)."""
+        action = self.followed_action()
+        if action is None:
+            return
+        if self.browser is None:
+            from workbench.ui.browserclock import BrowserClock
+
+            self.browser = BrowserClock()
+        self.browser.confirm(action)
 
     def add_cursor(self, figure):
         cursor = add_cursor(figure)
@@ -173,21 +243,38 @@ class Playhead:
     def _apply(self, seconds: float) -> None:
         for view in self.views:
             view.sync_to(self.playing, seconds)
+        self._confirm()
         for listener in self.listeners:
             listener(seconds)
 
     def _show(self, seconds: float) -> None:
         """Slider and cursors to ``seconds`` without seeking."""
+        value = round(float(seconds), 2)
+        with self._lock:
+            self._written.append((self.clock(), value))
         self._writing = True
         try:
-            self.scrub.value = round(float(seconds), 2)
+            self.scrub.value = value
         finally:
             self._writing = False
         for cursor in self.cursors:
             cursor.x = np.full(2, float(seconds))
 
+    def _is_echo(self, value: float) -> bool:
+        """Whether a slider value from the page is one the kernel wrote lately.
+
+        The page's slider sends back what the kernel wrote, rounded its own way
+        (0.22 comes back as 0.21999999999999997) and a round trip late, when
+        the ticker has moved on: taken as the user's, it would seek every view
+        back to where the clip was a moment ago, again and again while playing.
+        """
+        now = self.clock()
+        with self._lock:
+            return any(now - at < ECHO_WINDOW_S and abs(value - written) < ECHO_TOLERANCE
+                       for at, written in self._written)
+
     def _on_scrub(self, change):
-        if not self._writing:
+        if not self._writing and not self._is_echo(float(change["new"])):
             self.seek(change["new"])
 
     def tick(self) -> float:
