@@ -191,9 +191,24 @@ def test_the_exported_page_lists_every_order(walk_performance, tmp_path):
         assert f"<code>{gesture}<\\/code> at {start:.2f} s &rarr; <code>{group}<\\/code>, B = {magnitude:.2f}" in page
 
 
+def _pad_stroke(start, end, *, seconds=0.68, step_s=0.02):
+    """Pointer positions (n, 2) in pixels and their times (n,) of a straight stroke."""
+    times = np.arange(0.0, seconds + 1e-9, step_s)
+    return np.linspace(start, end, len(times)), times
+
+
 def test_a_stroke_on_the_drawing_pad_orders_from_the_pen_down(live):
     """The drawing pad as a live source: pen down notes the clip time (the press),
-    pen up recognises the stroke; the order starts at the pen-down time."""
+    pen up recognises the stroke; the order starts at the pen-down time. The
+    recogniser learnt its gestures from the pad too, as a drawing-pad user's does."""
+    from workbench.capture.sources import drawing_to_recording
+    from workbench.recognition.recognizer import GestureRecognizer
+
+    strokes = {"stroke_right": ((40, 150), (380, 150)), "stroke_down": ((200, 20), (200, 290)),
+               "stroke_left": ((380, 150), (40, 150))}
+    vocabulary = {label: [drawing_to_recording(*_pad_stroke(a, b, seconds=0.6), label=label)]
+                  for label, (a, b) in strokes.items()}
+    live.set_recognizer(GestureRecognizer.from_recipe("default", n_iter=5).fit(vocabulary))
     live.source.value = "drawing"
     assert live.pad_box.layout.display is None and live.perform_button.layout.display == "none"
     live.playhead.play()
@@ -214,6 +229,7 @@ def test_a_stroke_on_the_drawing_pad_orders_from_the_pen_down(live):
     release = live.releases[-1]
     assert live.last_recording.source == "drawing"
     assert release.order is not None, release.message
+    assert release.label == "stroke_right"
     assert release.order.start == pytest.approx(0.9)
     assert release.order.gesture == release.label and live.orders == [release.order]
     assert f"{release.label}" in live.order_rows.children[0].children[0].value
