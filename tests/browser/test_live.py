@@ -91,9 +91,17 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     assert lab.widget_object(page, action_id)
     duration = float(lab.kernel_eval(page, "print(app.panel('live').live.playhead.duration)"))
     page.evaluate(_SAMPLE_JS, action_id)  # what the browser shows while the gesture is performed
-    page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
     count = "print(len(app.panel('live').live.orders))"
-    assert lab.wait_kernel_output(page, count, "1", timeout_s=30) == "1"
+    # The simulated remote's performances vary (tempo, size, tilt): one may be answered
+    # "unknown" and order nothing; the press timing is what is checked, on the first accepted.
+    releases = "print(len(app.panel('live').live.releases))"
+    for attempt in range(1, 5):
+        page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
+        lab.wait_kernel_output(page, releases, str(attempt), timeout_s=30)
+        if lab.kernel_eval(page, count).strip() == "1":
+            break
+    assert lab.kernel_eval(page, count).strip() == "1", \
+        lab.kernel_eval(page, "print([r.message for r in app.panel('live').live.releases])")
     press_wall, start = (float(v) for v in lab.kernel_eval(
         page, "_l = app.panel('live').live\nprint(_l.press_wall, _l.orders[0].start)").split())
     shown_at_press = _shown_at(page, press_wall)

@@ -94,8 +94,13 @@ def test_playing_the_animation_changes_pixels(workbench_page):
     play.click()
     page.wait_for_timeout(200)
     first = lab.pixels(view)
-    page.wait_for_timeout(600)
-    assert lab.changed_fraction(first, lab.pixels(view)) > 0.002, "playing, yet the picture is still"
+    changed = 0.0
+    for _ in range(6):  # software WebGL on a busy machine may draw a frame every few hundred ms
+        page.wait_for_timeout(500)
+        changed = lab.changed_fraction(first, lab.pixels(view))
+        if changed > 0.002:
+            break
+    assert changed > 0.002, "playing, yet the picture is still"
 
 
 def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):

@@ -60,6 +60,8 @@ def test_page_carries_every_model_and_every_module(assets, tmp_path):
     missing = {ref for entry in state.values() for ref in _references(entry["state"])} - set(state)
     assert not missing  # morph attributes nested in dict -> list are included too
     modules = {entry["model_module"] for entry in state.values()}
+    assert "anywidget" not in modules  # the wheel zoom needs a kernel: left out of the page
+    assert "jupyter-threejs" in modules and "bqplot" in modules
     for module in modules:
         assert f'define("{module}"' in page, f"{module} is not defined on the page"
     assert not re.search(r"<script[^>]+src=", page) and "cdn.jsdelivr" not in page.split("</head>")[1]

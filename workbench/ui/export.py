@@ -178,6 +178,37 @@ def widget_state(views, drop_defaults: bool = True) -> dict:
     return state
 
 
+# Widgets that only run front-end code talking to the kernel (anywidget: the
+# ctrl + wheel zoom, the page's playback clock); a page without a kernel has no
+# use for them and no script for them, so they are left out with every reference.
+_KERNEL_ONLY_MODULES = {"anywidget"}
+
+
+def _without_references(value, references: set):
+    """``value`` with every ``IPY_MODEL_<id>`` string in ``references`` taken out
+    (from lists) or set to None (in dicts), at any depth."""
+    if isinstance(value, list):
+        return [_without_references(item, references) for item in value
+                if not (isinstance(item, str) and item in references)]
+    if isinstance(value, dict):
+        return {key: (None if isinstance(item, str) and item in references
+                      else _without_references(item, references)) for key, item in value.items()}
+    return value
+
+
+def _drop_kernel_only(manager_state: dict) -> None:
+    """Remove the kernel-only widgets (``_KERNEL_ONLY_MODULES``) from an embed
+    state, in place, with every reference to them."""
+    models = manager_state["state"]
+    dropped = {model_id for model_id, model in models.items()
+               if model.get("model_module") in _KERNEL_ONLY_MODULES}
+    for model_id in dropped:
+        del models[model_id]
+    references = {f"IPY_MODEL_{model_id}" for model_id in dropped}
+    for model in models.values():
+        model["state"] = _without_references(model["state"], references)
+
+
 def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Path:
     """Write an HTML page of ``views`` (a widget or list) with its state and every
     script inlined; it opens in a browser without a kernel or a network."""
@@ -185,6 +216,7 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
 
     views = views if isinstance(views, (list, tuple)) else [views]
     data = embed_data(views=views, state=widget_state(views), drop_defaults=True)
+    _drop_kernel_only(data["manager_state"])
     for model in data["manager_state"]["state"].values():
         # The notebook holds a paused view as a running action with a time scale of 0 (the
         # playhead's way of holding a frame); on the page the action's own Play must run it.

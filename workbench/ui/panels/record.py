@@ -104,6 +104,7 @@ class RecordPanel(Panel):
                                       description="label", ensure_option=False)
         self.record_button = widgets.ToggleButton(
             value=False, description="Record (hold B)", icon="circle", button_style="danger",
+            layout=widgets.Layout(width="auto", min_width="210px"),  # the longest wording whole
             tooltip="Pressed: listening; the gesture is what happens while B is held. Click again to stop early.")
         self.record_button.observe(self._on_toggle, "value")
         # The label follows the simulated gesture until the user types another one.
@@ -112,7 +113,8 @@ class RecordPanel(Panel):
                                                      "acceleration (g)", ["x", "y", "z"], height=300)
         self.pad = self._make_pad()
         self.phone = PhoneControls(self.options.get("phone_host"), self.options.get("phone_port", 0))
-        self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open")
+        self.bundled_button = widgets.Button(description="Add the bundled vocabulary", icon="folder-open",
+                                             layout=widgets.Layout(width="auto"))
         self.bundled_button.on_click(lambda _: self.run(self.load_bundled))
         self.vocabulary_box = widgets.VBox([])
         self.source.observe(lambda _: self._show_source_options(announce=True), "value")
