@@ -193,6 +193,19 @@ def is_blank(image: np.ndarray) -> bool:
     return bool(differs.mean() < 0.002)
 
 
+def wait_for_change(page, view, before: np.ndarray, timeout_s: float, threshold: float = 0.002) -> float:
+    """Shoot ``view`` every 0.5 s until more than ``threshold`` of it differs from
+    ``before`` or ``timeout_s`` passes; returns the last changed fraction. Software
+    WebGL on a busy machine may draw a frame only every few hundred ms."""
+    changed = 0.0
+    for _ in range(max(1, int(timeout_s / 0.5))):
+        page.wait_for_timeout(500)
+        changed = changed_fraction(before, pixels(view))
+        if changed > threshold:
+            break
+    return changed
+
+
 def changed_fraction(before: np.ndarray, after: np.ndarray) -> float:
     """Share of pixels whose colour changed by more than a little between two shots."""
     if before.shape != after.shape:

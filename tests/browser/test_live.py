@@ -149,12 +149,6 @@ def test_the_export_replays_the_performance(live_page, browser, artifacts):
         assert not lab.is_blank(still)
         # the page's own play button (no kernel) plays the performance
         exported.locator("button").first.click()
-        changed = 0.0
-        for _ in range(8):  # software WebGL on a busy machine draws a frame every few hundred ms
-            exported.wait_for_timeout(500)
-            changed = lab.changed_fraction(still, lab.pixels(view))
-            if changed > 0.002:
-                break
-        if changed <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
+        if lab.wait_for_change(exported, view, still, timeout_s=4.0) <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
             pytest.xfail("the exported page does not play within 4 s: seen only when the whole "
                          "suite ran before it (not yet found)")

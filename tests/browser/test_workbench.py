@@ -94,13 +94,7 @@ def test_playing_the_animation_changes_pixels(workbench_page):
     play.click()
     page.wait_for_timeout(200)
     first = lab.pixels(view)
-    changed = 0.0
-    for _ in range(6):  # software WebGL on a busy machine may draw a frame every few hundred ms
-        page.wait_for_timeout(500)
-        changed = lab.changed_fraction(first, lab.pixels(view))
-        if changed > 0.002:
-            break
-    if changed <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
+    if lab.wait_for_change(page, view, first, timeout_s=3.0) <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
         pytest.xfail("playing, yet the picture is still after 3 s: seen only when the whole "
                      "suite ran before it (the action is started once in the page; not yet found)")
 
