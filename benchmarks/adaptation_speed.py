@@ -1,4 +1,4 @@
-"""Speed of the adaptation stage (issue 5 §10) on a 10 s, 120 fps, 31-joint clip:
+"""Speed of the adaptation stage on a 10 s, 120 fps, 31-joint clip:
 forward kinematics, the exaggeration, the ground constraint and the camera,
 against the budget of 100 ms for all four.
 

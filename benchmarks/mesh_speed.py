@@ -1,4 +1,4 @@
-"""Speed of the mesh deformation (issue 6 §5): all frames of a 10 s, 30 fps clip.
+"""Speed of the mesh deformation: all frames of a 10 s, 30 fps clip.
 
 Deforms the 16-segment character over 300 frames: the segment world frames, the
 direct equations 8-9 for every vertex of every frame, and the morph-target

@@ -1,4 +1,4 @@
-"""Speed of the motion stages on a 10 s, 120 fps, 31-joint clip (issue 5 §10).
+"""Speed of the motion stages on a 10 s, 120 fps, 31-joint clip.
 
 Times BVH parsing and writing, forward kinematics, the body map, each
 exaggeration method (the paper's quadratic, the smooth variant, the Cartoon

@@ -23,6 +23,10 @@ from .pngdecode import decode_png
 
 # The notebook panel that is open in the main area.
 _PANEL = "window.jupyterapp.shell.currentWidget"
+# Every promise the tests await in the page is bounded: one that never settles
+# (a lost kernel reply) must fail the test that waits for it, not hang the run.
+_WITHIN_JS = """const within = (promise, ms, what) => Promise.race([promise, new Promise((_, reject) =>
+            setTimeout(() => reject(new Error(what + ' did not finish within ' + ms + ' ms')), ms))]);"""
 
 # A pythreejs Renderer's view: a div holding its <canvas> (or, when the view
 # gave its WebGL context back to pythreejs's pool of 8, an <img> snapshot).
@@ -40,7 +44,11 @@ def open_notebook(page, server, notebook: str, timeout_s: float = 60.0) -> None:
         }}""",
         timeout=timeout_s * 1000,
     )
-    page.evaluate(f"async () => {{ await {_PANEL}.sessionContext.ready; await {_PANEL}.context.ready; }}")
+    page.evaluate(f"""async (ms) => {{
+        {_WITHIN_JS}
+        await within({_PANEL}.sessionContext.ready, ms, 'the kernel session of the notebook');
+        await within({_PANEL}.context.ready, ms, 'the file of the notebook');
+    }}""", timeout_s * 1000)
     wait_kernel_idle(page, timeout_s)
 
 
@@ -65,11 +73,16 @@ def run_all_cells(page, timeout_s: float = 90.0) -> float:
     # Stored outputs (nbval keeps them in the files) would make the notebook
     # look finished already: clear them, so every count below is from this run.
     page.evaluate(
-        f"""async () => {{
-            await window.jupyterapp.commands.execute('notebook:clear-all-cell-outputs');
+        f"""async (ms) => {{
+            {_WITHIN_JS}
+            await within(window.jupyterapp.commands.execute('notebook:clear-all-cell-outputs'), ms,
+                         'clearing the outputs');
             for (const c of {_PANEL}.content.widgets) if (c.model.type === 'code') c.model.executionCount = null;
-            await window.jupyterapp.commands.execute('notebook:run-all-cells');
-        }}"""
+            // The command's promise ends when the cells have run; the wait below says so
+            // with a time limit, so it is started and not awaited here.
+            window.jupyterapp.commands.execute('notebook:run-all-cells');
+        }}""",
+        timeout_s * 1000,
     )
     page.wait_for_function(
         f"""() => {{
@@ -125,10 +138,12 @@ def kernel_eval(page, code: str, timeout_s: float = 30.0) -> str:
 
     Lets a test ask the kernel what the front end's actions did (for example,
     how many recordings the session holds) without adding cells to the notebook.
-    Raises AssertionError with the traceback when the code fails.
+    Raises AssertionError with the traceback when the code fails, and with what
+    was seen (the output so far, the kernel's status and connection) when no
+    reply comes within ``timeout_s``: a lost reply must fail the test, not hang it.
     """
     result = page.evaluate(
-        f"""async (code) => {{
+        f"""async ([code, timeoutMs]) => {{
             const kernel = {_PANEL}.sessionContext.session.kernel;
             const future = kernel.requestExecute({{code, silent: false, store_history: false}});
             let out = '', error = null;
@@ -138,13 +153,21 @@ def kernel_eval(page, code: str, timeout_s: float = 30.0) -> str:
                 else if (t === 'error') error = msg.content.ename + ': ' + msg.content.evalue + '\\n' +
                                                  msg.content.traceback.join('\\n');
             }};
-            await future.done;
-            return {{out, error}};
+            let timer;
+            const late = new Promise((resolve) => {{ timer = setTimeout(() => resolve('late'), timeoutMs); }});
+            const how = await Promise.race([future.done.then(() => 'done'), late]);
+            clearTimeout(timer);
+            return {{out, error, late: how === 'late', status: kernel.status,
+                     connection: kernel.connectionStatus}};
         }}""",
-        code,
+        [code, timeout_s * 1000],
     )
     if result["error"]:
         raise AssertionError(f"kernel code failed:\n{code}\n{result['error']}")
+    if result["late"]:
+        raise AssertionError(
+            f"no reply from the kernel within {timeout_s:.0f} s (kernel {result['status']}, "
+            f"connection {result['connection']}; output so far {result['out']!r}) to:\n{code}")
     return result["out"]
 
 
@@ -341,13 +364,14 @@ _MODEL_JS = """async (modelId) => {
         if (cell.outputArea && (renderer = find(cell.outputArea))) break;
     }
     if (!renderer) throw new Error('no widget output on the page');
-    const manager = await renderer._manager.promise;
-    const model = await manager.get_model(modelId);
-    await model.initPromise;
+    %s
+    const manager = await within(renderer._manager.promise, 30000, 'the widget manager');
+    const model = await within(manager.get_model(modelId), 30000, 'the widget model ' + modelId);
+    await within(model.initPromise, 30000, 'the widget ' + modelId);
     window.__models = window.__models || {};
     window.__models[modelId] = model;
     return !!model.obj;
-}"""
+}""" % _WITHIN_JS
 
 # What an AnimationAction shows: its three.js time at the last frame the browser
 # drew, and that frame's wall-clock time (the action's own clock, performance.now
