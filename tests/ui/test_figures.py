@@ -44,8 +44,14 @@ def test_a_frame_strip_draws_every_motion_at_every_frame_at_one_scale():
     axes = figure.axes
     assert len(axes) == 2 * len(frames)
     bones = sum(parent >= 0 for parent in PARENTS)
-    assert len(axes[0].lines) == bones + 1                   # the original: bones and the trail
-    assert len(axes[len(frames)].lines) == 2 * bones + 1     # the exaggerated over its ghost
+    poses = lambda ax: [len(c.get_segments()) for c in ax.collections]  # noqa: E731
+    assert poses(axes[0]) == [bones] and len(axes[0].lines) == 1     # the original, and the trail
+    assert poses(axes[len(frames)]) == [bones, bones]                # the exaggerated over its ghost
+    # seen from the front, a bone runs from its parent's (x, y) to its joint's
+    np.testing.assert_allclose(axes[1].collections[0].get_segments()[0], original[frames[1]][[0, 1], :2])
+    # the ghost (drawn first, underneath) is the original's pose at that frame
+    ghost = axes[len(frames)].collections[0].get_segments()
+    np.testing.assert_allclose(ghost, axes[0].collections[0].get_segments())
     assert {ax.get_xlim() for ax in axes} == {axes[0].get_xlim()}
     assert [ax.get_title() for ax in axes[:len(frames)]] == ["0.00 s", "0.50 s", "1.00 s", "1.50 s"]
     # The widest reach is inside every cell.
@@ -53,10 +59,10 @@ def test_a_frame_strip_draws_every_motion_at_every_frame_at_one_scale():
     assert low < 0 and high > 2.0
     # With the floor: one more line, at y = 0 seen from the front; none seen from above.
     with_floor = frame_strip({"original": (original, "#E69F00")}, PARENTS, 0.1, frames)
-    assert len(with_floor.axes[0].lines) == bones + 1
+    assert len(with_floor.axes[0].lines) == 1 and poses(with_floor.axes[0]) == [bones]
     assert with_floor.axes[0].lines[0].get_ydata()[0] == 0.0
     from_above = frame_strip({"original": (original, "#E69F00")}, PARENTS, 0.1, frames, direction=(0, -1, 0))
-    assert len(from_above.axes[0].lines) == bones
+    assert len(from_above.axes[0].lines) == 0 and poses(from_above.axes[0]) == [bones]
 
 
 def test_curves_side_by_side_and_the_picture():

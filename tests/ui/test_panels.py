@@ -417,3 +417,24 @@ def test_figure8_grid_is_drawn_while_the_mesh_step_is_not_on_screen(exaggerated)
     cells = mesh.show_figure8()
     assert mesh.character is not None and mesh.figure8_box.children
     assert len([key for key in cells if isinstance(key, tuple)]) == 9  # 3 magnitudes x 3 factors
+
+
+def _descendants(widget):
+    yield widget
+    for child in getattr(widget, "children", ()) or ():
+        yield from _descendants(child)
+
+
+def test_no_plot_shows_the_pan_and_zoom_toolbar(exaggerated):
+    """bqplot draws its toolbar over a figure's title on hover; every plot of every
+    step (Figure 8's grid and the live timeline included) goes without it."""
+    import bqplot
+
+    bench = exaggerated
+    bench.panel("mesh").show_figure8()
+    for index, panel in enumerate(bench.panels):
+        if not bench.step_buttons[index].disabled:
+            bench.go(index)
+    figures = [w for w in _descendants(bench.widget) if isinstance(w, bqplot.Figure)]
+    assert len(figures) >= 8, f"only {len(figures)} plots found"
+    assert [f.title for f in figures if f.display_toolbar] == []

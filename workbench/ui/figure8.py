@@ -80,7 +80,7 @@ def figure8_grid(cells, magnitudes=MAGNITUDES, expansions=EXPANSIONS, size: int 
                                            (cells[(float(magnitude), float(expansion))], palette.FIGURE, 6)):
                 marks.append(bq.Scatter(x=points[:, 0], y=points[:, 1], colors=[color], default_size=size_px,
                                         stroke=None, scales={"x": x_scale, "y": y_scale}))
-            children.append(bq.Figure(marks=marks, axes=[], fig_margin={"top": 4, "bottom": 4, "left": 4,
+            children.append(bq.Figure(marks=marks, axes=[], display_toolbar=False, fig_margin={"top": 4, "bottom": 4, "left": 4,
                                                                          "right": 4},
                                       layout={"width": f"{size}px", "height": f"{size}px"}))
     return widgets.GridBox(children, layout={

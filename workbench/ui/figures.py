@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from workbench.ui import palette
@@ -63,9 +64,12 @@ def _bones(parents):
 
 
 def _draw_pose(axes, pose2d, bones, color, width, alpha=1.0, zorder=2):
-    for joint, parent in bones:
-        axes.plot(*pose2d[[parent, joint]].T, color=color, linewidth=width, alpha=alpha,
-                  solid_capstyle="round", zorder=zorder)
+    """One pose as one LineCollection of its bones (B, 2, 2): one artist per pose, not per
+    bone, which keeps a strip of dozens of poses quick to lay out and draw."""
+    joints, parents = (np.array([bone[k] for bone in bones], dtype=int) for k in (0, 1))
+    segments = np.stack([pose2d[parents], pose2d[joints]], axis=1)
+    axes.add_collection(LineCollection(segments, colors=color, linewidths=width, alpha=alpha,
+                                       capstyle="round", zorder=zorder))
 
 
 def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=(0.0, 0.0, -1.0),
@@ -112,9 +116,15 @@ def frame_strip(motions: dict, parents, frame_time: float, frames, *, direction=
     half[0] = max(half[0], 0.35 * half[1])
     center = (low + high) / 2
     cell_width = cell_inches * half[0] / half[1]
-    figure = Figure(figsize=(cell_width * len(frames) + 1.2, cell_inches * len(names) + (0.8 if title else 0.4)),
-                    dpi=100, layout="constrained")
-    grid = figure.subplots(len(names), len(frames), squeeze=False, sharex=True, sharey=True)
+    width, height = cell_width * len(frames) + 1.2, cell_inches * len(names) + (0.8 if title else 0.4)
+    figure = Figure(figsize=(width, height), dpi=100)
+    # A fixed grid, not constrained layout or shared axes: with dozens of cells both cost
+    # seconds (every limit set is passed to every shared axes), and every cell gets the
+    # same limits below anyway. The picture's tight box takes in the labels outside it.
+    grid = figure.subplots(len(names), len(frames), squeeze=False,
+                           gridspec_kw={"wspace": 0.04, "hspace": 0.04, "left": 0.9 / width,
+                                        "right": 1 - 0.05 / width, "bottom": 0.05 / height,
+                                        "top": 1 - (0.75 if title else 0.35) / height})
     for row, name in enumerate(names):
         positions, color = motions[name]
         for column, frame in enumerate(frames):

@@ -405,7 +405,7 @@ class LivePerformance:
                                         default_size=14, align="start", y_offset=-13, visible=False)
         axes = [bq.Axis(scale=x_scale, label="clip time (s)", tick_style={"font-size": "14px"},
                         label_offset="34px", tick_format=".3~g")]
-        figure = bq.Figure(marks=[lines, self.timeline_labels], axes=axes,
+        figure = bq.Figure(marks=[lines, self.timeline_labels], axes=axes, display_toolbar=False,
                            title="Orders on the clip's timeline", title_style={"font-size": "16px"},
                            fig_margin={"top": 36, "bottom": 44, "left": 24, "right": 24},
                            layout={"width": f"{VIEW_SIZE[0]}px", "height": "170px"})

@@ -46,8 +46,9 @@ def legend_html(labels, colors) -> str:
 
 
 def _figure(marks, axes, title, width=520, height=300, right=20, left=75):
+    # No pan/zoom toolbar: it appears over the title on hover, and the plots need none.
     return bq.Figure(marks=marks, axes=axes, title=title, title_style=FONT["title"],
-                     fig_margin={"top": 45, "bottom": 62, "left": left, "right": right},
+                     display_toolbar=False, fig_margin={"top": 45, "bottom": 62, "left": left, "right": right},
                      layout={"width": f"{width}px", "height": f"{height}px"})
 
 

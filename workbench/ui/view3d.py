@@ -393,10 +393,11 @@ class MeshView:
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
         self.duration = 0.0
         self.playhead = None  # set by Playhead.attach: a new action starts at its time
+        # In the notebook, Play / Pause and the time are the step's playhead (beside the
+        # view); a standalone page without a kernel plays through the AnimationAction's
+        # own buttons instead, and has no zoom buttons (they would need the kernel).
         self.action_box = widgets.HBox([])
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.action_box, self.stage.zoom_buttons])])
-        # For a page without a kernel: the zoom buttons would need one.
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.stage.zoom_buttons])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
