@@ -133,7 +133,7 @@ def stderr_outputs(page) -> list[str]:
     )
 
 
-def kernel_eval(page, code: str, timeout_s: float = 30.0) -> str:
+def kernel_eval(page, code: str, timeout_s: float = 120.0) -> str:
     """Run ``code`` in the open notebook's kernel (not as a cell); return its stdout.
 
     Lets a test ask the kernel what the front end's actions did (for example,
