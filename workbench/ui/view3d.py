@@ -207,8 +207,11 @@ class SkeletonView:
         # kernel, the AnimationAction's own play / pause / stop / loop view.
         self.action_box = widgets.HBox([])
         self.controls = widgets.HBox([self.play_button, self.pause_button, self.scrub])
+        # The controls wrap within the view's width, so a step's own controls fit beside
+        # the view at 1280 x 800 instead of dropping under it.
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.controls, self.stage.zoom_buttons])])
+                                    widgets.HBox([self.controls, self.stage.zoom_buttons],
+                                                 layout={"flex_flow": "row wrap", "width": f"{width}px"})])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def use_playhead(self, playhead) -> None:
