@@ -82,7 +82,7 @@ def test_one_recognition_equals_the_batched_path(recognizer, probes):
 
 def test_paired_scores_equal_separate_forward_passes(recognizer, probes):
     models = [recognizer.templates_[label][0] for label in recognizer.labels_]
-    bank = recognizer.__dict__["_bank_one_size"]
+    bank = recognizer._one_size_bank()
     features = recognizer.features([probes[0]])[0]
     own = np.stack([features + 0.1 * k for k in range(len(models))])
     paired = bank.score_paired(features, own, end_in_last_state=True)
@@ -125,10 +125,10 @@ def test_a_version_2_file_loads_with_its_own_rule(tmp_path, recognizer):
     assert loaded.predict(probe).check == pytest.approx(old.predict(probe).per_frame)
     state["version"] = 1
     path.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError, match="version 1.*reads versions 2, 3"):
+    with pytest.raises(ModelFileError, match="version 1.*reads versions 2, 3, 4"):
         GestureRecognizer.load(path)
     saved = recognizer.save(tmp_path / "new.npz")
-    assert GestureRecognizer.load(saved).threshold_rule == "normalized"
+    assert GestureRecognizer.load(saved).threshold_rule == "threshold-model"
 
 
 def test_bundled_vocabulary_rejection_rates():
@@ -145,4 +145,30 @@ def test_bundled_vocabulary_rejection_rates():
 
 # Measured with the default recipe (see the test above); a change that rejects
 # fewer left-out performances or more known ones fails here.
-LEFT_OUT_REJECTED, KNOWN_REJECTED = 0.99, 0.20   # measured 1.0 and 0.183
+LEFT_OUT_REJECTED, KNOWN_REJECTED = 0.99, 0.16   # measured 1.0 and 0.153
+
+
+def test_simulated_remote_performances_are_recognized():
+    # What the app's Live step performs: the simulated remote (seeds from 1000)
+    # against a recogniser trained on the bundled vocabulary's train split.
+    from workbench.capture.io import load_vocabulary
+
+    train = load_vocabulary(SAMPLE, split="train")
+    recognizer = GestureRecognizer().fit(train)
+    tests = [(label, simulated.simulate_gesture(label, seed=seed))
+             for label in sorted(train) for seed in range(1000, 1006)]
+    predictions = recognizer.predict_many([x for _, x in tests])
+    right = [p.label == label for (label, _), p in zip(tests, predictions)]
+    # measured 55 of 60 (swipe_down 1001-1004 and swipe_left 1000 are not)
+    assert np.mean(right) >= REMOTE_RECOGNIZED
+    # every gesture's first performance (seed 1000, the one the Live step makes
+    # first) but one: swipe_left's, a swing held further from the sample's tempo
+    first = {label: p.label == label for (label, _), p in zip(tests[::6], predictions[::6])}
+    assert sum(first.values()) >= len(first) - 1
+    # and the same performances are rejected when their gesture is left out
+    partial = GestureRecognizer().fit({k: v for k, v in train.items() if k != "circle"})
+    outside = partial.predict_many([x for label, x in tests if label == "circle"])
+    assert all(p.label == "unknown" for p in outside)
+
+
+REMOTE_RECOGNIZED = 0.9     # measured 0.917

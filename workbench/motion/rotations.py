@@ -73,7 +73,12 @@ def shortest_arc_quaternions(a, b, perpendicular=None) -> np.ndarray:
 
 def shortest_arc_matrices(a, b, perpendicular=None) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of :func:`shortest_arc_quaternions`."""
-    from scipy.spatial.transform import Rotation
-
     q = shortest_arc_quaternions(a, b, perpendicular)
-    return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(q.shape[:-1] + (3, 3))
+    # The unit quaternion's matrix written out (scipy's Rotation gives the same;
+    # on the few vectors of one recognition its setup costs more than this).
+    x, y, z, w = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=-2)

@@ -37,12 +37,13 @@ __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "READABLE_VERSIONS", "LIMITS", "Mode
            "write_model_file"]
 
 FORMAT_NAME = "workbench-gesture-recognizer"
-FORMAT_VERSION = 3
-# Versions this workbench reads. 3 added threshold_rule "normalized" (the
-# rejection compares the gesture held like the sample and made its size); a
-# version 2 file has the same fields, its rule ("own" or "calibrated") is in
-# its settings and still applies.
-READABLE_VERSIONS = (2, 3)
+FORMAT_VERSION = 4
+# Versions this workbench reads. 4 added threshold_rule "threshold-model" (the
+# pose-matched score against the threshold model made of every template's
+# states), 3 threshold_rule "normalized" (the pose-matched score against the
+# sample's own); versions 2 and 3 have the same fields, their rule ("own",
+# "calibrated", "normalized") is in their settings and still applies.
+READABLE_VERSIONS = (2, 3, 4)
 
 # Documented in docs/limits.md ("Model files"); generous for real models
 # (the bundled recipes use well under 1 % of each).

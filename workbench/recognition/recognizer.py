@@ -39,23 +39,37 @@ Any keyword given to :class:`GestureRecognizer` overrides the configuration.
 
 Rejection
 ---------
-Scores are compared per frame (log-likelihood / T). ``threshold_rule="normalized"``
-(the default recipe): the best gesture's best template scores the
-performance again after :func:`match_pose` has held it like that template's
-sample (the shortest rotation between their mean readings, which are
-gravity in the remote's frame) and made it the sample's size (RMS of the
-movement about the mean); the gesture is accepted when that score is at most
-``rejection_slack`` nats per frame below the worst score of the gesture's own
-samples under its templates (a sample matched to itself is unchanged). The
-plain scores still pick the label: size and tilt tell gestures apart (a
-bigger push is still a push, but on the UCR recordings amplitude separates
-the classes), while the check asks only whether the movement's shape is the
-gesture's. Tilt and size are what make a person's later performances score
-below their sample. The slack, 1.2 nats per frame, is the largest that
-still rejects at least 90 % of the gestures left out of training on every
-per-person protocol measured (simulated people, the bundled vocabulary),
-which keeps the fewest known performances rejected (the README's numbers). ``threshold_rule="own"``: the same threshold on the plain
-score (the previous default, 2.0 nats). ``threshold_rule="calibrated"`` (the
+Scores are compared per frame (log-likelihood / T). ``threshold_rule="threshold-model"``
+(the default recipe): the best gesture's best template scores the performance
+again after :func:`match_pose` has held it like that template's sample (the
+shortest rotation between their mean readings, which are gravity in the
+remote's frame) and made it the sample's size (RMS of the movement about the
+mean); the *threshold model* of Lee and Kim (1999) scores the same matched
+performance: one ergodic HMM over every state of every template, each state
+keeping its self-transition and leaving to any other state with equal
+probability (:mod:`workbench.recognition.chain_bank`). The check is the
+difference of the two per frame, and the gesture is accepted when it is at
+least ``-rejection_slack`` (0: the template must explain the performance
+better than the threshold model). Why this rule: the template and the
+threshold model see the same performance, so what makes a later performance
+score low under its template (a faster or slower tempo, which changes the
+shape of a swing's accelerations; a sloppy stroke) lowers the threshold
+model's score too, while a performance of something else -- a new movement,
+or known strokes in a new order -- is explained better by the threshold
+model, which may string together pieces of every known gesture. No slack has
+to be fitted to one protocol: 0 is the rule as defined, and on the
+per-person protocols measured it is about the largest offset that still
+rejects at least 90 % of the left-out gestures for every person (0.1 does
+not: the README's numbers). The plain scores still pick the label: size and
+tilt tell gestures apart (a bigger push is still a push, but on the UCR
+recordings amplitude separates the classes), while the check asks only
+whether the movement's shape is the gesture's. The rule needs left-right
+templates of one diagonal Gaussian per state (the default recipe's).
+``threshold_rule="normalized"`` (the previous default): the same pose-matched
+score, accepted when it is at most ``rejection_slack`` nats per frame below
+the worst score of the gesture's own samples under its templates (1.2 nats).
+``threshold_rule="own"``: the same threshold on the plain
+score (the default before that, 2.0 nats). ``threshold_rule="calibrated"`` (the
 ``paper`` and ``resampled`` recipes): for each gesture c the
 training originals give *positives* (samples of c under c's models; a sample's
 own template is left out when c has others) and *negatives* (samples of the
@@ -70,8 +84,8 @@ A gesture whose check is below that gesture's threshold is "unknown"
 Files
 -----
 ``save(path)``: ``.json`` writes JSON, anything else NPZ (``allow_pickle=False``).
-Both hold the format name, ``FORMAT_VERSION`` (version 2 files, from before
-the "normalized" rule, are read too: their rule is in their settings), the settings, the feature
+Both hold the format name, ``FORMAT_VERSION`` (versions 2 and 3, from before
+the "threshold-model" rule, are read too: their rule is in their settings), the settings, the feature
 pipeline, every template's parameters and history, the thresholds and the
 label -> limb group map. Another version or a damaged file raises ValueError
 naming the file.
@@ -79,6 +93,7 @@ naming the file.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -87,6 +102,7 @@ import numpy as np
 
 from workbench.checks import NotFittedError
 from workbench.recognition.augment import augment
+from workbench.recognition.chain_bank import ChainBank, chainable
 from workbench.recognition.features import FeaturePipeline
 from workbench.motion.rotations import shortest_arc_matrices
 from workbench.recognition.hmm import GaussianMixtureHMM, ModelBank
@@ -106,7 +122,7 @@ _DEFAULTS = dict(n_states=32, n_mix=1, covariance_type="diag", topology="left-ri
                  n_components=None, standardize=False, normalize="none", derivatives=False,
                  trim=True, n_copies=10, snr=4.0, noise="gaussian", time_warp=0.3, rotation=10.0,
                  amplitude=0.2, augment_space="raw", templates="sample", max_templates=10,
-                 threshold_rule="normalized", rejection=0.5, rejection_slack=1.2,
+                 threshold_rule="threshold-model", rejection=0.5, rejection_slack=0.0,
                  random_state=0)
 RECIPES: dict[str, dict] = {
     "paper": dict(_DEFAULTS, n_states=3, n_mix=3, covariance_type="full", topology="ergodic",
@@ -130,7 +146,7 @@ RECIPES["size-invariant"] = dict(RECIPES["default"], normalize="rms", trim=False
 CONFIGS = RECIPES  # the name the app's settings menu uses
 TEMPLATE_MODES = ("class", "sample")
 VARIANCE_FLOORS = ("fixed", "noise")
-THRESHOLD_RULES = ("normalized", "own", "calibrated")
+THRESHOLD_RULES = ("threshold-model", "normalized", "own", "calibrated")
 
 
 def gesture_array(item) -> np.ndarray:
@@ -165,11 +181,13 @@ class Prediction:
     best_label : the gesture with the highest log-likelihood, even when rejected.
     per_frame : the best log-likelihood / T.
     check : the score the rejection compares with the best gesture's threshold
-        (per frame): ``per_frame`` itself, or with ``threshold_rule="normalized"``
-        the gesture's per-frame score after :func:`match_pose`.
+        (per frame): ``per_frame`` itself; with ``threshold_rule="normalized"``
+        the gesture's per-frame score after :func:`match_pose`; with
+        "threshold-model" that score minus the threshold model's on the same
+        matched gesture (the threshold is then ``-rejection_slack``).
     threshold : the line ``per_frame`` must reach to be accepted: the best
         gesture's threshold plus ``per_frame - check`` (the threshold itself
-        unless the rule is "normalized"), so ``accepted`` is
+        with the rule "own" or "calibrated"), so ``accepted`` is
         ``per_frame >= threshold`` (and the gesture moved).
     """
 
@@ -258,8 +276,8 @@ class GestureRecognizer:
                  n_components=None, standardize=False, normalize="none", derivatives=False,
                  trim=True, n_copies=10, snr=4.0, noise="gaussian",
                  time_warp=0.3, rotation=10.0, amplitude=0.2, augment_space="raw",
-                 templates="sample", max_templates=10, threshold_rule="normalized",
-                 rejection=0.5, rejection_slack=1.2,
+                 templates="sample", max_templates=10, threshold_rule="threshold-model",
+                 rejection=0.5, rejection_slack=0.0,
                  random_state=0):
         self.n_states = n_states
         self.n_mix = n_mix
@@ -349,6 +367,12 @@ class GestureRecognizer:
         if self.threshold_rule not in THRESHOLD_RULES:
             raise ValueError(f"threshold_rule must be one of {THRESHOLD_RULES}, "
                              f"got {self.threshold_rule!r}")
+        if self.threshold_rule == "threshold-model" and not (
+                self.topology == "left-right" and self.covariance_type == "diag"
+                and int(self.n_mix) == 1 and self.templates == "sample"):
+            raise ValueError("threshold_rule='threshold-model' needs left-right templates of one "
+                             "diagonal Gaussian per state, one per sample (topology='left-right', "
+                             "covariance_type='diag', n_mix=1, templates='sample')")
         if int(self.max_templates) < 1:
             raise ValueError(f"max_templates must be >= 1, got {self.max_templates}")
 
@@ -459,8 +483,7 @@ class GestureRecognizer:
                                         derivatives=bool(self.derivatives),
                                         frame_step=int(self.frame_step)).fit(originals)
         self.labels_ = labels
-        self._bank = self._bank_one_size = self._poses = None
-        self._template_banks = {}
+        self._forget_banks()
         self.templates_, self.template_sources_, self.template_histories_ = {}, {}, {}
         self.samples_ = samples
         self.n_trained_ = {label: len(arrays) for label, arrays in samples.items()}
@@ -537,10 +560,15 @@ class GestureRecognizer:
             models.append(model)
             self.template_histories_[label].append(list(model.history_))
             self.template_sources_[label] = [[i] for i in range(len(kept))]
-        self._bank = self._bank_one_size = self._poses = None
-        self._template_banks = {}
+        self._forget_banks()
         self._calibrate()
         return self
+
+    def _forget_banks(self):
+        """Drop the scoring structures made from the templates (they changed)."""
+        self._bank = self._bank_one_size = self._poses = None
+        self._template_banks = {}
+        self.__dict__.pop("_chain_bank", None)
 
     @property
     def models(self) -> dict:
@@ -622,14 +650,12 @@ class GestureRecognizer:
 
     def _scores_with_checks(self, prepared):
         """For a few prepared gestures: the (N, n_labels) scores, lengths (N,)
-        and the normalized checks (N,), in one Forward pass per gesture: every
-        template (padded to one size) scores the gesture itself and the
-        gesture matched to that template's sample (:func:`match_poses`); the
-        check is the best label's best template on its matched gesture."""
-        bank = self.__dict__.get("_bank_one_size")
-        if bank is None:
-            bank = self._bank_one_size = _padded_bank(
-                [model for label in self.labels_ for model in self.templates_[label]], one_size=True)
+        and the normalized checks (N,). Every template scores the gesture in
+        one Forward pass (the templates laid end to end, :class:`ChainBank`,
+        or padded to one size when they are not left-right one-Gaussian
+        chains); then the best label's best template scores the gesture
+        matched to its sample (:func:`match_poses`), the check."""
+        chain = self._chain()
         poses = self.__dict__.get("_poses")
         if poses is None:
             found = [pose_of(self._template_sample(label, t)) for label in self.labels_
@@ -639,26 +665,83 @@ class GestureRecognizer:
         for label in self.labels_:
             spans.append((start, start + len(self.templates_[label])))
             start = spans[-1][1]
+        ends = self._ends()
+        affine = self.pipeline.normalize == "none" and not self.pipeline.derivatives
         scores = np.empty((len(prepared), len(self.labels_)))
         lengths, checks = np.empty(len(prepared)), np.empty(len(prepared))
         for row, array in enumerate(prepared):
-            if self.pipeline.normalize == "none" and not self.pipeline.derivatives:
-                # the maps are affine per frame: apply them to the resampled frames
+            if affine:
                 frames = self.pipeline.resampled(array)
                 plain_features = self.pipeline.project(frames)
-                matched = self.pipeline.project(pose_maps(array, *poses)(frames))
             else:
-                features = self.pipeline.transform([array, *match_poses(array, *poses)])
-                plain_features, matched = features[0], features[1:]
-            both = bank.score_paired(plain_features, matched,
-                                     end_in_last_state=self._ends())        # (K, 2)
-            plain = both[:, 0]
+                plain_features = self.pipeline.transform([array])[0]
+            plain = chain.score(plain_features, end_in_last_state=ends) if chain else None
+            if plain is None:
+                plain = self._score_list(self._one_size_bank(), [plain_features], ends)[:, 0]
             lengths[row] = plain_features.shape[0]
             scores[row] = [plain[a:b].max() for a, b in spans]
             a, b = spans[int(np.argmax(scores[row]))]
             template = a + int(np.argmax(plain[a:b]))
-            checks[row] = both[template, 1] / lengths[row]
+            pose = (poses[0][template:template + 1], poses[1][template:template + 1])
+            if affine:
+                # the map is affine per frame: apply it to the resampled frames
+                matched = self.pipeline.project(pose_maps(array, *pose)(frames)[0])
+            else:
+                matched = self.pipeline.transform([match_poses(array, *pose)[0]])[0]
+            if self.threshold_rule == "threshold-model":
+                checks[row] = self._against_threshold_model(matched, template)
+                continue
+            check = (chain.score(matched, end_in_last_state=ends, templates=(template, template + 1))
+                     if chain else None)
+            if check is None:
+                label = self.labels_[int(np.argmax(scores[row]))]
+                check = self._score_list(self._single_bank(label, template - a), [matched], ends)[0]
+            checks[row] = float(check[0]) / lengths[row]
         return scores, lengths, checks
+
+    def _against_threshold_model(self, matched: np.ndarray, template: int) -> float:
+        """Per frame, log P(matched | template) - log P(matched | threshold
+        model) for features (T, k); ``template`` counts over every label's
+        templates in order."""
+        own, threshold = self._chain().score_with_threshold(matched, template,
+                                                            end_in_last_state=self._ends())
+        return (own - threshold) / matched.shape[0]
+
+    def _threshold_checks(self, arrays, labels, templates) -> np.ndarray:
+        """:meth:`_against_threshold_model` of prepared gestures (n, d), each
+        held like its template's sample and made its size."""
+        offsets, start = {}, 0
+        for label in self.labels_:
+            offsets[label] = start
+            start += len(self.templates_[label])
+        out = np.empty(len(arrays))
+        for index, (array, label, template) in enumerate(zip(arrays, labels, templates)):
+            sample = self._template_sample(label, template)
+            features = self.pipeline.transform([match_pose(array, sample)])[0]
+            out[index] = self._against_threshold_model(features, offsets[label] + template)
+        return out
+
+    def _chain(self):
+        """The templates as one :class:`ChainBank` (None when they are not
+        left-right one-Gaussian chains), made once."""
+        if "_chain_bank" not in self.__dict__:
+            models = [model for label in self.labels_ for model in self.templates_[label]]
+            self._chain_bank = ChainBank(models) if chainable(models) else None
+        return self._chain_bank
+
+    def _one_size_bank(self) -> ModelBank:
+        bank = self.__dict__.get("_bank_one_size")
+        if bank is None:
+            bank = self._bank_one_size = _padded_bank(
+                [model for label in self.labels_ for model in self.templates_[label]], one_size=True)
+        return bank
+
+    def _single_bank(self, label: str, template: int) -> ModelBank:
+        banks = self.__dict__.setdefault("_template_banks", {})
+        bank = banks.get((label, template))
+        if bank is None:
+            bank = banks[(label, template)] = ModelBank([self.templates_[label][template]])
+        return bank
 
     def _template_sample(self, label: str, template: int) -> np.ndarray:
         """The prepared sample (n, d) a template was trained on (its first one)."""
@@ -678,11 +761,8 @@ class GestureRecognizer:
         groups: dict[tuple, list[int]] = {}
         for index, key in enumerate(zip(labels, templates)):
             groups.setdefault((str(key[0]), int(key[1])), []).append(index)
-        banks = self.__dict__.setdefault("_template_banks", {})
         for (label, template), members in groups.items():
-            bank = banks.get((label, template))
-            if bank is None:
-                bank = banks[(label, template)] = ModelBank([self.templates_[label][template]])
+            bank = self._single_bank(label, template)
             sample = self._template_sample(label, template)
             features = self.pipeline.transform([match_pose(arrays[i], sample) for i in members])
             scores = self._score_list(bank, features, self._ends())[0]
@@ -696,6 +776,10 @@ class GestureRecognizer:
         T = np.array([f.shape[0] for f in features], dtype=np.float64)
         per_template = self._template_scores(features)
         self.thresholds_ = {}
+        if self.threshold_rule == "threshold-model":
+            # the check is already a ratio against the threshold model
+            self.thresholds_ = {label: -float(self.rejection_slack) for label in self.labels_}
+            return
         if self.threshold_rule in ("own", "normalized"):
             # A sample held like itself and of its own size is unchanged by
             # match_pose: both rules start from the sample's own score.
@@ -736,8 +820,8 @@ class GestureRecognizer:
         self._check_fitted()
         raw = [gesture_array(g) for g in gestures]
         prepared = [self._prepare(array) for array in raw]
-        normalized = self.threshold_rule == "normalized"
-        if normalized and 0 < len(raw) <= _FEW_SEQUENCES:
+        matched = self.threshold_rule in ("normalized", "threshold-model")
+        if matched and 0 < len(raw) <= _FEW_SEQUENCES:
             scores, lengths, checks = self._scores_with_checks(prepared)
             orders = np.argsort(-scores, axis=1, kind="stable")
             best_labels = [self.labels_[int(order[0])] for order in orders]
@@ -747,10 +831,12 @@ class GestureRecognizer:
             orders = np.argsort(-scores, axis=1, kind="stable")
             best_labels = [self.labels_[int(order[0])] for order in orders]
             checks = scores[np.arange(len(raw)), orders[:, 0]] / lengths if raw else []
-            if normalized and raw:
+            if matched and raw:
                 best_templates = [int(np.argmax(per_template[label][:, column]))
                                   for column, label in enumerate(best_labels)]
-                checks = self._normalized_scores(prepared, best_labels, best_templates)
+                checks = (self._threshold_checks(prepared, best_labels, best_templates)
+                          if self.threshold_rule == "threshold-model" else
+                          self._normalized_scores(prepared, best_labels, best_templates))
         predictions = []
         for row, T, array, order, best, check in zip(scores, lengths, raw, orders,
                                                      best_labels, checks):
@@ -957,26 +1043,58 @@ def pose_maps(gesture: np.ndarray, means: np.ndarray, sizes: np.ndarray):
     means = np.asarray(means, dtype=np.float64)
     K, d = means.shape
     mean = gesture.mean(axis=0)
-    rotation = np.broadcast_to(np.eye(d), (K, d, d)).copy()
-    if d == 3:
+    rotation = np.zeros((K, d, d))
+    rotation[:, np.arange(d), np.arange(d)] = 1.0
+    if d == 3 and K == 1:
+        rotation[0] = _shortest_arc(mean, means[0])
+    elif d == 3:
         norm = float(np.sqrt(mean @ mean))
-        norms = np.sqrt(np.einsum("kd,kd->k", means, means))
+        norms = np.sqrt((means * means).sum(axis=1))
         turn = norms > 1e-9
-        if norm > 1e-9 and np.any(turn):
+        if norm > 1e-9 and turn.all():
+            rotation = shortest_arc_matrices(mean / norm, means / norms[:, None])
+        elif norm > 1e-9 and turn.any():
             rotation[turn] = shortest_arc_matrices(mean / norm, means[turn] / norms[turn, None])
-    size = float(np.sqrt(np.mean(np.sum((gesture - mean) ** 2, axis=1))))   # rotations keep it
+    centred = gesture - mean
+    size = float(np.sqrt((centred * centred).sum() / len(gesture)))        # rotations keep it
     sizes = np.asarray(sizes, dtype=np.float64)
     factor = np.where((sizes > 1e-9) & (size > 1e-9), sizes / max(size, 1e-300), 1.0)
     linear = np.swapaxes(rotation, 1, 2) * factor[:, None, None]             # x -> x @ linear
-    moved = np.einsum("d,kde->ke", mean, np.swapaxes(rotation, 1, 2))        # R mean
+    moved = rotation @ mean                                                  # R mean, (K, d)
 
     def apply(frames):
         frames = np.asarray(frames, dtype=np.float64)
-        centred = frames - mean
-        out = np.einsum("...td,kde->k...te", centred, linear)
-        return out + moved.reshape((K,) + (1,) * (frames.ndim - 1) + (d,))
+        lead = frames.shape[:-2]
+        flat = (frames - mean).reshape(-1, d)                                # (F, d)
+        out = flat @ linear + moved[:, None, :]                              # (K, F, d)
+        return out.reshape((K,) + lead + frames.shape[-2:])
 
     return apply
+
+
+def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3, 3) turning the direction of a (3,) onto b's
+    (the identity when either is about zero): :func:`shortest_arc_matrices`
+    for one pair, in plain floats (one recognition needs one)."""
+    ax, ay, az = (float(v) for v in a)
+    bx, by, bz = (float(v) for v in b)
+    na, nb = math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(bx * bx + by * by + bz * bz)
+    if na <= 1e-9 or nb <= 1e-9:
+        return np.eye(3)
+    return shortest_arc_matrices(np.array([ax, ay, az]) / na, np.array([bx, by, bz]) / nb) \
+        if (ax * bx + ay * by + az * bz) / (na * nb) < -1.0 + 1e-9 else _arc_matrix(
+            ax / na, ay / na, az / na, bx / nb, by / nb, bz / nb)
+
+
+def _arc_matrix(ax, ay, az, bx, by, bz) -> np.ndarray:
+    """The rotation of the half-way quaternion (a x b, 1 + a . b) for unit a, b."""
+    x, y, z = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    w = 1.0 + ax * bx + ay * by + az * bz
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 # Still ends: a sample belongs to the movement once the acceleration differs
@@ -993,8 +1111,8 @@ def trim_still_ends(gesture: np.ndarray, still_g: float = STILL_G, keep: int = 2
     n = gesture.shape[0]
     if n < 8:
         return gesture
-    head = np.median(gesture[:3], axis=0)
-    tail = np.median(gesture[-3:], axis=0)
+    head = np.sort(gesture[:3], axis=0)[1]            # the median of three
+    tail = np.sort(gesture[-3:], axis=0)[1]
     moving_from_start = np.flatnonzero(np.abs(gesture - head).max(axis=1) > still_g)
     moving_from_end = np.flatnonzero(np.abs(gesture - tail).max(axis=1) > still_g)
     if moving_from_start.size == 0 or moving_from_end.size == 0:
