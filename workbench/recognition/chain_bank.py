@@ -199,13 +199,13 @@ class ChainBank:
             return float(own[0]), self._threshold_score(log_all[0])
         log_b = np.concatenate([log_all[..., a:b], log_all], axis=-1)
         steps = self.__dict__.setdefault("_threshold_steps", {})
-        step = steps.get(template)
-        if step is None:
+        if template not in steps:
             step = np.zeros((size + total, size + total))
             step[:size, :size] = self._models[template].transmat_
             step[size:, size:] = self.threshold_matrix()
-            steps[template] = step
-        start = np.concatenate([self.startprob[a:b], np.full(total, 1.0 / total)])
+            steps[template] = step, np.concatenate([self.startprob[a:b],
+                                                    np.full(total, 1.0 / total)])
+        step, start = steps[template]
         starts, sizes = np.array([0, size]), np.array([size, total])
         result = _scaled_blocks(log_b, starts, sizes, start, step, None)
         if result is None:
@@ -259,20 +259,21 @@ def _scaled_blocks(log_b, starts, sizes, startprob, step, band):
     block's states (N, k), the last scaled alpha (N, S)) or None on underflow."""
     N, T, _ = log_b.shape
     shift = np.maximum.reduceat(log_b, starts, axis=-1)                          # (N, T, k)
-    if not np.all(np.isfinite(shift)):
+    if not np.isfinite(shift).all():
         return None
-    with np.errstate(under="ignore"):
-        B = np.exp(log_b - np.repeat(shift, sizes, axis=-1))
-    B = np.ascontiguousarray(np.moveaxis(B, 1, 0))                               # (T, N, S)
     rescales = list(range(0, T, _RESCALE_EVERY))
     if rescales[-1] != T - 1:
         rescales.append(T - 1)
     sums = np.empty((len(rescales), N, len(sizes)))
-    alpha = startprob * B[0]
-    spare = np.empty_like(alpha)
     width = 0 if band is None else band.shape[0] - 1
     taken = 0
+    # (the method forms: on arrays this small the numpy functions' wrappers
+    # cost as much as the work)
     with np.errstate(under="ignore", divide="ignore", invalid="ignore", over="ignore"):
+        B = np.exp(log_b - shift.repeat(sizes, axis=-1))
+        B = np.ascontiguousarray(B.transpose(1, 0, 2))                           # (T, N, S)
+        alpha = startprob * B[0]
+        spare = np.empty_like(alpha)
         for t in range(T):
             if t:
                 if step is not None:
@@ -287,7 +288,7 @@ def _scaled_blocks(log_b, starts, sizes, startprob, step, band):
             # sums fall by at most the product of a few frames' factors.
             if t == rescales[taken]:
                 np.add.reduceat(alpha, starts, axis=-1, out=sums[taken])         # (N, k)
-                alpha /= np.repeat(sums[taken], sizes, axis=-1)
+                alpha /= sums[taken].repeat(sizes, axis=-1)
                 taken += 1
         smallest = sums.min()
         log_scale = np.log(sums).sum(axis=0)

@@ -167,8 +167,8 @@ def is_motionless(gesture: np.ndarray) -> bool:
     within 1e-6 of its size (the remote's resolution is about 1e-2 g)."""
     if gesture.shape[0] < 2:
         return True
-    spread = np.ptp(gesture, axis=0)
-    return bool(np.all(spread <= 1e-6 * (1.0 + np.abs(gesture).max(axis=0))))
+    spread = gesture.max(axis=0) - gesture.min(axis=0)
+    return bool((spread <= 1e-6 * (1.0 + np.abs(gesture).max(axis=0))).all())
 
 
 @dataclass(frozen=True)
@@ -665,6 +665,7 @@ class GestureRecognizer:
         for label in self.labels_:
             spans.append((start, start + len(self.templates_[label])))
             start = spans[-1][1]
+        span_starts = np.array([a for a, _ in spans])
         ends = self._ends()
         affine = self.pipeline.normalize == "none" and not self.pipeline.derivatives
         scores = np.empty((len(prepared), len(self.labels_)))
@@ -679,7 +680,7 @@ class GestureRecognizer:
             if plain is None:
                 plain = self._score_list(self._one_size_bank(), [plain_features], ends)[:, 0]
             lengths[row] = plain_features.shape[0]
-            scores[row] = [plain[a:b].max() for a, b in spans]
+            scores[row] = np.maximum.reduceat(plain, span_starts)
             a, b = spans[int(np.argmax(scores[row]))]
             template = a + int(np.argmax(plain[a:b]))
             pose = (poses[0][template:template + 1], poses[1][template:template + 1])
@@ -842,11 +843,11 @@ class GestureRecognizer:
                                                      best_labels, checks):
             per_frame = float(row[order[0]] / T)
             # The line per_frame must reach: the gesture's threshold, moved by how
-            # far the check's score lies from the plain one (zero unless
-            # threshold_rule="normalized"), so that per_frame >= threshold
-            # exactly when the gesture is accepted.
+            # far the check's score lies from the plain one (zero with the rules
+            # "own" and "calibrated"), so that per_frame >= threshold exactly
+            # when the gesture is accepted.
             threshold = float(self.thresholds_[best]) + (per_frame - float(check))
-            accepted = bool(np.isfinite(per_frame) and np.isfinite(check)
+            accepted = bool(math.isfinite(per_frame) and math.isfinite(float(check))
                             and float(check) >= float(self.thresholds_[best])
                             and not is_motionless(array))
             predictions.append(Prediction(
