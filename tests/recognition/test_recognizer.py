@@ -48,12 +48,13 @@ def test_recognises_new_repetitions_from_one_sample(trained):
 def test_rejects_gestures_left_out_of_training(trained):
     known = trained.predict_many([r for _, r in _repetitions(KNOWN)])
     others = trained.predict_many([r for _, r in _repetitions(LEFT_OUT)])
-    # Measured with the default: every left-out performance rejected, 67 % of
-    # the known ones accepted (these seeds change the path's shape, not only its
-    # tilt, size and tempo; the README's numbers). The previous rule ("own",
-    # 2.0 nats) rejected 62 % and accepted all.
+    # Measured with the default: every left-out performance rejected, 87.5 %
+    # of the known ones accepted (these seeds change the path's shape, not only
+    # its tilt, size and tempo; the README's numbers). The previous rule
+    # ("normalized", 1.2 nats) accepted 67 %, the one before ("own", 2.0 nats)
+    # rejected 62 % and accepted all.
     assert np.mean([p.label == UNKNOWN for p in others]) >= 0.95
-    assert np.mean([p.accepted for p in known]) >= 0.6
+    assert np.mean([p.accepted for p in known]) >= 0.85
     # The training samples themselves are always accepted.
     for name in KNOWN:
         p = trained.predict(simulated.simulate_gesture(name, seed=1))
