@@ -172,3 +172,21 @@ def test_simulated_remote_performances_are_recognized():
 
 
 REMOTE_RECOGNIZED = 0.9     # measured 0.917
+
+
+def test_a_version_3_file_keeps_the_normalized_rule(tmp_path):
+    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in ("push", "pull", "shake")}
+    old = GestureRecognizer(threshold_rule="normalized", rejection_slack=1.2).fit(vocabulary)
+    path = old.save(tmp_path / "model.json")
+    state = json.loads(path.read_text())
+    state["version"] = 3
+    path.write_text(json.dumps(state))
+    loaded = GestureRecognizer.load(path)
+    assert loaded.threshold_rule == "normalized" and loaded.rejection_slack == 1.2
+    probe = simulated.simulate_gesture("pull", seed=7)
+    assert loaded.predict(probe).check == pytest.approx(old.predict(probe).check)
+    assert loaded.thresholds_ == pytest.approx(old.thresholds_)
+    # the default rule's check is against the threshold model, its line -slack
+    new = GestureRecognizer().fit(vocabulary)
+    assert set(new.thresholds_.values()) == {0.0}
+    assert new.predict(probe).check != pytest.approx(old.predict(probe).check)
