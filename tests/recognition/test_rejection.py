@@ -112,13 +112,22 @@ def test_the_threshold_line_decides_as_the_check(recognizer, probes):
         assert (probabilities[p.best_label] >= line - 1e-12) == p.accepted
 
 
+THREE_GESTURES = ("push", "pull", "shake")
+
+
+def _written_as_version(recognizer, path, version: int):
+    """The recogniser saved, its file marked as ``version``: (state, path)."""
+    path = recognizer.save(path)
+    state = json.loads(path.read_text())
+    state["version"] = version
+    path.write_text(json.dumps(state))
+    return state, path
+
+
 def test_a_version_2_file_loads_with_its_own_rule(tmp_path, recognizer):
     old = GestureRecognizer(threshold_rule="own", rejection_slack=2.0).fit(
-        {name: [simulated.simulate_gesture(name, seed=1)] for name in ("push", "pull", "shake")})
-    path = old.save(tmp_path / "model.json")
-    state = json.loads(path.read_text())
-    state["version"] = 2
-    path.write_text(json.dumps(state))
+        {name: [simulated.simulate_gesture(name, seed=1)] for name in THREE_GESTURES})
+    state, path = _written_as_version(old, tmp_path / "model.json", 2)
     loaded = GestureRecognizer.load(path)
     assert loaded.threshold_rule == "own" and loaded.rejection_slack == 2.0
     probe = simulated.simulate_gesture("push", seed=7)
@@ -175,13 +184,9 @@ REMOTE_RECOGNIZED = 0.9     # measured 0.917
 
 
 def test_a_version_3_file_keeps_the_normalized_rule(tmp_path):
-    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in ("push", "pull", "shake")}
+    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in THREE_GESTURES}
     old = GestureRecognizer(threshold_rule="normalized", rejection_slack=1.2).fit(vocabulary)
-    path = old.save(tmp_path / "model.json")
-    state = json.loads(path.read_text())
-    state["version"] = 3
-    path.write_text(json.dumps(state))
-    loaded = GestureRecognizer.load(path)
+    loaded = GestureRecognizer.load(_written_as_version(old, tmp_path / "model.json", 3)[1])
     assert loaded.threshold_rule == "normalized" and loaded.rejection_slack == 1.2
     probe = simulated.simulate_gesture("pull", seed=7)
     assert loaded.predict(probe).check == pytest.approx(old.predict(probe).check)
