@@ -266,7 +266,6 @@ def _scaled_blocks(log_b, starts, sizes, startprob, step, band):
         rescales.append(T - 1)
     sums = np.empty((len(rescales), N, len(sizes)))
     width = 0 if band is None else band.shape[0] - 1
-    taken = 0
     # (the method forms: on arrays this small the numpy functions' wrappers
     # cost as much as the work)
     with np.errstate(under="ignore", divide="ignore", invalid="ignore", over="ignore"):
@@ -274,20 +273,22 @@ def _scaled_blocks(log_b, starts, sizes, startprob, step, band):
         B = np.ascontiguousarray(B.transpose(1, 0, 2))                           # (T, N, S)
         alpha = startprob * B[0]
         spare = np.empty_like(alpha)
-        for t in range(T):
-            if t:
-                if step is not None:
-                    np.matmul(alpha, step, out=spare)
-                else:
-                    np.multiply(alpha, band[0], out=spare)
-                    for j in range(1, width + 1):
-                        spare[:, j:] += band[j, j:] * alpha[:, :-j]
-                alpha, spare = spare, alpha
-                alpha *= B[t]
-            # B <= 1 and the steps only move mass, so between rescalings the
-            # sums fall by at most the product of a few frames' factors.
+        # B <= 1 and the steps only move mass, so between rescalings the sums
+        # fall by at most the product of a few frames' factors.
+        np.add.reduceat(alpha, starts, axis=-1, out=sums[0])                    # (N, k)
+        alpha /= sums[0].repeat(sizes, axis=-1)
+        taken = 1
+        for t in range(1, T):
+            if step is not None:
+                np.matmul(alpha, step, out=spare)
+            else:
+                np.multiply(alpha, band[0], out=spare)
+                for j in range(1, width + 1):
+                    spare[:, j:] += band[j, j:] * alpha[:, :-j]
+            alpha, spare = spare, alpha
+            alpha *= B[t]
             if t == rescales[taken]:
-                np.add.reduceat(alpha, starts, axis=-1, out=sums[taken])         # (N, k)
+                np.add.reduceat(alpha, starts, axis=-1, out=sums[taken])
                 alpha /= sums[taken].repeat(sizes, axis=-1)
                 taken += 1
         smallest = sums.min()
