@@ -97,6 +97,43 @@ def _show_legend(lines):
                 axis.visible = has_data
 
 
+def nice_ticks(low: float, high: float, count: int = 5) -> np.ndarray:
+    """At most about ``count`` round tick values (steps of 1, 2, 2.5 or 5 times a power
+    of ten) within [low, high]. bqplot's own ``num_ticks`` spreads ticks evenly from the
+    data's minimum to its maximum, which prints values such as 0.00632 and -0.0171."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return np.zeros(0)
+    if high <= low:
+        return np.array([float(low)])
+    power = 10.0 ** np.floor(np.log10((high - low) / max(int(count), 2)))
+    for step in (m * power * scale for scale in (1.0, 10.0, 100.0) for m in (1.0, 2.0, 2.5, 5.0)):
+        # the finest round step that gives at most ``count`` ticks
+        first = np.ceil(low / step - 1e-9) * step
+        n = int(np.floor((high - first) / step + 1e-9)) + 1
+        if n <= count:
+            break
+    ticks = first + step * np.arange(max(n, 1))
+    return np.round(ticks / step) * step + 0.0  # exact multiples of the step; no -0
+
+
+def _data_range(values, scale) -> tuple[float, float]:
+    """The range an axis shows: the scale's fixed bounds where set, else the data's."""
+    values = np.asarray(values, dtype=np.float64)
+    finite = values[np.isfinite(values)]
+    low = scale.min if scale.min is not None else (finite.min() if finite.size else np.nan)
+    high = scale.max if scale.max is not None else (finite.max() if finite.size else np.nan)
+    return float(low), float(high)
+
+
+def _round_ticks(lines) -> None:
+    figure = getattr(lines, "figure", None)
+    if figure is None or np.asarray(lines.y).size == 0:
+        return
+    x_axis, y_axis = figure.axes[:2]
+    x_axis.tick_values = nice_ticks(*_data_range(lines.x, lines.scales["x"]), 6)
+    y_axis.tick_values = nice_ticks(*_data_range(lines.y, lines.scales["y"]), 5)
+
+
 def boxed(figure):
     """The figure with its legend beside it (the figure alone when it has none)."""
     legend = getattr(figure, "legend", None)
@@ -115,6 +152,7 @@ def set_lines(lines, x, ys, labels=None, colors=None):
         lines.x = np.asarray(x, dtype=np.float64)
         lines.y = np.atleast_2d(np.asarray(ys, dtype=np.float64))
     _show_legend(lines)
+    _round_ticks(lines)
 
 
 def bar_plot(title, y_label, *, width=520, height=300):
