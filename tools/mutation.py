@@ -32,6 +32,7 @@ BUILD = ROOT / "build" / "mutation"
 REPORT = BUILD / "report.md"
 EQUIVALENTS = ROOT / "docs" / "mutation.md"
 TARGET_KILL_RATE = 0.85
+TIMEOUT_MULTIPLIER = 5.0
 
 # name -> (files to mutate, fnmatch patterns relative to the project root; the fast tests)
 MODULES = {
@@ -74,6 +75,10 @@ def mutmut_config(files, tests) -> str:
              # No cache shared with the real runs; the shared data is not beside the copy.
              'pytest_add_cli_args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data"]',
              "use_git_change_detection = false",
+             # A mutant's wall-clock limit is (its tests' time in the clean run + 1 s)
+             # x this; mutmut's default of 15 let a mutant that loops run for a quarter
+             # of an hour. 5 still leaves room for a busy machine.
+             f"timeout_multiplier = {TIMEOUT_MULTIPLIER}",
              ""]
     return "\n".join(lines)
 
@@ -99,9 +104,22 @@ def prepare(name: str) -> Path:
     return folder
 
 
-def mutmut(folder: Path, *args, capture=False, log=None) -> subprocess.CompletedProcess:
+# One BLAS thread per mutant: the mutants already run side by side, and OpenBLAS's
+# spinning threads on a busy machine made small linear algebra (hmmlearn's 2x2
+# triangular solves) about ten times slower, which stretched every per-mutant timeout.
+SINGLE_THREADED = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                          "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")}
+
+
+def environment() -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONDONTWRITEBYTECODE"] = "1"
+    env.update(SINGLE_THREADED)
+    return env
+
+
+def mutmut(folder: Path, *args, capture=False, log=None) -> subprocess.CompletedProcess:
+    env = environment()
     command = ["nice", "-n", "10", sys.executable, "-m", "mutmut", *args]
     if log is not None:
         with open(log, "w") as out:
@@ -136,7 +154,7 @@ def diffs(folder: Path, names: list[str]) -> dict[str, str]:
     """Each mutant's diff, from one process (``mutmut show`` starts one per mutant)."""
     if not names:
         return {}
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env = environment()
     run = subprocess.run([sys.executable, "-c", DIFFS], cwd=folder, env=env, text=True,
                          input=json.dumps(names), capture_output=True, check=False)
     if run.returncode != 0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from workbench.capture.fakeremote import FakeHidBackend, FakeRemote, Faults
 from workbench.capture.io import save_recording
 from workbench.capture.measure import measure
-from workbench.capture.recording import BUTTON_B
+from workbench.capture.recording import BUTTON_A, BUTTON_B
 from workbench.capture.simulated import simulate_gesture, simulate_stream
 from workbench.capture.sources import (
     ReplaySource, SimulatedSource, WiimoteSource, drawing_to_recording,
@@ -95,6 +96,20 @@ def test_wiimote_source_timeout_stops_the_thread_before_closing():
     source = WiimoteSource(backend=FakeHidBackend([idle]), clock=idle.now)
     with pytest.raises(TimeoutError, match="no complete order within 0.1 s"):
         source.record(timeout=0.1)
+    assert not source._recorder._thread.is_alive()
+
+
+def test_simulated_source_whose_b_never_shows_ends_with_its_stream():
+    # The stream holds A where the gesture holds B: the recorder, waiting for B, is
+    # told once the stream and a second more have passed on the remote's clock.
+    source = SimulatedSource("push", realtime=False)
+    stream = source.stream
+    source.stream = replace(stream, buttons=np.where(stream.buttons != 0, BUTTON_A, 0))
+    seconds = stream.raw.shape[0] / stream.rate + 1.0
+    started = time.monotonic()
+    with pytest.raises(TimeoutError, match=f"B was not pressed within {seconds} s"):
+        source.record(timeout=60)
+    assert time.monotonic() - started < 30
     assert not source._recorder._thread.is_alive()
 
 

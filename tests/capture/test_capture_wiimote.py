@@ -216,6 +216,18 @@ def test_kernel_hid_wiimote_driver_traffic():
     assert np.all(np.diff(recording.t) > 0)
 
 
+def test_record_stops_its_thread_when_the_time_runs_out():
+    remote = FakeRemote()     # at rest, nobody presses B; as fast as the CPU allows
+    wiimote = Wiimote.open(backend=FakeHidBackend([remote]), clock=remote.now)
+    recorder = ButtonRecorder(wiimote)
+    with pytest.raises(TimeoutError, match="no complete order within 0.2 s"):
+        recorder.record(timeout=0.2)
+    assert not recorder._thread.is_alive()
+    queued = recorder.samples.qsize()
+    time.sleep(0.05)
+    assert recorder.samples.qsize() == queued
+
+
 def test_stop_early_and_waiting_for_b():
     remote = FakeRemote()     # lying at rest, nobody pressing anything
     wiimote = Wiimote.open(backend=FakeHidBackend([remote]), clock=remote.now)

@@ -211,10 +211,14 @@ class SimulatedSource(_Source):
         self.remote = FakeRemote(stream.raw, stream.buttons, rate=stream.rate,
                                  faults=self.faults, realtime=self.realtime)
         self.wiimote = Wiimote.open(backend=FakeHidBackend([self.remote]), clock=self.remote.now)
+        # After its stream the remote lies at rest with no button held for ever: a
+        # press not seen by then (plus a second for the start-up) will never come, and
+        # the recorder says so instead of waiting without end.
         recorder = ButtonRecorder(
             self.wiimote, on_sample=on_sample, label=self.label, pre_roll_s=press / stream.rate,
             post_roll_s=(stream.raw.shape[0] - release) / stream.rate, source="simulated",
-            device=SIMULATED_DEVICE, metadata=stream.metadata, rate=stream.rate)
+            device=SIMULATED_DEVICE, metadata=stream.metadata, rate=stream.rate,
+            max_wait_s=stream.raw.shape[0] / stream.rate + 1.0)
         return recorder.start()
 
     def _end(self):

@@ -537,7 +537,16 @@ class ButtonRecorder(OrderThread):
         return self
 
     def record(self, timeout: float | None = None) -> Recording:
-        return self.start().wait(timeout)
+        """``start()`` then ``wait(timeout)``. When the time runs out, the thread is
+        stopped before the TimeoutError goes up: nothing is left reading the remote
+        (and queueing its samples without end) behind the caller's back."""
+        self.start()
+        try:
+            return self.wait(timeout)
+        except TimeoutError:
+            self._stop.set()
+            self._thread.join()
+            raise
 
     def _nothing_recorded(self) -> str:
         return f"nothing recorded: {self.button_name} was never pressed"
