@@ -3,6 +3,7 @@
     python tools/mutation.py                 # every module below, in order
     python tools/mutation.py caf deform      # just these
     python tools/mutation.py --list          # the modules and their tests
+    python tools/mutation.py --check caf     # the current tests against the last survivors
 
 For each module, mutmut (3.x) mutates only that file and runs only the fast
 tests of that stage (the ones listed below), from a copy of the project in
@@ -22,6 +23,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -33,6 +35,7 @@ REPORT = BUILD / "report.md"
 EQUIVALENTS = ROOT / "docs" / "mutation.md"
 TARGET_KILL_RATE = 0.85
 TIMEOUT_MULTIPLIER = 5.0
+TIMEOUT_CONSTANT_S = 10.0
 
 # name -> (files to mutate, fnmatch patterns relative to the project root; the fast tests)
 MODULES = {
@@ -76,10 +79,12 @@ def mutmut_config(files, tests) -> str:
              # No cache shared with the real runs; the shared data is not beside the copy.
              'pytest_add_cli_args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data"]',
              "use_git_change_detection = false",
-             # A mutant's wall-clock limit is (its tests' time in the clean run + 1 s)
-             # x this; mutmut's default of 15 let a mutant that loops run for a quarter
-             # of an hour. 5 still leaves room for a busy machine.
+             # A mutant's wall-clock limit is (its tests' time in the clean run + the
+             # constant) x the multiplier; mutmut's defaults (1 s, 15) let a mutant that
+             # loops run for a quarter of an hour, and timed out mutants whose tests take
+             # a second when a busy machine (a load of 10-30) starved them for a few.
              f"timeout_multiplier = {TIMEOUT_MULTIPLIER}",
+             f"timeout_constant = {TIMEOUT_CONSTANT_S}",
              ""]
     return "\n".join(lines)
 
@@ -197,6 +202,46 @@ def run_module(name: str, children: int) -> dict:
     return summary
 
 
+CHECK = """
+import json, os, signal, sys
+import pytest
+from mutmut.mutation.trampoline import set_mutant_under_test
+names, args = json.load(sys.stdin)
+pytest.main(["--collect-only", "-q", *args])        # imports once, before the forks
+verdicts = {}
+for name in names:
+    pid = os.fork()
+    if pid == 0:
+        signal.alarm(300)
+        sys.stdout = sys.stderr = open(os.devnull, "w")
+        set_mutant_under_test(name)
+        os._exit(int(pytest.main(["-x", "-q", *args])))
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    verdicts[name] = "survived" if code == 0 else "killed" if code in (1, -14) else f"exit {code}"
+print(json.dumps(verdicts))
+"""
+
+
+def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[str, str]:
+    """Run the module's tests as they are now against each named mutant (default: the
+    survivors of the last run), switched on through mutmut's trampoline in the run's
+    copy of the package: which mutants the tests added since kill."""
+    folder = BUILD / name
+    if not mutants:
+        mutants = list(json.loads((BUILD / f"{name}.json").read_text())["survivors"])
+    tests = [t for t in (only or MODULES[name][1]) if (ROOT / t).exists()]
+    for test in tests:   # the run's copy of the tests, brought up to date
+        shutil.copyfile(ROOT / test, folder / "mutants" / test)
+    args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data", *tests]
+    run = subprocess.run([sys.executable, "-c", CHECK], cwd=folder / "mutants", env=environment(),
+                         text=True, input=json.dumps([mutants, args]), capture_output=True,
+                         check=False)
+    if run.returncode != 0:
+        raise SystemExit(f"could not check the mutants of {name}: {run.stderr[-2000:]}")
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
 def write_report():
     rows, details = [], []
     explained = equivalents()
@@ -224,7 +269,19 @@ def main(argv=None) -> int:
     parser.add_argument("--children", type=int, default=2, help="mutants run at once")
     parser.add_argument("--report-only", action="store_true",
                         help="rewrite the report from the last runs")
+    parser.add_argument("--check", metavar="MODULE",
+                        help="run MODULE's current tests against the mutants named after it "
+                             "(default: the survivors of its last run)")
+    parser.add_argument("--tests", nargs="+", metavar="FILE",
+                        help="with --check: only these test files (the ones added since the run)")
     args = parser.parse_args(argv)
+    if args.check:
+        verdicts = check(args.check, args.modules, args.tests)
+        for mutant, verdict in sorted(verdicts.items()):
+            print(f"{verdict:9s} {mutant}")
+        killed = sum(v == "killed" for v in verdicts.values())
+        print(f"{killed} of {len(verdicts)} killed by the tests as they are now")
+        return 0
     if args.list:
         for name, (files, tests) in MODULES.items():
             print(f"{name:11s} {' '.join(files)}  <-  {' '.join(tests)}")

@@ -198,8 +198,13 @@ def test_the_order_of_another_button():
 
 def test_an_order_of_three_samples_is_enough_and_two_is_not():
     assert measure(Recording(t=[0, 1, 2], accel=[AT_REST] * 3, rate=1.0)).n_samples == 3
-    with pytest.raises(ValueError, match="the order has 2 samples; at least 3"):
+    message = "the order has 2 samples; at least 3 are needed to integrate it"
+    with pytest.raises(ValueError, match=message):
         measure(Recording(t=[0, 1], accel=[AT_REST] * 2, rate=1.0))
+    # B held over samples 3 and 4 of 8: the order is 2 samples, wherever it starts.
+    with pytest.raises(ValueError, match=message):
+        measure(_recording(np.zeros((2, 3)), before=3, after=3))
+    assert measure(_recording(np.zeros((3, 3)), before=3, after=3)).window == (3, 6)
 
 
 def test_rest_reading_keeps_the_samples_nearest_the_median():
