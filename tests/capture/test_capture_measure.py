@@ -44,6 +44,11 @@ def _recording(order_mps2, before, after, rate=1.0, gravity_before=AT_REST,
 OUT = [[0, 0, 0], [2, 0, 0], [-2, 0, 0], [0, 0, 0]]
 
 
+def test_at_one_sample_a_second_the_rest_windows_hold_one_sample():
+    # 0.3 s at 1 Hz rounds to no sample; at least one is taken each side, and no more.
+    assert measure(_recording(OUT, before=2, after=2)).rest_samples == 2
+
+
 def test_four_samples_integrate_as_worked_by_hand():
     recording = _recording(OUT, before=1, after=1)
     integration, gravity, rest, window = integrate(recording)
@@ -223,6 +228,23 @@ def test_rest_reading_keeps_the_samples_nearest_the_median():
     # off in z only, sample 4 in y only; the 3 of 5 kept are the three at (0, 0, 1).
     accel = np.array([AT_REST, AT_REST, AT_REST, [0, 0, 9.0], [0, 7.0, 1]])
     np.testing.assert_allclose(_rest_reading(accel), AT_REST)
+    # The median per axis, (0, 5, 5), not of all 15 numbers (5): the three at x = 0 are
+    # nearest it, not the two at x = 1.
+    accel = np.array([[0.0, 5, 5], [0, 5, 5], [0, 5, 5], [1, 5, 5], [1, 5, 5]])
+    np.testing.assert_allclose(_rest_reading(accel), (0, 5, 5))
+    # x = 2, 3, 1, -2, 6: median 2, distances 0, 1, 1, 4, 4: 2, 3, 1 kept, mean 2
+    # (-2 is as near to minus the median as 2 is to the median: it must not count).
+    accel = np.array([[2.0, 0, 0], [3, 0, 0], [1, 0, 0], [-2, 0, 0], [6, 0, 0]])
+    np.testing.assert_allclose(_rest_reading(accel), (2, 0, 0))
+
+
+def test_rest_reading_keeps_the_first_of_samples_as_near_the_median():
+    # 20 samples, median 0: the 8 at 0 and 4 of the twelve at +-1 (0.6 x 20 = 12 kept).
+    # Of those tied at distance 1 the first four in time are kept: 1, -1, -1, -1, so the
+    # mean is -2 / 12.
+    x = np.array([1, 0, -1, -1, 0, 0, 0, -1, -1, 1, 1, 1, 1, 0, 1, 0, -1, 0, 0, -1], float)
+    accel = np.stack([x, np.zeros(20), np.ones(20)], axis=1)
+    np.testing.assert_allclose(_rest_reading(accel), (-2 / 12, 0, 1))
 
 
 def test_a_rest_window_with_a_knock_ignores_the_knock():
