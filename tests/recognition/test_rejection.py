@@ -82,7 +82,7 @@ def test_one_recognition_equals_the_batched_path(recognizer, probes):
 
 def test_paired_scores_equal_separate_forward_passes(recognizer, probes):
     models = [recognizer.templates_[label][0] for label in recognizer.labels_]
-    bank = recognizer.__dict__["_bank_one_size"]
+    bank = recognizer._one_size_bank()
     features = recognizer.features([probes[0]])[0]
     own = np.stack([features + 0.1 * k for k in range(len(models))])
     paired = bank.score_paired(features, own, end_in_last_state=True)
@@ -112,23 +112,32 @@ def test_the_threshold_line_decides_as_the_check(recognizer, probes):
         assert (probabilities[p.best_label] >= line - 1e-12) == p.accepted
 
 
+THREE_GESTURES = ("push", "pull", "shake")
+
+
+def _written_as_version(recognizer, path, version: int):
+    """The recogniser saved, its file marked as ``version``: (state, path)."""
+    path = recognizer.save(path)
+    state = json.loads(path.read_text())
+    state["version"] = version
+    path.write_text(json.dumps(state))
+    return state, path
+
+
 def test_a_version_2_file_loads_with_its_own_rule(tmp_path, recognizer):
     old = GestureRecognizer(threshold_rule="own", rejection_slack=2.0).fit(
-        {name: [simulated.simulate_gesture(name, seed=1)] for name in ("push", "pull", "shake")})
-    path = old.save(tmp_path / "model.json")
-    state = json.loads(path.read_text())
-    state["version"] = 2
-    path.write_text(json.dumps(state))
+        {name: [simulated.simulate_gesture(name, seed=1)] for name in THREE_GESTURES})
+    state, path = _written_as_version(old, tmp_path / "model.json", 2)
     loaded = GestureRecognizer.load(path)
     assert loaded.threshold_rule == "own" and loaded.rejection_slack == 2.0
     probe = simulated.simulate_gesture("push", seed=7)
     assert loaded.predict(probe).check == pytest.approx(old.predict(probe).per_frame)
     state["version"] = 1
     path.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError, match="version 1.*reads versions 2, 3"):
+    with pytest.raises(ModelFileError, match="version 1.*reads versions 2, 3, 4"):
         GestureRecognizer.load(path)
     saved = recognizer.save(tmp_path / "new.npz")
-    assert GestureRecognizer.load(saved).threshold_rule == "normalized"
+    assert GestureRecognizer.load(saved).threshold_rule == "threshold-model"
 
 
 def test_bundled_vocabulary_rejection_rates():
@@ -145,4 +154,44 @@ def test_bundled_vocabulary_rejection_rates():
 
 # Measured with the default recipe (see the test above); a change that rejects
 # fewer left-out performances or more known ones fails here.
-LEFT_OUT_REJECTED, KNOWN_REJECTED = 0.99, 0.20   # measured 1.0 and 0.183
+LEFT_OUT_REJECTED, KNOWN_REJECTED = 0.99, 0.16   # measured 1.0 and 0.153
+
+
+def test_simulated_remote_performances_are_recognized():
+    # What the app's Live step performs: the simulated remote (seeds from 1000)
+    # against a recogniser trained on the bundled vocabulary's train split.
+    from workbench.capture.io import load_vocabulary
+
+    train = load_vocabulary(SAMPLE, split="train")
+    recognizer = GestureRecognizer().fit(train)
+    tests = [(label, simulated.simulate_gesture(label, seed=seed))
+             for label in sorted(train) for seed in range(1000, 1006)]
+    predictions = recognizer.predict_many([x for _, x in tests])
+    right = [p.label == label for (label, _), p in zip(tests, predictions)]
+    # measured 55 of 60 (swipe_down 1001-1004 and swipe_left 1000 are not)
+    assert np.mean(right) >= REMOTE_RECOGNIZED
+    # every gesture's first performance (seed 1000, the one the Live step makes
+    # first) but one: swipe_left's, a swing held further from the sample's tempo
+    first = {label: p.label == label for (label, _), p in zip(tests[::6], predictions[::6])}
+    assert sum(first.values()) >= len(first) - 1
+    # and the same performances are rejected when their gesture is left out
+    partial = GestureRecognizer().fit({k: v for k, v in train.items() if k != "circle"})
+    outside = partial.predict_many([x for label, x in tests if label == "circle"])
+    assert all(p.label == "unknown" for p in outside)
+
+
+REMOTE_RECOGNIZED = 0.9     # measured 0.917
+
+
+def test_a_version_3_file_keeps_the_normalized_rule(tmp_path):
+    vocabulary = {name: [simulated.simulate_gesture(name, seed=1)] for name in THREE_GESTURES}
+    old = GestureRecognizer(threshold_rule="normalized", rejection_slack=1.2).fit(vocabulary)
+    loaded = GestureRecognizer.load(_written_as_version(old, tmp_path / "model.json", 3)[1])
+    assert loaded.threshold_rule == "normalized" and loaded.rejection_slack == 1.2
+    probe = simulated.simulate_gesture("pull", seed=7)
+    assert loaded.predict(probe).check == pytest.approx(old.predict(probe).check)
+    assert loaded.thresholds_ == pytest.approx(old.thresholds_)
+    # the default rule's check is against the threshold model, its line -slack
+    new = GestureRecognizer().fit(vocabulary)
+    assert set(new.thresholds_.values()) == {0.0}
+    assert new.predict(probe).check != pytest.approx(old.predict(probe).check)
