@@ -33,15 +33,17 @@ def _screens_down(page, stem: Path, step_px: int = 640) -> int:
     what a 1280 x 800 screen shows at each stop (``STEM-1.png``, ...); returns how many."""
     scroller = ("() => document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) "
                 ".jp-WindowedPanel-outer')")
-    count, top = 0, 0
+    count, top, last = 0, 0, -1.0
     while True:
+        # JupyterLab draws cells as they scroll into view and only then knows their
+        # height: the end is where scrolling no longer moves.
         reached = page.evaluate(f"(top) => {{ const s = ({scroller})(); s.scrollTop = top; "
-                                "return [s.scrollTop, s.scrollHeight - s.clientHeight]; }", top)
-        page.wait_for_timeout(700)  # windowed cells draw once scrolled to
-        count += 1
-        page.screenshot(path=f"{stem}-{count}.png")
-        if reached[0] >= reached[1] - 1 or count >= 40:
+                                "return s.scrollTop; }", top)
+        page.wait_for_timeout(700)
+        if reached <= last or count >= 40:
             return count
+        count, last = count + 1, reached
+        page.screenshot(path=f"{stem}-{count}.png")
         top += step_px
 
 
