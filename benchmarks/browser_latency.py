@@ -12,8 +12,9 @@ Chromium. Four medians, each over at least ten changes (``--presses``):
 3. the Mesh step's F slider -> updated mesh view, the same way (target < 50 ms);
 4. a gesture's release in the live loop -> the exaggerated motion playing: from
    the kernel's release (its wall clock, time.time()) to the first browser frame
-   in which the new AnimationAction runs (the page's clock, same machine)
-   (target < 300 ms). The gestures come from the simulated remote.
+   in which the running action samples the new keyframes (its tracks' arrays
+   are updated in place, ``workbench.ui.trackrefresh``; the page's clock, same
+   machine) (target < 300 ms). The gestures come from the simulated remote.
 
 For scale, the same slider measurement on the harness's one-sphere scene
 (tests/browser/test_harness.py) gives the floor any widget update pays here.
@@ -53,15 +54,18 @@ _p.view.playhead.pause()
 _p.view.playhead.seek(float(_r.fade.argmax() * _r.frame_time))
 """
 
-# Wait (in the page) for a new running AnimationAction in the live view's mixer:
-# resolves with the page's wall clock (ms) of the first frame it ran in.
+# Wait (in the page) until a running action of the live view's mixer samples new
+# keyframes (an interpolant holding other arrays than when armed; a new action
+# counts too): resolves with the page's wall clock (ms) of that frame.
 _NEW_ACTION_JS = """([mixerId, timeoutMs]) => new Promise((resolve) => {
     const mixer = window.__models[mixerId].obj;
-    const before = new Set(mixer._actions);
+    const arrays = (action) => action._interpolants.map((i) => i.sampleValues);
+    const before = new Map(mixer._actions.map((a) => [a, arrays(a)]));
     const start = performance.now();
+    const fresh = (a) => a.isRunning() && (!before.has(a) ||
+        arrays(a).some((values, i) => values !== before.get(a)[i]));
     const tick = () => {
-        const fresh = mixer._actions.filter(a => !before.has(a) && a.isRunning() && a.time > 0);
-        if (fresh.length) resolve(performance.timeOrigin + performance.now());
+        if (mixer._actions.some(fresh)) resolve(performance.timeOrigin + performance.now());
         else if (performance.now() - start > timeoutMs) resolve(null);
         else requestAnimationFrame(tick);
     };

@@ -112,10 +112,19 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     # the order is on the timeline, and the new motion plays on without a restart
     rows = page.locator(".jp-OutputArea-output .widget-html:visible", has_text=f"at {start:.2f} s \u2192")
     assert rows.count() == 1, "the timeline does not list the order at its start"
-    new_id = lab.kernel_eval(page, "print(app.panel('live').live.view.stage.action.model_id)").strip()
-    assert new_id != action_id and lab.widget_object(page, new_id)
+    # the same action plays on, sampling the exaggerated keyframes sent in place
+    same_id = lab.kernel_eval(page, "print(app.panel('live').live.view.stage.action.model_id)").strip()
+    assert same_id == action_id
     page.wait_for_timeout(500)
-    assert lab.action_time(page, new_id)["running"]
+    assert lab.action_time(page, action_id)["running"]
+    expected = lab.kernel_eval(page, "_t = app.panel('live').live.view.tracks\n"
+                                     "print(max(range(len(_t)), key=lambda i: float(abs(_t[i]['values'] - "
+                                     "_t[i + len(_t) // 2]['values']).max()) if i < len(_t) // 2 else -1))")
+    index = int(expected)  # the result's track that moved most from its ghost's
+    values = lab.kernel_eval(page, f"print(*app.panel('live').live.view.tracks[{index}]['values'][:12])")
+    sampled = page.evaluate("([a, i]) => Array.from(window.__models[a].obj._interpolants[i].sampleValues"
+                            ".slice(0, 12))", [action_id, index])
+    assert sampled == pytest.approx([float(v) for v in values.split()], abs=1e-5)
     lab.save_screenshot(page, artifacts, "workbench-live")
     session.save_app_screenshot(page, artifacts / "workbench-live-step.png")
     _screen(page, artifacts, "live-after-1280x800")
@@ -125,9 +134,11 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
 def test_the_export_replays_the_performance(live_page, browser, artifacts):
     page, _ = live_page
     count = "print(len(app.panel('live').live.orders))"
-    if int(lab.kernel_eval(page, count)) == 0:  # the press test before this one may have stopped early
-        page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
-        lab.wait_kernel_output(page, count, "1", timeout_s=30)
+    if int(lab.kernel_eval(page, count)) == 0:
+        # Run alone (or after a press test whose performances were all answered "unknown"):
+        # the export is checked on an order given directly, as a notebook can.
+        lab.kernel_eval(page, "from workbench.pipeline.orders import TimedOrder\n"
+                              "app.panel('live').live.add_order(TimedOrder('push', 'right_arm', 2.5, 0.5, 1.0))")
     assert int(lab.kernel_eval(page, count)) >= 1
     for label in ("Export BVH", "Export HTML page"):
         page.locator(".jp-OutputArea-output button:visible", has_text=label).first.click()

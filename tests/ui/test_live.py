@@ -5,6 +5,7 @@ tracks are sent; orders are removable; the performance exports."""
 from __future__ import annotations
 
 import numpy as np
+import pythreejs as three
 import pytest
 from ipywidgets.widgets import widget as widget_module
 
@@ -54,21 +55,28 @@ def test_an_order_starts_at_the_clip_time_of_the_press(live):
     live.clock.now += 0.9  # the gesture takes a while; the clip plays on
     ghost = {t.name: t.model_id for t in live.view.stage.action.clip.tracks if t.name.startswith("o")}
     old_action = live.view.stage.action
-    models = len(widget_module._instances)
+    def animation_models():
+        return sum(1 for w in list(widget_module._instances.values())
+                   if isinstance(w, (three.KeyframeTrack, three.AnimationClip, three.AnimationAction)))
+
+    models = animation_models()
     release = live.release(simulate_gesture("swipe_right", seed=5))
     assert release.order is not None, release.message
     order = release.order
     assert order.start == pytest.approx(1.3) and order.gesture == "swipe_right"
     assert order.group == live.recognizer.groups["swipe_right"] and order.magnitude > 1
-    # the view plays on from where it was (a new action at the playhead's time, running)
+    # the view plays on where it was: the same action, running, its tracks given
+    # the new keyframes in place; no new track, clip or action, the ghost's tracks untouched
     action = live.view.stage.action
-    assert action is not old_action and action.timeScale == 1.0
-    assert action.time == pytest.approx(2.2)
-    # only what changed was made: the ghost's tracks are the same widgets, and far
-    # fewer new models than a full resend of the result's tracks
+    assert action is old_action and action.timeScale == 1.0
+    assert animation_models() == models
     assert ghost == {t.name: t.model_id for t in action.clip.tracks if t.name.startswith("o")}
-    n_result_tracks = sum(1 for t in action.clip.tracks if t.name.startswith("x"))
-    assert len(widget_module._instances) - models < n_result_tracks / 2
+    shown = {t.name: np.asarray(t.values) for t in action.clip.tracks}
+    expected = {t["name"]: t["values"] for t in live.view.tracks}
+    assert all(np.array_equal(shown[name], values) for name, values in expected.items())
+    # the exaggerated skeleton's keyframes now differ from its ghost's somewhere
+    assert any(not np.allclose(shown["x" + name[1:]], values) for name, values in shown.items()
+               if name.startswith("o"))
     # the exaggeration begins at the press: unchanged before, changed inside the window
     first = int(round(1.3 / live.performance.frame_time))
     shown = live.performance.positions  # before the ground constraint: unchanged before the press
@@ -105,6 +113,17 @@ def test_orders_are_removable_and_the_performance_exports(live, tmp_path):
     assert not live.timeline_lines.visible
     with pytest.raises(ValueError, match="perform at least one gesture"):
         live.export("bvh", tmp_path)
+
+
+def test_an_order_given_directly_is_applied_and_listed(live):
+    from workbench.pipeline.orders import TimedOrder
+
+    order = live.add_order(TimedOrder("push", "right_arm", 2.5, 0.5, 1.0))
+    assert live.orders == [order] and order.start == pytest.approx(0.5)
+    assert not np.allclose(live.positions, live.performance.original)
+    assert "push" in live.order_rows.children[0].children[0].value
+    with pytest.raises(ValueError):
+        live.add_order(TimedOrder("push", "no_such_group", 2.5, 0.5, 1.0))
 
 
 def test_a_simulated_performance_presses_then_releases(live):

@@ -61,10 +61,13 @@ def test_views_and_cursors_follow_and_a_new_clip_keeps_the_time():
     playhead.tick()  # what the ticker does while playing: slider and cursors follow
     assert playhead.scrub.value == pytest.approx(1.75) and cursor.x[0] == pytest.approx(1.75)
     assert one.stage.action.time == pytest.approx(1.25)  # the browser advances it, not the kernel
-    # a parameter change makes a new action: it starts where the playhead is, playing
+    # a parameter change keeps the action (its tracks take the new keyframes): it plays on
     old = one.stage.action
     rng = np.random.default_rng(2)
     one.show(np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0), 1 / 30, [-1, 0, 1])
+    assert one.stage.action is old and old.timeScale == 1.0
+    # a clip of another length makes a new action: it starts where the playhead is, playing
+    one.show(np.cumsum(rng.normal(scale=0.1, size=(91, 3, 3)), axis=0), 1 / 30, [-1, 0, 1])
     assert one.stage.action is not old
     assert one.stage.action.time == pytest.approx(1.75) and one.stage.action.timeScale == 1.0
     # the slider, dragged by the user, moves every view
@@ -73,19 +76,29 @@ def test_views_and_cursors_follow_and_a_new_clip_keeps_the_time():
     assert one.stage.action.time == pytest.approx(0.4) and two.stage.action.time == pytest.approx(0.4)
 
 
-def test_unchanged_tracks_are_not_sent_again():
+def test_only_changed_keyframes_are_sent_in_place(monkeypatch):
+    from ipywidgets import Widget
+
     view = _view()
-    first = {t.name: t for t in view.stage.action.clip.tracks}
+    action = view.stage.action
+    first = {t.name: (t, np.array(t.values)) for t in action.clip.tracks}
     rng = np.random.default_rng(1)
     clip = np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0)
     clip[:, 2] += 0.5  # only the last point moves
+    sent = []
+    monkeypatch.setattr(Widget, "send_state", lambda self, key=None: sent.append(
+        (self, [key] if isinstance(key, str) else sorted(key or ()))))
     view.show(clip, 1 / 30, [-1, 0, 1])
-    second = {t.name: t for t in view.stage.action.clip.tracks}
-    same = sorted(name for name in first if first[name] is second[name])
-    new = sorted(name for name in first if first[name] is not second[name])
+    assert view.stage.action is action  # no new clip or action: the page plays on
+    second = {t.name: t for t in action.clip.tracks}
+    assert all(first[name][0] is second[name] for name in first)  # the same widgets
+    changed = sorted(name for name in first if not np.array_equal(first[name][1], second[name].values))
     # the moved point's sphere and the bone ending there (whose length and turn changed)
-    assert new == ["xb2.quaternion", "xb2.scale", "xj2.position"]
-    assert "xj0.position" in same and "xb1.position" in same
+    assert changed == ["xb2.quaternion", "xb2.scale", "xj2.position"]
+    # and only those tracks were sent, their values alone
+    widgets = [t for t, _ in first.values()]
+    tracks = [(widget.name, keys) for widget, keys in sent if any(widget is t for t in widgets)]
+    assert sorted(tracks) == [(name, ["values"]) for name in changed]
 
 
 def _report(playhead, time, wall, scale=1.0, epoch=None):
@@ -125,7 +138,7 @@ def test_the_page_reports_what_it_shows_and_the_kernel_follows_it():
     assert playhead.time_at_wall(now + 0.5) == pytest.approx(1.7, abs=1e-6)
     # a report of another action (the one before a new clip) does not count for the new one
     old = view.stage.action
-    view.show(np.cumsum(np.random.default_rng(3).normal(scale=0.1, size=(61, 3, 3)), axis=0), 1 / 30,
+    view.show(np.cumsum(np.random.default_rng(3).normal(scale=0.1, size=(91, 3, 3)), axis=0), 1 / 30,
               [-1, 0, 1])
     assert browser.action is view.stage.action is not old
     browser._on_report(browser, {"action": old.model_id, "epoch": browser.epoch, "time": 0.0,

@@ -33,6 +33,8 @@ PLAIN_TEXT = ("The cartoon-motion workbench: run this cell (or the whole noteboo
 
 PANELS = (RecordPanel, AugmentPanel, FeaturesPanel, TrainPanel, RecognizePanel, ExaggeratePanel,
           MeshPanel, CameraPanel, LivePanel)
+#: the session traits the steps' ``locked_reason`` read
+LOCKING_TRAITS = ["vocabulary", "recognizer", "clip", "result"]
 
 
 # The bundled sample data (the same function as workbench.resources.sample_data).
@@ -95,7 +97,9 @@ class Workbench:
             widgets.HTML(plots.STYLE),  # the notebook's own heading names the workbench
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
-        self.state.observe(lambda _: self.refresh())
+        # Only these session traits lock or unlock a step (see each panel's
+        # ``locked_reason``): an order change (B, start, ...) does not run this.
+        self.state.observe(lambda _: self.refresh(), LOCKING_TRAITS)
         self.refresh()
 
     @property

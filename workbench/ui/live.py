@@ -226,19 +226,27 @@ class LivePerformance:
         order = TimedOrder(label, group, float(measurement.magnitude), float(pressed_at),
                            float(max(measurement.duration_s, 0.05)))
         try:
-            order = self.performance.add(order)
+            order = self.add_order(order)
         except ValueError as error:
             release = Release(label, None, wall, time.perf_counter() - started, str(error))
             self.releases.append(release)
             self.say(str(error), "#c92a2a")
             return release
-        self.show()
         message = (f"{label}: {group} x{order.magnitude:.2f} from {order.start:.2f} s for "
                    f"{order.duration:.2f} s")
         release = Release(label, order, wall, time.perf_counter() - started, message)
         self.releases.append(release)
         self.say(f"Order {len(self.performance.orders)}: {message} (ready in {release.kernel_s * 1000:.0f} ms)")
         return release
+
+    def add_order(self, order: TimedOrder) -> TimedOrder:
+        """Apply ``order`` on top of the others and show the result, as a
+        recognised gesture's release does (an order typed in a notebook, or
+        one kept from an earlier performance); returns it as applied (fitted
+        to the clip). A ValueError says why an order cannot be applied."""
+        order = self.performance.add(order)
+        self.show()
+        return order
 
     def remove(self, index: int) -> TimedOrder:
         removed = self.performance.remove(index)

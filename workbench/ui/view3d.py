@@ -5,7 +5,8 @@ as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by 
 ``AnimationMixer`` / ``AnimationAction`` there, at the display's rate, with no
 kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
 meshes) share one geometry and one material each and are kept while the skeleton
-stays the same, so a new result only sends new tracks; scrubbing sends one number
+stays the same, so a new result only sends the keyframes that changed, in place
+in the tracks already there (``workbench.ui.trackrefresh``); scrubbing sends one number
 (``AnimationAction.time``). Cameras get ``aspect = width / height``; OrbitControls
 let the user turn the view.
 
@@ -29,6 +30,7 @@ from workbench.adaptation.camera import frame_points
 from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui import palette
 from workbench.ui.playhead import Playhead, sync_action
+from workbench.ui.trackrefresh import TrackRefresh
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 from workbench.ui.wheel import WheelZoom
 
@@ -108,6 +110,10 @@ class Stage:
         self.zoom_buttons = widgets.HBox([self.zoom_in, self.zoom_out, self.wheel])
         self.mixer = None
         self.action = None
+        # Made for the first tracks changed under a playing action (``SkeletonView.show``),
+        # when the page is idle rather than busy making a new view's models: an
+        # anywidget whose script has not started within 2 s is reported as an error.
+        self.track_refresh = None
 
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
         """Place the camera (meters) and aim the orbit controls at ``target``.
@@ -246,13 +252,24 @@ class SkeletonView:
         self._trails[key] = line
         return line
 
-    def _track_widget(self, track: dict):
-        """The widget of a track dict: the one already in the browser when its
-        keyframes are the same, else a new one."""
+    def _track_widget(self, track: dict, in_place: bool):
+        """The widget of a track dict and whether its keyframes changed: the
+        widget already in the browser when they are the same; with ``in_place``,
+        that widget given the new arrays (only those that changed are sent);
+        else a new widget."""
         cached = self._track_widgets.get(track["name"])
-        if cached is not None and np.array_equal(cached[0], track["times"]) \
-                and np.array_equal(cached[1], track["values"]):
-            return cached[2], False
+        if cached is not None:
+            times, values, widget = cached
+            same_times = np.array_equal(times, track["times"])
+            if same_times and np.array_equal(values, track["values"]):
+                return widget, False
+            if in_place:
+                with widget.hold_sync():
+                    if not same_times:
+                        widget.times = track["times"]
+                    widget.values = track["values"]
+                self._track_widgets[track["name"]] = (track["times"], track["values"], widget)
+                return widget, True
         widget = make_track(track)
         self._track_widgets[track["name"]] = (track["times"], track["values"], widget)
         return widget, True
@@ -264,8 +281,13 @@ class SkeletonView:
 
         Only what changed goes to the browser: the nodes are kept while the
         skeleton is the same, a keyframe track whose keyframes did not change
-        is the widget already there (a new clip and action refer to it), and a
-        trail's positions are replaced in place. The new action starts at the
+        is the widget already there, and a trail's positions are replaced in
+        place. While the tracks (names and duration) stay the same, as on a
+        new order for the same clip, the changed tracks get their new arrays in
+        place (one binary message each, ``workbench.ui.trackrefresh``) and the
+        action plays on, at its own time: no new clip, action or node message.
+        Otherwise a new clip and action are made, from the unchanged track
+        widgets and new ones; the new action starts at the
         playhead's time, playing if it was (no jump back to frame 0); the first
         clip a view shows puts a held playhead at ``still_time`` seconds, and
         the still picture is that pose, set as the nodes' own transforms too
@@ -288,9 +310,16 @@ class SkeletonView:
         if ghost is not None:
             ghost = np.asarray(ghost, dtype=np.float64)
             tracks += skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
+        duration = description["duration"]
+        # The same tracks (names, in order) over the same duration: the action in
+        # the page plays on and its tracks take the new keyframes (TrackRefresh).
+        in_place = (not changed and stage.action is not None and duration == self.duration
+                    and [t["name"] for t in tracks] == [t["name"] for t in self.tracks])
+        if in_place and stage.track_refresh is None:
+            stage.track_refresh = TrackRefresh(mixer=stage.mixer)
         track_widgets = []
         for track in tracks:
-            widget, new = self._track_widget(track)
+            widget, new = self._track_widget(track, in_place)
             track_widgets.append(widget)
             changed = changed or (new and track["name"].startswith("o"))
         trails = [self._trail(("x", p), positions[:, p], COLORS["trail_x"]) for p in trail_points]
@@ -303,21 +332,21 @@ class SkeletonView:
         if tuple(stage.world.children) != children:
             stage.world.children = children
         self.tracks = tracks
-        duration = description["duration"]
         self.still_time = float(still_time)
-        if self.duration == 0.0:
-            # the first clip: its still pose is what shows before the animation runs; later
-            # clips play at once (each node set here would send its matrix back, ~100 messages)
-            self._pose(self.tracks, still_time)
-        clip = three.AnimationClip(name="clip", tracks=track_widgets, duration=float(max(duration, 1e-3)))
-        self.action_box.children = (stage.play_clip(clip),)
-        first_clip = self.duration == 0.0
-        if duration != self.duration or self.playhead.duration != duration:
-            self.duration = duration
-            self.playhead.set_duration(duration)
-        if first_clip and still_time and not self.playhead.playing:
-            self.playhead.seek(still_time)
-        self.playhead.sync(self)
+        if not in_place:
+            if self.duration == 0.0:
+                # the first clip: its still pose is what shows before the animation runs; later
+                # clips play at once (each node set here would send its matrix back, ~100 messages)
+                self._pose(self.tracks, still_time)
+            clip = three.AnimationClip(name="clip", tracks=track_widgets, duration=float(max(duration, 1e-3)))
+            self.action_box.children = (stage.play_clip(clip),)
+            first_clip = self.duration == 0.0
+            if duration != self.duration or self.playhead.duration != duration:
+                self.duration = duration
+                self.playhead.set_duration(duration)
+            if first_clip and still_time and not self.playhead.playing:
+                self.playhead.seek(still_time)
+            self.playhead.sync(self)
         if frame_camera or (frame_camera is None and changed):
             both = positions if ghost is None else np.concatenate([positions, ghost], axis=1)
             first, stop = (0, len(both)) if window is None else (int(window[0]), int(window[1]))
