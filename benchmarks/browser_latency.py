@@ -13,7 +13,7 @@ Chromium. Four medians, each over at least ten changes (``--presses``):
 4. a gesture's release in the live loop -> the exaggerated motion playing: from
    the kernel's release (its wall clock, time.time()) to the first browser frame
    in which the running action samples the new keyframes (its tracks' arrays
-   are updated in place, ``workbench.ui.trackrefresh``; the page's clock, same
+   are updated in place, ``workbench.ui.pageanimation``; the page's clock, same
    machine) (target < 300 ms). The gestures come from the simulated remote.
 
 For scale, the same slider measurement on the harness's one-sphere scene

@@ -94,9 +94,9 @@ def test_playing_the_animation_changes_pixels(workbench_page):
     play.click()
     page.wait_for_timeout(200)
     first = lab.pixels(view)
-    if lab.wait_for_change(page, view, first, timeout_s=3.0) <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
-        pytest.xfail("playing, yet the picture is still after 3 s: seen only when the whole "
-                     "suite ran before it (the action is started once in the page; not yet found)")
+    # After every step was opened (views made, renderers handed between them) the page's
+    # render loop had stopped here: Play must start it again (workbench.ui.pageanimation).
+    assert lab.wait_for_change(page, view, first, timeout_s=3.0) > 0.002, "playing, yet the picture is still"
 
 
 def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):

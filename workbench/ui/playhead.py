@@ -172,16 +172,27 @@ class Playhead:
 
     # -- what the user does --------------------------------------------------------
     def play(self) -> float:
+        self._keep_drawing()
         seconds = self._anchor(self.time(), True)
         self._apply(seconds)
         self._start_ticker()
         return seconds
 
     def pause(self) -> float:
+        self._keep_drawing()
         seconds = self._anchor(self.time(), False)
         self._apply(seconds)
         self._show(seconds)
         return seconds
+
+    def _keep_drawing(self) -> None:
+        """Every view's page script (``workbench.ui.pageanimation``): Play and
+        Pause only change an action's time scale, which moves nothing in a
+        page whose render loop has stopped; the script starts it again."""
+        for view in self.views:
+            stage = getattr(view, "stage", None)
+            if stage is not None and hasattr(stage, "page_animation"):
+                stage.page_animation()
 
     def seek(self, seconds: float) -> float:
         """Every view to ``seconds`` (clamped to the clip), still playing if it was."""

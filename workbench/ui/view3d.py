@@ -6,7 +6,7 @@ as keyframe tracks (``workbench.ui.tracks``) in one ``AnimationClip`` played by 
 kernel round trip per frame. The scene's nodes (spheres, bone cylinders, segment
 meshes) share one geometry and one material each and are kept while the skeleton
 stays the same, so a new result only sends the keyframes that changed, in place
-in the tracks already there (``workbench.ui.trackrefresh``); scrubbing sends one number
+in the tracks already there (``workbench.ui.pageanimation``); scrubbing sends one number
 (``AnimationAction.time``). Cameras get ``aspect = width / height``; OrbitControls
 let the user turn the view.
 
@@ -30,7 +30,7 @@ from workbench.adaptation.camera import frame_points
 from workbench.mesh.animation import DEFAULT_MAX_FPS
 from workbench.ui import palette
 from workbench.ui.playhead import Playhead, sync_action
-from workbench.ui.trackrefresh import TrackRefresh
+from workbench.ui.pageanimation import PageAnimation
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
 from workbench.ui.wheel import WheelZoom
 
@@ -110,10 +110,7 @@ class Stage:
         self.zoom_buttons = widgets.HBox([self.zoom_in, self.zoom_out, self.wheel])
         self.mixer = None
         self.action = None
-        # Made for the first tracks changed under a playing action (``SkeletonView.show``),
-        # when the page is idle rather than busy making a new view's models: an
-        # anywidget whose script has not started within 2 s is reported as an error.
-        self.track_refresh = None
+        self._page_animation = None  # made on demand: ``page_animation``
 
     def look(self, position, target, up=(0.0, 1.0, 0.0), fov: float | None = None, view=None):
         """Place the camera (meters) and aim the orbit controls at ``target``.
@@ -161,6 +158,15 @@ class Stage:
         placement = frame_points(points, -direction, (0.0, 1.0, 0.0), fov_deg=float(self.camera.fov),
                                  aspect=self.width / self.height, margin=margin, near=0.1)
         self.look(placement.position, placement.target, placement.up)
+
+    def page_animation(self):
+        """The page script that keeps this stage's animation right in the page
+        (``workbench.ui.pageanimation``), made at the first call (once there is
+        a mixer): call it when the user plays, pauses or changes keyframes,
+        not while a new view's models are being made."""
+        if self._page_animation is None and self.mixer is not None:
+            self._page_animation = PageAnimation(mixer=self.mixer)
+        return self._page_animation
 
     def play_clip(self, clip):
         """Replace the animation with ``clip`` (the nodes stay), returning the new action."""
@@ -284,7 +290,7 @@ class SkeletonView:
         is the widget already there, and a trail's positions are replaced in
         place. While the tracks (names and duration) stay the same, as on a
         new order for the same clip, the changed tracks get their new arrays in
-        place (one binary message each, ``workbench.ui.trackrefresh``) and the
+        place (one binary message each, ``workbench.ui.pageanimation``) and the
         action plays on, at its own time: no new clip, action or node message.
         Otherwise a new clip and action are made, from the unchanged track
         widgets and new ones; the new action starts at the
@@ -312,11 +318,11 @@ class SkeletonView:
             tracks += skeleton_tracks(ghost, frame_time, parents, prefix="o", max_fps=max_fps)["tracks"]
         duration = description["duration"]
         # The same tracks (names, in order) over the same duration: the action in
-        # the page plays on and its tracks take the new keyframes (TrackRefresh).
+        # the page plays on and its tracks take the new keyframes (PageAnimation).
         in_place = (not changed and stage.action is not None and duration == self.duration
                     and [t["name"] for t in tracks] == [t["name"] for t in self.tracks])
-        if in_place and stage.track_refresh is None:
-            stage.track_refresh = TrackRefresh(mixer=stage.mixer)
+        if in_place:
+            stage.page_animation()
         track_widgets = []
         for track in tracks:
             widget, new = self._track_widget(track, in_place)
