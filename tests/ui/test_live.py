@@ -55,6 +55,7 @@ def test_an_order_starts_at_the_clip_time_of_the_press(live):
     live.clock.now += 0.9  # the gesture takes a while; the clip plays on
     ghost = {t.name: t.model_id for t in live.view.stage.action.clip.tracks if t.name.startswith("o")}
     old_action = live.view.stage.action
+    live.view.stage.page_animation().running = True  # as the page says once its script runs
     def animation_models():
         return sum(1 for w in list(widget_module._instances.values())
                    if isinstance(w, (three.KeyframeTrack, three.AnimationClip, three.AnimationAction)))

@@ -154,7 +154,7 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     says, so a held frame is a running action at time scale 0."""
     view = _skeleton_view()
     action = view.stage.action
-    models = len(widget_module._instances)
+    models = set(widget_module._instances)
     sent = Sent(monkeypatch)
     view.scrub.value = 0.5
     assert action.time == pytest.approx(0.5) and action.timeScale == 0.0 and not action.paused
@@ -173,4 +173,7 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     assert action.timeScale == 0.0 and not action.paused  # paused would not apply a new time
     view.seek(0.25)
     assert action.timeScale == 0.0 and action.time == pytest.approx(0.25)
-    assert len(widget_module._instances) == models
+    # nothing made but, at the first Play, the page script that keeps the view drawing
+    made = [w for key, w in widget_module._instances.items() if key not in models]
+    assert sorted(type(w).__name__ for w in made) == ["Layout", "PageAnimation"]
+    assert view.stage.page_animation() in made

@@ -63,6 +63,7 @@ def test_views_and_cursors_follow_and_a_new_clip_keeps_the_time():
     assert one.stage.action.time == pytest.approx(1.25)  # the browser advances it, not the kernel
     # a parameter change keeps the action (its tracks take the new keyframes): it plays on
     old = one.stage.action
+    one.stage.page_animation().running = True  # as the page says once its script runs
     rng = np.random.default_rng(2)
     one.show(np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0), 1 / 30, [-1, 0, 1])
     assert one.stage.action is old and old.timeScale == 1.0
@@ -81,6 +82,7 @@ def test_only_changed_keyframes_are_sent_in_place(monkeypatch):
 
     view = _view()
     action = view.stage.action
+    view.stage.page_animation().running = True  # as the page says once its script runs
     first = {t.name: (t, np.array(t.values)) for t in action.clip.tracks}
     rng = np.random.default_rng(1)
     clip = np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0)
@@ -99,6 +101,15 @@ def test_only_changed_keyframes_are_sent_in_place(monkeypatch):
     widgets = [t for t, _ in first.values()]
     tracks = [(widget.name, keys) for widget, keys in sent if any(widget is t for t in widgets)]
     assert sorted(tracks) == [(name, ["values"]) for name in changed]
+
+
+def test_keyframes_go_in_a_new_action_until_the_page_script_runs():
+    view = _view()
+    action = view.stage.action
+    rng = np.random.default_rng(4)
+    view.show(np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0), 1 / 30, [-1, 0, 1])
+    assert view.stage.action is not action  # no page script running yet: a new clip and action
+    assert view.stage.page_animation() is not None and not view.stage.page_animation().running
 
 
 def _report(playhead, time, wall, scale=1.0, epoch=None):

@@ -37,7 +37,10 @@ The widget is never displayed; it lives as a model in the page. It is made
 on demand (``Stage.page_animation``: at the first Play, Pause or in-place
 update), when the page is idle rather than busy making a new view's models:
 anywidget reports a script that has not started within 2 s as an error. A
-standalone page without a kernel does not have it.
+standalone page without a kernel does not have it. Keyframes are changed in
+place only once the page says the script runs (``running``); until then (the
+first change, or a page whose script did not start) a new clip and action are
+made, as before.
 """
 
 from __future__ import annotations
@@ -101,7 +104,7 @@ export default {
             requestAnimationFrame(tick);
         };
         model.on("change:mixer", follow);
-        follow();
+        follow().then(() => { model.set("running", true); model.save_changes(); });
         requestAnimationFrame(tick);
         return () => { stopped = true; };
     },
@@ -116,3 +119,5 @@ class PageAnimation(anywidget.AnyWidget):
 
     _esm = _ESM % STILL_FRAMES
     mixer = traitlets.Instance(Widget, allow_none=True).tag(sync=True, **widget_serialization)
+    #: set by the page once its script runs: until then new keyframes go in a new clip and action
+    running = traitlets.Bool(False).tag(sync=True)

@@ -319,10 +319,10 @@ class SkeletonView:
         duration = description["duration"]
         # The same tracks (names, in order) over the same duration: the action in
         # the page plays on and its tracks take the new keyframes (PageAnimation).
-        in_place = (not changed and stage.action is not None and duration == self.duration
-                    and [t["name"] for t in tracks] == [t["name"] for t in self.tracks])
-        if in_place:
-            stage.page_animation()
+        same_tracks = (not changed and stage.action is not None and duration == self.duration
+                       and [t["name"] for t in tracks] == [t["name"] for t in self.tracks])
+        script = stage.page_animation() if same_tracks else None
+        in_place = same_tracks and script.running  # the page's script points the action at them
         track_widgets = []
         for track in tracks:
             widget, new = self._track_widget(track, in_place)
