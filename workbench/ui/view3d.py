@@ -219,8 +219,11 @@ class SkeletonView:
         # kernel, the AnimationAction's own play / pause / stop / loop view.
         self.action_box = widgets.HBox([])
         self.controls = widgets.HBox([self.play_button, self.pause_button, self.scrub])
+        # The controls wrap within the view's width, so a step's own controls fit beside
+        # the view at 1280 x 800 instead of dropping under it.
         self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.controls, self.stage.zoom_buttons])])
+                                    widgets.HBox([self.controls, self.stage.zoom_buttons],
+                                                 layout={"flex_flow": "row wrap", "width": f"{width}px"})])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def use_playhead(self, playhead) -> None:
@@ -428,10 +431,11 @@ class MeshView:
         self.target_scales: dict = {}  # name -> [factor per target], as shown in the browser
         self.duration = 0.0
         self.playhead = None  # set by Playhead.attach: a new action starts at its time
+        # In the notebook, Play / Pause and the time are the step's playhead (beside the
+        # view); a standalone page without a kernel plays through the AnimationAction's
+        # own buttons instead, and has no zoom buttons (they would need the kernel).
         self.action_box = widgets.HBox([])
-        self.widget = widgets.VBox([self.stage.title, self.stage.renderer,
-                                    widgets.HBox([self.action_box, self.stage.zoom_buttons])])
-        # For a page without a kernel: the zoom buttons would need one.
+        self.widget = widgets.VBox([self.stage.title, self.stage.renderer, self.stage.zoom_buttons])
         self.page_widget = widgets.VBox([self.stage.title, self.stage.renderer, self.action_box])
 
     def build(self, segments):
