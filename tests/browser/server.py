@@ -65,6 +65,13 @@ HARMLESS_CONSOLE_ERRORS = (
     # browser tries the raw ``attachment:`` URL once before JupyterLab's resolver puts
     # the picture's data in its place; the picture then shows (seen on the screenshot).
     "Failed to load resource: net::ERR_UNKNOWN_URL_SCHEME",
+    # anywidget 0.9 rejects a model's ``ready`` promise when its script has not
+    # started within 2 s (``AbortSignal.timeout(2000)``) and logs this; the model
+    # goes on starting. Seen on a busy page drawing in software WebGL, in some
+    # whole-suite runs only. What the anywidget models do is asserted by their own
+    # browser tests (the page clock in test_live.py, the wheel zoom in
+    # test_class_views.py, the keyframes in place in the live press test).
+    "[anywidget] Failed to initialize model.",
 )
 
 # Settings written to the temporary user-settings folder before the lab starts.
