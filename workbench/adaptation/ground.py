@@ -432,8 +432,11 @@ def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, 
             inside = (k >= 0) & subtree[child, np.maximum(k, 0)]
             if inside.any():
                 h_k = heights[f[inside], k[inside]]
-                scale[inside] = np.clip((keep_height[rows][inside] - level[rows][inside])
-                                        / (h_k - h_u[inside]), 0.0, 1.0)
+                # keep under the level (a ground given above a support joint) and the
+                # lowest point: the quotient is -inf, clipped to 0 (the ground wins)
+                with np.errstate(divide="ignore"):
+                    scale[inside] = np.clip((keep_height[rows][inside] - level[rows][inside])
+                                            / (h_k - h_u[inside]), 0.0, 1.0)
         origin = positions[f, anchor, :][:, None, :]                      # (n, 1, 3)
         mask = subtree[child][:, :, None]                                 # (n, P, 1)
         block = positions[f]
