@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from adaptation.figures import FEET, PARENTS, standing
 from workbench.adaptation.ground import apply_ground_constraint, foot_points, helper_points, support_phases
 from workbench.motion.bodymap import BodyMap, Segment
 
@@ -475,3 +476,21 @@ def test_foot_points_need_both_foot_segments():
     body = BodyMap(segments={"left_foot": Segment("left_foot", 11, 12)}, groups={})
     with pytest.raises(ValueError, match=r"^body map has no 'right_foot' segment"):
         foot_points(body)
+
+
+def test_a_foot_shrunk_after_a_frame_was_raised_stays_finite():
+    # Found by a random search: the floor given at 0.46 m, the left hip and ankle and the
+    # right foot pushed far under it. Frames raised because nothing could be shrunk
+    # used to leave the right foot above the level it was shrunk to: a collapsed branch
+    # then divided by zero and the clip came back as NaN.
+    original = standing(1)
+    pushed = original.copy()
+    pushed[0, 9] = (0.45, 1.02, 0.03)
+    pushed[0, 11] = (-0.13, -0.27, -0.09)
+    pushed[0, 4:6, 1] = (1.07, 0.69)
+    pushed[0, 15] = (-0.1, -0.2, 0.0)
+    pushed[0, 16] = (-0.1, -0.28, 0.2)
+    result = apply_ground_constraint(pushed, original, FEET, PARENTS, 1.0, frame_time=DT, ground=0.46)
+    assert np.isfinite(result.positions).all()
+    assert result.positions[..., 1].min() >= 0.46 - 1e-9
+    assert result.support_missed.all()

@@ -503,11 +503,17 @@ class _Corrector:
                 continue
             shrunk = True
             heights = self.out[..., self.up] + self.lift[:, None]
-            level = target[rows, k]
+            # Foot k's level in the lifted frame: its original height, raised like the primary
+            # foot's by ``extra`` (the lift of frames where no limb could be shrunk). With the
+            # original height alone, a frame raised by ``extra`` could have foot k above its
+            # level: a "shrink" that stretched, or divided by zero on a collapsed branch.
+            level = target[rows, k] + self.extra[rows]
             stuck, points = _scale_branch(self.out, heights, rows, joint[rows, k], level, self.ancestors,
                                           self.subtree, self.eligible)
-            if stuck.size:  # no ancestor above: lift to that foot instead
-                self.extra[stuck] += target[stuck, k] - heights[stuck, points]
+            if stuck.size:  # no ancestor above: lift to that foot instead, seen by the next shrink too
+                rise = target[stuck, k] + self.extra[stuck] - heights[stuck, points]
+                self.extra[stuck] += rise
+                self.lift[stuck] += rise
         return shrunk
 
     def _shrink_under(self, keep_support: bool) -> bool:
