@@ -65,7 +65,8 @@ MODULES = {
     "kinematics": (["workbench/motion/kinematics.py"],
                    ["tests/motion/test_kinematics.py", "tests/motion/test_bvh.py"]),
     "bvh": (["workbench/motion/bvh.py"],
-            ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py"]),
+            ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py",
+             "tests/motion/test_bvh_limits.py", "tests/motion/test_export.py"]),
 }
 
 STATUS_KILLED = {"killed", "timeout"}
@@ -224,10 +225,13 @@ print(json.dumps(verdicts))
 """
 
 
-def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[str, str]:
+def check(name: str, mutants: list[str], only: list[str] | None = None,
+          exclude: list[str] | None = None) -> dict[str, str]:
     """Run the module's tests as they are now against each named mutant (default: the
     survivors of the last run), switched on through mutmut's trampoline in the run's
-    copy of the package: which mutants the tests added since kill."""
+    copy of the package: which mutants the tests added since kill. ``exclude``: tests
+    (``-k`` words) left out, e.g. the tests of a fix made after the run, which fail on
+    the run's copy of the module whatever the mutant."""
     folder = BUILD / name
     if not mutants:
         mutants = list(json.loads((BUILD / f"{name}.json").read_text())["survivors"])
@@ -235,6 +239,8 @@ def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[
     for test in tests:   # the run's copy of the tests, brought up to date
         shutil.copyfile(ROOT / test, folder / "mutants" / test)
     args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data", *tests]
+    if exclude:
+        args += ["-k", " and ".join(f"not {word}" for word in exclude)]
     run = subprocess.run([sys.executable, "-c", CHECK], cwd=folder / "mutants", env=environment(),
                          text=True, input=json.dumps([mutants, args]), capture_output=True,
                          check=False)
@@ -275,9 +281,12 @@ def main(argv=None) -> int:
                              "(default: the survivors of its last run)")
     parser.add_argument("--tests", nargs="+", metavar="FILE",
                         help="with --check: only these test files (the ones added since the run)")
+    parser.add_argument("--exclude", nargs="+", metavar="WORD",
+                        help="with --check: leave out the tests these -k words name (the tests "
+                             "of a fix made after the run)")
     args = parser.parse_args(argv)
     if args.check:
-        verdicts = check(args.check, args.modules, args.tests)
+        verdicts = check(args.check, args.modules, args.tests, args.exclude)
         for mutant, verdict in sorted(verdicts.items()):
             print(f"{verdict:9s} {mutant}")
         killed = sum(v == "killed" for v in verdicts.values())

@@ -266,6 +266,14 @@ def test_a_lift_within_rounding_is_dropped():
         result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, 1.0, frame_time=DT,
                                          ground=-1.0, lower_body=True)
         np.testing.assert_array_equal(result.lift, lift)
+    # Heights from 0 to 2 m: the tolerance is 2e-9.
+    original[:, :, 1] = [1.5, 0.75, 0.25, 0.0, 2.0, 1.0]
+    for toe, lift in ((-2e-9, 0.0), (-4e-9, 4e-9)):
+        pushed = original.copy()
+        pushed[:, 3, 1] = toe
+        result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, 1.0, frame_time=DT,
+                                         ground=-1.0, lower_body=True)
+        np.testing.assert_array_equal(result.lift, lift)
 
 
 def test_frames_without_support_take_the_lift_interpolated_between_support_frames():
@@ -349,6 +357,7 @@ def test_a_leg_under_the_floor_is_shrunk_about_the_hips(pushed_leg, s):
     expected[:, 1:4] = hips + s * (np.array(pushed_leg) - hips)
     np.testing.assert_allclose(result.positions, expected, atol=1e-12)
     assert not result.lift.any()
+    assert not result.support_missed.any()        # no support is kept without a lift
 
 
 def test_a_point_just_below_a_branching_joint_shrinks_only_its_own_branch():
@@ -429,6 +438,7 @@ def test_a_support_joint_pushed_down_is_lifted_back(parents, feet, rest, sunk, n
     result = apply_ground_constraint(pushed, original, feet, parents, 1.0, frame_time=DT, ground=0.0)
     assert (result.support_joint[:, 0] == sunk[-1]).all()
     np.testing.assert_allclose(result.positions, _raised(pushed, 0.02), atol=1e-12)
+    assert result.lowest_before == pytest.approx(0.01) and result.lowest_after == pytest.approx(0.03)
 
 
 def test_a_given_ground_above_the_support_toe_wins():
@@ -494,3 +504,156 @@ def test_a_foot_shrunk_after_a_frame_was_raised_stays_finite():
     assert np.isfinite(result.positions).all()
     assert result.positions[..., 1].min() >= 0.46 - 1e-9
     assert result.support_missed.all()
+
+
+# ---------------------------------------------------------------- parameters, defaults, errors
+
+@pytest.mark.parametrize("options", [
+    {},                                                  # the documented defaults
+    dict(height_threshold=0.03, speed_threshold=0.25, hysteresis=1.3, min_duration=0.05),
+])
+def test_thresholds_reach_the_support_detection(options):
+    # At 120 frames per second (0.1 s is 12 frames), against the frame-by-frame
+    # detection with the defaults written out: height 4 cm, speed 15 cm/s, hysteresis
+    # 1.5, 0.1 s.
+    rng = np.random.default_rng(5)
+    positions = _walking_feet(rng, 150, 2)
+    feet = ((1, 2), (3, 4))
+    parents = np.array([-1, 0, 1, 0, 3])
+    expected = reference_support(positions, feet, 1.0, 1 / 120, **{
+        **dict(height_threshold=0.04, speed_threshold=0.15, hysteresis=1.5, min_duration=0.1), **options})
+    phases = support_phases(positions, feet, 1.0, 1 / 120, **options)
+    np.testing.assert_array_equal(phases.support, expected[0])
+    result = apply_ground_constraint(positions, None, feet, parents, frame_time=1 / 120, **options)
+    np.testing.assert_array_equal(result.support, expected[0])
+    np.testing.assert_array_equal(result.phases.support, expected[0])
+    np.testing.assert_array_equal(result.support_joint, expected[1])
+    assert result.feet == feet and result.unit_scale == 1.0
+    assert result.summary()["ground_m"] == pytest.approx(result.ground)
+
+
+def test_two_frames_have_speeds():
+    # Two frames 10 cm apart at 30 fps: 3 m/s, not support; the same two frames still are.
+    positions = np.zeros((2, 3, 3))
+    positions[:, 0, 1] = 1.0
+    positions[1, 1:, 2] = 0.1
+    assert not support_phases(positions, ((1, 2),), 1.0, DT).support.any()
+    positions[1, 1:, 2] = 0.0
+    assert support_phases(positions, ((1, 2),), 1.0, DT).support.all()
+
+
+def test_an_ankle_level_with_its_toe_is_the_support_joint():
+    positions = np.zeros((4, 3, 3))
+    positions[:, 0, 1] = 1.0
+    positions[:, 1:, 1] = 0.05
+    assert (support_phases(positions, ((1, 2),), 1.0, DT).joint == 1).all()
+
+
+@pytest.mark.parametrize("pattern, expected", [
+    # min_duration of 2 frames: a 1-frame gap is filled and a 1-frame touch removed,
+    # except at the clip's ends; 2-frame runs stay.
+    ("1111011110000100001", "1111111110000000001"),
+    ("0111100111", "0111100111"),
+    ("1011110110", "1111111110"),
+    ("0100000100", "0000000000"),
+])
+def test_runs_shorter_than_the_minimum_duration(pattern, expected):
+    support = np.array([c == "1" for c in pattern])
+    positions = np.zeros((len(pattern), 3, 3))
+    positions[:, 0, 1] = 1.0
+    positions[:, 1:, 1] = np.where(support, 0.0, 0.3)[:, None]
+    phases = support_phases(positions, ((1, 2),), 1.0, 0.01, speed_threshold=1e9, min_duration=0.02)
+    assert "".join("1" if s else "0" for s in phases.support[:, 0]) == expected
+
+
+def test_hysteresis_holds_a_contact_that_starts_strict_in_the_first_frame():
+    # Heights 1, 5, 5, 5, 7 cm over a rest of 1 cm (the 5th percentile): strict (under
+    # 4 cm above rest) only in frame 0, loose (under 6 cm) until frame 3.
+    positions = np.zeros((5, 3, 3))
+    positions[:, 0, 1] = 1.0
+    positions[:, 1:, 1] = np.array([0.01, 0.05, 0.05, 0.05, 0.10])[:, None]
+    phases = support_phases(positions, ((1, 2),), 1.0, DT, speed_threshold=1e9, min_duration=0.0)
+    np.testing.assert_array_equal(phases.contact[:, 0, 0], [True, True, True, True, False])
+    # a loose run that no strict frame started is not contact: 1, 10, 5.5, 5.5, 1 cm
+    positions[:, 1:, 1] = np.array([0.01, 0.10, 0.055, 0.055, 0.01])[:, None]
+    phases = support_phases(positions, ((1, 2),), 1.0, DT, speed_threshold=1e9, min_duration=0.0)
+    np.testing.assert_array_equal(phases.contact[:, 0, 0], [True, False, False, False, True])
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(unit_scale=0.0), r"^unit_scale \(0.0\) and frame_time \(0.03333333333333333\) must be positive$"),
+    (dict(frame_time=0.0), r"^unit_scale \(1.0\) and frame_time \(0.0\) must be positive$"),
+    (dict(unit_scale=-1.0, frame_time=1.0), r"^unit_scale \(-1.0\) and frame_time \(1.0\) must be positive$"),
+    (dict(hysteresis=0.9), r"^hysteresis must be >= 1, got 0.9$"),
+])
+def test_support_detection_refuses_bad_parameters(kwargs, message):
+    args = dict(unit_scale=1.0, frame_time=DT)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        support_phases(_leg(4), LEG_FEET, **args)
+
+
+def test_errors_name_the_original_and_the_feet():
+    with pytest.raises(ValueError, match=r"^original must have shape \(F, P, 3\) with F >= 1"):
+        support_phases(np.zeros((0, 6, 3)), LEG_FEET, 1.0, DT)
+    with pytest.raises(ValueError, match=r"^original has shape \(5, 6, 3\), expected \(4, 6, 3\)$"):
+        apply_ground_constraint(_leg(4), _leg(5), LEG_FEET, LEG_PARENTS, frame_time=DT)
+    with pytest.raises(ValueError, match=r"^feet are required: a BodyMap or a sequence of \(ankle, toe\) "
+                                         r"point indices$"):
+        apply_ground_constraint(_leg(4), None, None, LEG_PARENTS, frame_time=DT)
+    with pytest.raises(ValueError, match=r"^at least one foot is needed$"):
+        apply_ground_constraint(_leg(4), None, (), LEG_PARENTS, frame_time=DT)
+    with pytest.raises(ValueError, match=r"^feet\[0\] point index 6 out of range for 6 points$"):
+        apply_ground_constraint(_leg(4), None, ((2, 6),), LEG_PARENTS, frame_time=DT)
+    with pytest.raises(ValueError, match=r"^parents are required: a Skeleton or an array of shape \(P,\)$"):
+        apply_ground_constraint(_leg(4), None, LEG_FEET, None, frame_time=DT)
+
+
+def test_a_foot_moved_by_exactly_the_tolerance_is_not_exaggerated():
+    # 1e-4 m is the default moved_tolerance: a foot moved by it is still; more is moved.
+    original = _leg(3)
+    for shift, case in ((1e-4, "upper_body"), (2e-4, "lower_body")):
+        pushed = original.copy()
+        pushed[:, 2, 0] = shift
+        assert apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, frame_time=DT).case == case
+
+
+def test_penetration_is_counted_beyond_a_millimetre_not_at_it():
+    original = _leg(3)
+    pushed = original.copy()
+    pushed[0, 5, 1] = -0.001
+    pushed[1, 5, 1] = -0.002
+    result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, frame_time=DT, ground=0.0)
+    assert result.penetrating_before == 1
+    assert result.lowest_before == pytest.approx(-0.002)
+
+
+def test_the_lowest_heights_are_measured_from_the_ground():
+    # The figure standing on a floor given 1 cm under its toes, nothing to do.
+    result = apply_ground_constraint(_leg(3), None, LEG_FEET, LEG_PARENTS, frame_time=DT, ground=0.02)
+    assert result.lowest_before == pytest.approx(0.01) and result.lowest_after == pytest.approx(0.01)
+    assert result.frames_corrected == 0
+
+
+def test_a_root_ankle_under_a_given_ground_is_reported_missed():
+    # The ankle (the root and the support joint) rests at 3 cm, the floor is given at
+    # 4 cm: the ground wins, the body is lifted 1 cm and every frame is reported.
+    parents, feet, rest, _ = ROOT_FOOT
+    original = np.repeat(rest[None], 4, axis=0)
+    result = apply_ground_constraint(original, None, feet, parents, 1.0, frame_time=DT, ground=0.04,
+                                     lower_body=True)
+    np.testing.assert_allclose(result.positions, _raised(original, 0.01), atol=1e-12)
+    assert result.support_missed.all()
+    assert result.summary()["support_frames_missed"] == 4
+
+
+def test_a_support_joint_off_by_less_than_a_micrometre_is_not_missed():
+    # In centimetres: the toe sinks 1e-7 cm (1e-9 m), within the lift's rounding
+    # tolerance (1e-9 of the 137 cm height range): no lift, and 1e-9 m is not a miss.
+    original = _leg(3) * 100
+    pushed = original.copy()
+    pushed[:, 3, 1] -= 1e-7
+    result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, 0.01, frame_time=DT,
+                                     ground=-100.0, lower_body=True)
+    assert not result.lift.any()
+    assert not result.support_missed.any()
