@@ -204,23 +204,46 @@ def _raised(positions, dy):
     return out
 
 
-def test_a_shrink_that_holds_the_support_toe_lands_the_ankle_after_the_lift():
-    # The ankle pushed under the floor (y = 0) and under its own toe, which stays at
-    # 3 cm. The branch below the knee is shrunk by s = (h0(toe) - 0) / (h(toe) - h(ankle))
-    # = 0.03 / 0.05 = 0.6 about the knee, then the body lifted so the toe is back at
-    # 3 cm: the ankle ends on the floor.
+@pytest.mark.parametrize("ground, expected, lift", [
+    # s = 0.03 / 0.05 = 0.6: ankle (0, 0.188, 0.03), toe (0, 0.218, 0.072) before the lift
+    (0.0, [(0.0, 0.812, 0.0), (0.0, 0.312, 0.0), (0.0, 0.0, 0.03), (0.0, 0.03, 0.072),
+           (0.2, 1.212, 0.0), (0.2, 0.712, 0.0)], 0.03 - 0.218),
+    # s = (0.03 - 0.01) / 0.05 = 0.4: ankle (0, 0.292, 0.02), toe (0, 0.312, 0.048)
+    (0.01, [(0.0, 0.718, 0.0), (0.0, 0.218, 0.0), (0.0, 0.01, 0.02), (0.0, 0.03, 0.048),
+            (0.2, 1.118, 0.0), (0.2, 0.618, 0.0)], 0.03 - 0.312),
+])
+def test_a_shrink_that_holds_the_support_toe_lands_the_ankle_after_the_lift(ground, expected, lift):
+    # The ankle pushed under the floor and under its own toe, which stays at 3 cm. The
+    # branch below the knee is shrunk about the knee by s = (h0(toe) - ground) /
+    # (h(toe) - h(ankle)), then the body lifted so the toe is back at 3 cm: the ankle
+    # ends on the floor.
     original = _leg(5)
     pushed = original.copy()
     pushed[:, 2] = (0.0, -0.02, 0.05)
     result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, 1.0, frame_time=DT,
-                                     ground=0.0)
+                                     ground=ground)
     assert result.case == "lower_body"
-    # knee + 0.6 (p - knee): ankle (0, 0.188, 0.03), toe (0, 0.218, 0.072); lift 0.03 - 0.218
-    expected = np.array([(0.0, 0.812, 0.0), (0.0, 0.312, 0.0), (0.0, 0.0, 0.03), (0.0, 0.03, 0.072),
-                         (0.2, 1.212, 0.0), (0.2, 0.712, 0.0)])
-    np.testing.assert_allclose(result.positions, np.repeat(expected[None], 5, axis=0), atol=1e-12)
-    np.testing.assert_allclose(result.lift, -0.188, atol=1e-12)
+    np.testing.assert_allclose(result.positions, np.repeat(np.array(expected)[None], 5, axis=0), atol=1e-12)
+    np.testing.assert_allclose(result.lift, lift, atol=1e-12)
     assert not result.support_missed.any()
+
+
+def test_a_leg_under_the_floor_in_flight_is_shrunk_about_the_hips():
+    # The foot stands in frames 0-3 and swings (30 cm up, 3 m/s) in 4-9; in frame 7 the
+    # leg is pushed under the floor (3 cm, the toes' rest): no support there to keep,
+    # so knee, ankle and toe are scaled about the hips by (1 - 0.03) / (1 + 0.25).
+    original = _leg(10)
+    original[5:, 2:4, 1] += 0.3
+    original[5:, 2:4, 2] += 0.1 * np.arange(1, 6)[:, None]
+    pushed = original.copy()
+    leg = np.array([(0.0, -0.05, 0.2), (0.0, -0.2, 0.3), (0.0, -0.25, 0.4)])
+    pushed[7, 1:4] = leg
+    result = apply_ground_constraint(pushed, original, LEG_FEET, LEG_PARENTS, 1.0, frame_time=DT)
+    assert result.support[:4, 0].all() and not result.support[4:, 0].any()
+    assert result.case == "lower_body" and result.ground == pytest.approx(0.03)
+    expected = pushed.copy()
+    expected[7, 1:4] = np.array([0.0, 1.0, 0.0]) + 0.97 / 1.25 * (leg - [0.0, 1.0, 0.0])
+    np.testing.assert_allclose(result.positions, expected, atol=1e-12)
 
 
 def test_an_arm_under_the_floor_is_shrunk_by_the_papers_scale_after_the_lift():
@@ -319,8 +342,9 @@ LEGS_REST = np.array([(0.0, 1.0, 0.0), (0.1, 0.5, 0.0), (0.1, 0.08, 0.0), (0.1, 
 
 @pytest.mark.parametrize("n_frames", [1, 5])
 def test_the_foot_that_sank_less_sets_the_lift_and_the_other_is_shrunk_to_its_height(n_frames):
-    # Left foot 2 cm lower, right foot 6 cm lower (both in support): the body is lifted
-    # 2 cm; the right toe, still 4 cm too low (at -1 cm), is brought to 3 cm by shrinking
+    # Left foot 2 cm lower, right foot 6 cm lower (both in support), the floor given at
+    # 0 (under the toes): the body is lifted 2 cm; the right toe, still 4 cm too low (at
+    # -1 cm), is brought to its own 3 cm (not to the floor) by shrinking
     # the branch below the right ankle (at 4 cm after the lift, the first point above
     # 3 cm) by (0.04 - 0.03) / (0.04 + 0.01) = 0.2: the toe ends at
     # ankle + 0.2 (toe - ankle) = (-0.1, 0.01, 0.024) + the lift.
@@ -328,8 +352,9 @@ def test_the_foot_that_sank_less_sets_the_lift_and_the_other_is_shrunk_to_its_he
     pushed = original.copy()
     pushed[:, 2:4, 1] -= 0.02
     pushed[:, 5:7, 1] -= 0.06
-    result = apply_ground_constraint(pushed, original, LEGS_FEET, LEGS_PARENTS, 1.0, frame_time=DT)
-    assert result.support.all() and result.ground == pytest.approx(0.03)
+    result = apply_ground_constraint(pushed, original, LEGS_FEET, LEGS_PARENTS, 1.0, frame_time=DT,
+                                     ground=0.0)
+    assert result.support.all()
     expected = pushed.copy()
     expected[:, 6] = (-0.1, 0.01, 0.024)
     expected[..., 1] += 0.02
@@ -510,7 +535,7 @@ def test_a_foot_shrunk_after_a_frame_was_raised_stays_finite():
 
 @pytest.mark.parametrize("options", [
     {},                                                  # the documented defaults
-    dict(height_threshold=0.03, speed_threshold=0.25, hysteresis=1.3, min_duration=0.05),
+    dict(height_threshold=0.02, speed_threshold=0.3, hysteresis=1.0, min_duration=0.05),
 ])
 def test_thresholds_reach_the_support_detection(options):
     # At 120 frames per second (0.1 s is 12 frames), against the frame-by-frame
@@ -520,8 +545,11 @@ def test_thresholds_reach_the_support_detection(options):
     positions = _walking_feet(rng, 150, 2)
     feet = ((1, 2), (3, 4))
     parents = np.array([-1, 0, 1, 0, 3])
-    expected = reference_support(positions, feet, 1.0, 1 / 120, **{
-        **dict(height_threshold=0.04, speed_threshold=0.15, hysteresis=1.5, min_duration=0.1), **options})
+    defaults = dict(height_threshold=0.04, speed_threshold=0.15, hysteresis=1.5, min_duration=0.1)
+    expected = reference_support(positions, feet, 1.0, 1 / 120, **{**defaults, **options})
+    for name in options:   # each option changes the support of this clip on its own
+        alone = reference_support(positions, feet, 1.0, 1 / 120, **{**defaults, **options, name: defaults[name]})
+        assert (alone[0] != expected[0]).any(), name
     phases = support_phases(positions, feet, 1.0, 1 / 120, **options)
     np.testing.assert_array_equal(phases.support, expected[0])
     result = apply_ground_constraint(positions, None, feet, parents, frame_time=1 / 120, **options)
@@ -567,11 +595,11 @@ def test_runs_shorter_than_the_minimum_duration(pattern, expected):
 
 
 def test_hysteresis_holds_a_contact_that_starts_strict_in_the_first_frame():
-    # Heights 1, 5, 5, 5, 7 cm over a rest of 1 cm (the 5th percentile): strict (under
-    # 4 cm above rest) only in frame 0, loose (under 6 cm) until frame 3.
+    # Heights 1, 6.5, 6.5, 6.5, 12 cm over a rest of 2.1 cm (the 5th percentile): strict
+    # (under 4 cm above rest) only in frame 0, loose (under 6 cm) until frame 3.
     positions = np.zeros((5, 3, 3))
     positions[:, 0, 1] = 1.0
-    positions[:, 1:, 1] = np.array([0.01, 0.05, 0.05, 0.05, 0.10])[:, None]
+    positions[:, 1:, 1] = np.array([0.01, 0.065, 0.065, 0.065, 0.12])[:, None]
     phases = support_phases(positions, ((1, 2),), 1.0, DT, speed_threshold=1e9, min_duration=0.0)
     np.testing.assert_array_equal(phases.contact[:, 0, 0], [True, True, True, True, False])
     # a loose run that no strict frame started is not contact: 1, 10, 5.5, 5.5, 1 cm
