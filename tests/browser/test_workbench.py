@@ -99,6 +99,41 @@ def test_playing_the_animation_changes_pixels(workbench_page):
     assert lab.wait_for_change(page, view, first, timeout_s=3.0) > 0.002, "playing, yet the picture is still"
 
 
+# Count the frames the Exaggerate view's scene draws (its "afterRender" events).
+_COUNT_RENDERS_JS = """(sceneId) => {
+    const scene = window.__models[sceneId];
+    window.__renders = 0;
+    if (!scene.__counted) { scene.on('afterRender', () => { window.__renders++; }); scene.__counted = true; }
+}"""
+
+
+def test_a_paused_view_draws_only_when_its_picture_changes(workbench_page):
+    """Paused, the view draws nothing (a software renderer's page stays free for the
+    next change); a seek or new keyframes draw it once; Play draws every frame again."""
+    page, _ = workbench_page
+    session.open_step(page, session.EXAGGERATE_STEP)
+    scene_id = lab.kernel_eval(page, "print(app.panel('exaggerate').view.stage.scene.model_id)").strip()
+    lab.widget_object(page, scene_id)
+    renders = lambda: int(page.evaluate("() => window.__renders"))  # noqa: E731
+    lab.kernel_eval(page, "app.panel('exaggerate').view.playhead.pause()")
+    page.wait_for_timeout(800)
+    page.evaluate(_COUNT_RENDERS_JS, scene_id)
+    page.wait_for_timeout(1500)
+    assert renders() == 0, f"paused, the view drew {renders()} frames in 1.5 s"
+    view = lab.threejs_views(page).nth(session.visible_view_indices(page)[0])
+    before = lab.pixels(view)
+    lab.kernel_eval(page, "_v = app.panel('exaggerate').view\n_v.playhead.seek(_v.playhead.duration * 0.6)")
+    assert lab.wait_for_change(page, view, before, timeout_s=5.0) > 0.002, "a seek while paused drew nothing"
+    drawn = renders()
+    assert 1 <= drawn <= 3, f"a seek drew {drawn} frames"
+    page.wait_for_timeout(1000)
+    assert renders() == drawn, "after the seek the paused view went on drawing"
+    lab.kernel_eval(page, "app.panel('exaggerate').view.playhead.play()")
+    page.wait_for_timeout(1500)
+    assert renders() - drawn >= 5, "playing again, the view does not draw every frame"
+    assert page.console_log.errors() == []
+
+
 def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):
     page, _ = workbench_page
     session.open_step(page, session.RECORD_STEP)

@@ -74,3 +74,16 @@ def test_widget_state_follows_nested_references():
                  "morph_targets": [np.eye(3) * 2]}])
     target = mesh.meshes["seg"].geometry.morphAttributes["position"][0]
     assert target.model_id in widget_state([mesh.widget])
+
+
+def test_page_is_multisampled_even_when_the_notebook_draws_in_software(assets, tmp_path):
+    from workbench.ui import graphics
+
+    view = _scene()
+    graphics.set_multisampling(False)  # as after the page reported SwiftShader
+    try:
+        page = standalone_html(view, tmp_path / "page.html").read_text(encoding="utf-8")
+    finally:
+        graphics.set_multisampling(True)
+    renderers = [entry["state"] for entry in _page_state(page).values() if entry["model_name"] == "RendererModel"]
+    assert len(renderers) == 2 and all(state["_antialias"] is True for state in renderers)

@@ -14,6 +14,7 @@ import ipywidgets as widgets
 from workbench.resources import sample_data
 from workbench.storage import default_recordings_dir
 from workbench.ui import plots
+from workbench.ui.graphics import GraphicsProbe
 from workbench.ui.panels.augment import AugmentPanel
 from workbench.ui.panels.camera import CameraPanel
 from workbench.ui.panels.exaggerate import ExaggeratePanel
@@ -93,8 +94,10 @@ class Workbench:
         self.next_button = widgets.Button(description="Next", icon="arrow-right", button_style="primary")
         self.back_button.on_click(lambda _: self.go(self.index - 1))
         self.next_button.on_click(lambda _: self.go(self.index + 1))
+        # The page says which renderer draws WebGL: views drawn in software skip multisampling.
+        self.graphics = GraphicsProbe()
         self.widget = widgets.VBox([
-            widgets.HTML(plots.STYLE),  # the notebook's own heading names the workbench
+            widgets.HTML(plots.STYLE), self.graphics,  # the notebook's own heading names the workbench
             widgets.HBox(self.step_buttons, layout={"flex_flow": "row wrap"}),
             self.stack, widgets.HBox([self.back_button, self.next_button])])
         # Only these session traits lock or unlock a step (see each panel's

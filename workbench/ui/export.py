@@ -223,6 +223,10 @@ def standalone_html(views, path, title: str = "Cartoon-motion workbench") -> Pat
         if model.get("model_name") == "AnimationActionModel":
             model["state"]["timeScale"] = 1.0
             model["state"]["paused"] = False
+        # Multisampled whatever the kernel's page drew with (workbench.ui.graphics):
+        # the page is made to be opened anywhere.
+        if model.get("model_name") == "RendererModel":
+            model["state"]["_antialias"] = True
     assets = asset_paths()
     scripts = [_script(_AMD_LOADER)]
     for name, file in assets.items():

@@ -28,10 +28,23 @@ renderers handed from view to view by pythreejs's pool of eight WebGL
 contexts) it was seen to stop: the action running, its render hook in place,
 the view healthy, and no frame drawn any more, so Play and Pause (which only
 change the action's time scale) moved nothing. The script also watches the
-mixer: while an action of it is started (enabled, not paused, active; held at
-a time scale of 0 counts, since new keyframes must still be drawn) and the
-mixer's clock has not moved for a few animation frames, it asks the scene for
-a frame, which starts the loop again.
+mixer: while an action of it plays (started: enabled, not paused, active; and
+a time scale other than 0) and the mixer's clock has not moved for a few
+animation frames, it asks the scene for a frame, which starts the loop again.
+
+A held view draws only when its picture changes
+-----------------------------------------------
+Pause holds an action at a time scale of 0 (see ``playhead.sync_action``), and
+pythreejs's loop then goes on drawing the same picture every frame: with
+software WebGL (a machine without a GPU, or headless Chromium) that kept the
+page's main thread busy drawing and every change waited for the frames before
+it (the Deform step's two views drew 4 frames a second). While an action is
+held, the script takes its render hook off the scene, and draws the scene once
+when the held picture changes: a new time (a seek), new keyframes in place, a
+new action. When the action plays again, the hook goes back on from that
+frame, without the time it was held (three.js would otherwise add it). Other
+changes (a mesh's morph targets, the camera, the orbit controls) draw the
+scene through pythreejs's own change events, as before.
 
 The widget is never displayed; it lives as a model in the page. It is made
 on demand (``Stage.page_animation``: at the first Play, Pause or in-place
@@ -71,9 +84,10 @@ export default {
                 if (model.get("mixer") === wanted) mixer = found;
             } catch (error) { /* a closed widget: nothing to refresh */ }
         };
-        const refresh = () => {
-            if (!mixer || !mixer.obj) return;
-            for (const action of mixer.obj._actions) {
+        // Point every interpolant whose track got new arrays at them; true when one did.
+        const refresh = (m) => {
+            let changed = false;
+            for (const action of m._actions) {
                 const tracks = action._clip.tracks, interpolants = action._interpolants;
                 for (let i = 0; i < interpolants.length; i++) {
                     const interpolant = interpolants[i], track = tracks[i];
@@ -81,26 +95,57 @@ export default {
                         interpolant.sampleValues = track.values;
                         interpolant.parameterPositions = track.times;
                         interpolant._cachedIndex = 0;
+                        changed = true;
                     }
                 }
             }
+            return changed;
+        };
+        const sceneModel = (m) => {
+            let top = m.getRoot();
+            while (top && top.parent) top = top.parent;
+            return top && top.type === "Scene" ? top.ipymodel : null;
+        };
+        const started = (a, m) => a.enabled && !a.paused && m._isActiveAction(a);
+        // A held action (started, time scale 0) draws only when something moved:
+        // pythreejs's action redraws its scene after every frame while started,
+        // which on a software renderer keeps the page busy drawing the same picture.
+        const drawn = new Map();  // action -> the time it was last drawn at while held
+        const holdOrRun = (m, scene, newKeyframes) => {
+            let draw = newKeyframes;
+            for (const a of m._actions) {
+                const actionModel = a.ipymodel;
+                if (!actionModel || !actionModel.timer || !started(a, m)) { drawn.delete(a); continue; }
+                if (a.timeScale === 0) {
+                    actionModel.stopListening(scene, "afterRender");
+                    if (drawn.get(a) !== a.time) { draw = true; drawn.set(a, a.time); }
+                } else if (drawn.has(a)) {  // playing again: the loop from this frame on
+                    drawn.delete(a);
+                    actionModel.timer.getDelta();  // the held time is not played
+                    actionModel.stopListening(scene, "afterRender");
+                    actionModel.listenTo(scene, "afterRender", actionModel.animateFrame.bind(actionModel));
+                    draw = true;
+                }
+            }
+            if (draw) { m.update(0); scene.trigger("rerender", mixer, {}); }
         };
         let clock = null, still = 0;
-        const keepDrawing = () => {
-            if (!mixer || !mixer.obj) return;
-            const m = mixer.obj;
-            const started = m._actions.some((a) => a.enabled && !a.paused && m._isActiveAction(a));
-            still = started && m.time === clock ? still + 1 : 0;
+        const keepDrawing = (m, scene) => {
+            const playing = m._actions.some((a) => started(a, m) && a.timeScale !== 0);
+            still = playing && m.time === clock ? still + 1 : 0;
             clock = m.time;
             if (still < STILL_FRAMES) return;
             still = 0;
-            let top = m.getRoot();
-            while (top && top.parent) top = top.parent;
-            if (top && top.type === "Scene" && top.ipymodel) top.ipymodel.trigger("rerender", mixer, {});
+            scene.trigger("rerender", mixer, {});
         };
         const tick = () => {
             if (stopped) return;
-            try { refresh(); keepDrawing(); } catch (error) { /* an action being made or closed */ }
+            try {
+                if (mixer && mixer.obj) {
+                    const m = mixer.obj, scene = sceneModel(m), newKeyframes = refresh(m);
+                    if (scene) { holdOrRun(m, scene, newKeyframes); keepDrawing(m, scene); }
+                }
+            } catch (error) { /* an action being made or closed */ }
             requestAnimationFrame(tick);
         };
         model.on("change:mixer", follow);

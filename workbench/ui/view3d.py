@@ -28,7 +28,7 @@ from traitlets import CFloat
 
 from workbench.adaptation.camera import frame_points
 from workbench.mesh.animation import DEFAULT_MAX_FPS
-from workbench.ui import palette
+from workbench.ui import graphics, palette
 from workbench.ui.playhead import Playhead, sync_action
 from workbench.ui.pageanimation import PageAnimation
 from workbench.ui.tracks import look_at_quaternion, skeleton_tracks
@@ -94,8 +94,9 @@ class Stage:
                                  background="#f8f9fa")
         self.controls = three.OrbitControls(controlling=self.camera, target=[0.0, 0.0, 0.0],
                                             enableZoom=False)
-        self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
-                                       width=self.width, height=self.height, antialias=True)
+        self.renderer = graphics.register(three.Renderer(camera=self.camera, scene=self.scene,
+                                                         controls=[self.controls], width=self.width,
+                                                         height=self.height))
         self.title = widgets.HTML(f"<b style='font-size:17px'>{title}</b>")
         self.zoom_in = widgets.Button(description="zoom in",
                                       tooltip="move the camera closer (or ctrl + wheel)",
@@ -139,8 +140,8 @@ class Stage:
         camera = three.PerspectiveCamera(position=[0.0, 1.2, 4.0], fov=40, aspect=width / height,
                                          near=0.05, far=200, children=[light])
         controls = three.OrbitControls(controlling=camera, target=[0.0, 0.0, 0.0], enableZoom=False)
-        renderer = three.Renderer(camera=camera, scene=self.scene, controls=[controls], width=int(width),
-                                  height=int(height), antialias=True)
+        renderer = graphics.register(three.Renderer(camera=camera, scene=self.scene, controls=[controls],
+                                                    width=int(width), height=int(height)))
         return camera, controls, renderer
 
     def zoom(self, factor: float, view=None):
