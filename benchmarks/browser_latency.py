@@ -14,7 +14,9 @@ Chromium. Four medians, each over at least ten changes (``--presses``):
    the kernel's release (its wall clock, time.time()) to the first browser frame
    in which the running action samples the new keyframes (its tracks' arrays
    are updated in place, ``workbench.ui.pageanimation``; the page's clock, same
-   machine) (target < 300 ms). The gestures come from the simulated remote.
+   machine) (target < 300 ms). The gestures come from the simulated remote, on
+   limb groups that move in the clip (an order on a still limb changes no
+   keyframe; it is applied, the status line says so, and it is not timed).
 
 For scale, the same slider measurement on the harness's one-sphere scene
 (tests/browser/test_harness.py) gives the floor any widget update pays here.
@@ -161,19 +163,26 @@ def live_releases(page, presses: int) -> float:
     session.open_live_step(page)
     mixer = lab.kernel_eval(page, "print(app.panel('live').live.view.stage.mixer.model_id)").strip()
     lab.widget_object(page, mixer)
-    gestures = ("swipe_right", "push", "swipe_left", "pull", "swipe_up")
+    # The gestures whose limb groups move in the wave (the right arm, the upper body); the
+    # left-arm ones (swipe_left, pull) are applied there but change nothing, and say so.
+    gestures = ("swipe_right", "push", "swipe_up", "swipe_right", "push")
     latencies, kernel_ms = [], []
     for step in range(presses):
         page.evaluate("() => { window.__newAction = undefined; }")
         page.evaluate(f"(args) => {{ ({_NEW_ACTION_JS})(args); }}", [mixer, 15000])
-        out = lab.kernel_eval(page, f"_r = app.panel('live').live.perform_simulated({gestures[step % 5]!r}, "
-                                    f"seed={200 + step}, wait=True)\n"
-                                    "print(_r.wall * 1000, _r.kernel_s * 1000, _r.order is not None)", 60)
-        wall_ms, kernel, applied = out.split()
+        out = lab.kernel_eval(page, f"_l = app.panel('live').live\n"
+                                    f"_r = _l.perform_simulated({gestures[step % 5]!r}, seed={200 + step}, wait=True)\n"
+                                    "from workbench.ui.live import STILL_FRACTION, figure_height\n"
+                                    "print(_r.wall * 1000, _r.kernel_s * 1000, _r.order is not None,\n"
+                                    "      _r.change >= STILL_FRACTION * figure_height(_l.performance.original))", 60)
+        wall_ms, kernel, applied, visible = out.split()
         page.wait_for_function("() => window.__newAction !== undefined", timeout=20_000)
         shown = page.evaluate("() => window.__newAction")
         if applied != "True":
             print(f"  gesture {step}: not recognised or not applied, skipped")
+            continue
+        if visible != "True":  # its limb group does not move then: no keyframe changes (the status says so)
+            print(f"  gesture {step}: applied to a limb that does not move then, nothing to show, skipped")
             continue
         latencies.append(float("inf") if shown is None else shown - float(wall_ms))
         kernel_ms.append(float(kernel))

@@ -255,3 +255,22 @@ def test_a_stroke_on_the_drawing_pad_orders_from_the_pen_down(live):
     assert f"{release.label}" in live.order_rows.children[0].children[0].value
     live.source.value = "simulated"
     assert live.pad_box.layout.display == "none" and live.perform_button.layout.display is None
+
+
+def test_an_order_on_a_limb_that_does_not_move_says_so(live):
+    """In the wave only the right arm moves: a left-arm order is applied and
+    listed, but the status says it changes nothing and why."""
+    from workbench.capture.simulated import simulate_gesture
+
+    height = 185.95  # the wave's figure, file units (cm)
+    assert live.release(simulate_gesture("swipe_up", seed=3), pressed_at=1.0).order is not None  # recognised
+    live.clear()
+    live.limb_groups = {**live.limb_groups, "swipe_up": "left_arm"}
+    release = live.release(simulate_gesture("swipe_up", seed=3), pressed_at=1.0)
+    assert release.order is not None and release.order.group == "left_arm"
+    assert release.change < 0.005 * height
+    assert "hardly moves" in live.status.value and "left arm" in live.status.value
+    live.clear()
+    live.limb_groups = {**live.limb_groups, "swipe_up": "right_arm"}
+    moving = live.release(simulate_gesture("swipe_up", seed=3), pressed_at=1.0)
+    assert moving.change > 0.05 * height and "hardly moves" not in live.status.value

@@ -58,6 +58,24 @@ MIN_LANES = 3  # the timeline's height holds this many orders before its lanes g
 VIEW_SIZE = (640, 480)  # on screen at 1280 x 800 with the side column beside it
 
 
+#: an order that moves no joint by more than this share of the figure's height changes nothing visible
+STILL_FRACTION = 0.005
+
+
+def largest_change(before, after) -> float:
+    """The largest distance a joint moved from ``before`` to ``after`` (F, P, 3), file units."""
+    before, after = np.asarray(before, dtype=np.float64), np.asarray(after, dtype=np.float64)
+    if before.shape != after.shape or before.size == 0:
+        return float("inf")
+    return float(np.sqrt(((after - before) ** 2).sum(axis=-1)).max())
+
+
+def figure_height(positions) -> float:
+    """The figure's height (file units): the largest vertical spread of its joints in one frame."""
+    positions = np.asarray(positions, dtype=np.float64)
+    return float(np.ptp(positions[..., 1], axis=1).max()) if positions.size else 0.0
+
+
 @dataclass
 class Release:
     """What one gesture's release did: ``order`` (None when it was not
@@ -69,6 +87,8 @@ class Release:
     wall: float
     kernel_s: float
     message: str
+    #: the largest move of a joint the order made (file units; 0 when none or not applied)
+    change: float = 0.0
 
 
 class LivePerformance:
@@ -225,6 +245,7 @@ class LivePerformance:
             group = "right_arm"
         order = TimedOrder(label, group, float(measurement.magnitude), float(pressed_at),
                            float(max(measurement.duration_s, 0.05)))
+        before = self.positions
         try:
             order = self.add_order(order)
         except ValueError as error:
@@ -232,11 +253,19 @@ class LivePerformance:
             self.releases.append(release)
             self.say(str(error), "#c92a2a")
             return release
+        change = largest_change(before, self.positions)
         message = (f"{label}: {group} x{order.magnitude:.2f} from {order.start:.2f} s for "
                    f"{order.duration:.2f} s")
-        release = Release(label, order, wall, time.perf_counter() - started, message)
+        release = Release(label, order, wall, time.perf_counter() - started, message, change)
         self.releases.append(release)
-        self.say(f"Order {len(self.performance.orders)}: {message} (ready in {release.kernel_s * 1000:.0f} ms)")
+        if change < STILL_FRACTION * figure_height(before):
+            # A limb that does not move in the window has no speed to exaggerate.
+            self.say(f"Order {len(self.performance.orders)}: {message}: the {group.replace('_', ' ')} "
+                     "hardly moves then, so nothing changes. Try it where that limb moves, or "
+                     "give the gesture another limb group.", "#e67700")
+        else:
+            self.say(f"Order {len(self.performance.orders)}: {message} (ready in "
+                     f"{release.kernel_s * 1000:.0f} ms)")
         return release
 
     def add_order(self, order: TimedOrder) -> TimedOrder:
