@@ -79,6 +79,37 @@ def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
     assert lab.changed_fraction(before, after) > 0.001, "the mesh view did not change with F"
 
 
+_BUSY_KERNEL_JS = """(seconds) => {
+    const kernel = window.jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+    kernel.requestExecute({code: `import time; time.sleep(${seconds})`, silent: true});
+}"""
+
+
+def test_the_page_moves_the_girth_with_f_before_the_kernel_answers(workbench_page, artifacts):
+    """F is applied in the page (workbench.ui.pagegirth): with the kernel busy the
+    mesh swells at once, and the kernel's own arrays, once they come, show the same."""
+    page, _ = workbench_page
+    view_index, handle = session.open_mesh_step(page)
+    view = lab.threejs_views(page).nth(view_index)
+    session.pause_mesh(page)
+    handle.focus()
+    handle.press("End")
+    lab.wait_kernel_output(page, "print(f'{app.state.expansion:.2f}')", "3.30")
+    page.wait_for_timeout(800)
+    page.evaluate(_BUSY_KERNEL_JS, 4)  # the kernel sleeps: nothing it sends arrives for 4 s
+    page.wait_for_timeout(300)
+    # F to 1.2: the kernel's arrays could not come before its sleep ends, 3.7 s from now
+    latency = lab.time_view_update(page, view_index, lambda: handle.press("Home"), timeout_ms=3000)
+    assert latency is not None and latency < 2000, f"with the kernel busy the mesh followed F after {latency} ms"
+    print(f"F applied in the page {latency:.0f} ms after the key press, the kernel asleep")
+    in_page = lab.pixels(view, artifacts / "mesh-f-in-page.png")
+    assert lab.wait_kernel_output(page, "print(f'{app.state.expansion:.2f}')", "1.20", timeout_s=30) == "1.20"
+    page.wait_for_timeout(800)  # the kernel's arrays for F = 1.2 arrive and are drawn
+    from_kernel = lab.pixels(view, artifacts / "mesh-f-from-kernel.png")
+    assert lab.changed_fraction(in_page, from_kernel) < 0.0005, "the page's girth and the kernel's differ"
+    assert page.console_log.errors() == []
+
+
 def test_playing_the_animation_changes_pixels(workbench_page):
     page, _ = workbench_page
     session.open_step(page, session.EXAGGERATE_STEP)

@@ -177,3 +177,32 @@ def test_seek_and_pause_hold_the_frame(monkeypatch):
     made = [w for key, w in widget_module._instances.items() if key not in models]
     assert sorted(type(w).__name__ for w in made) == ["Layout", "PageAnimation"]
     assert view.stage.page_animation() in made
+
+
+def test_the_page_script_gets_what_it_needs_to_follow_f(mesh_panel):
+    """GirthInPage holds each segment's girth target and base, its place in the
+    group and the factor it was sent with; the page's update (the target about
+    its base, times new factor / old factor) gives the kernel's array for the new F."""
+    bench, mesh = mesh_panel
+    view, script = mesh.deformed_view, mesh.girth_in_page
+    names = mesh.character.names
+    assert script.slider is mesh.expansion and script.scene is view.stage.scene
+    old = {n: np.asarray(view.meshes[n].geometry.morphAttributes["position"][GIRTH].array, dtype=np.float64)
+           for n in names}
+    old_factors = list(script.factors)
+    assert old_factors == [view.target_scales[n][GIRTH] for n in names]
+    new_f = 3.3 if bench.state.expansion != 3.3 else 1.2
+    mesh.expansion.value = new_f
+    assert script.factors == [view.target_scales[n][GIRTH] for n in names]
+    for k, name in enumerate(names):
+        geometry = view.meshes[name].geometry
+        base = np.asarray(geometry.attributes["position"].array, dtype=np.float64)
+        kernel = np.asarray(geometry.morphAttributes["position"][GIRTH].array, dtype=np.float64)
+        if script.steps[k] < 0:  # not in the group: left alone, by the page and the kernel
+            assert script.factors[k] == old_factors[k]
+            np.testing.assert_array_equal(kernel, old[name])
+            continue
+        factor = script.magnitude + script.steps[k] * new_f  # MS_i = B + i F, as the page computes it
+        assert factor == pytest.approx(script.factors[k])
+        in_page = base + (old[name] - base) * (factor / old_factors[k])
+        np.testing.assert_allclose(in_page, kernel, atol=1e-5, err_msg=name)

@@ -22,6 +22,7 @@ import numpy as np
 from workbench.mesh.animation import MORPH_TARGET_NAMES, character_animation
 from workbench.mesh.deform import EXPANSION_RANGE, mesh_scale
 from workbench.pipeline import core as pipeline
+from workbench.ui.pagegirth import GirthInPage
 from workbench.ui.panels.base import Panel
 from workbench.ui.panels.exaggerate import session_clip
 from workbench.ui.tracks import morph_weight_tracks, transform_tracks
@@ -134,6 +135,8 @@ class MeshPanel(Panel):
         self._clip = None
         self._transforms = None
         self._deformed = None
+        # F moves the girth in the page on the next frame; the kernel's arrays follow.
+        self.girth_in_page = GirthInPage(slider=self.expansion, scene=self.deformed_view.stage.scene)
         self.state.observe(lambda _: self.when_shown(self.update), ["result"])
         self.state.observe(lambda _: self.when_shown(self.reweight), ["expansion"])
         self.controls.layout.flex_flow, self.controls.layout.width = "row wrap", f"{REST_SIZE[0]}px"
@@ -214,6 +217,7 @@ class MeshPanel(Panel):
         curves, factors = girth_form(deformed, animation.frames)
         weights = view_weights(animation, curves)
         self.deformed_view.scale_target(GIRTH, dict(zip(animation.names, factors)))
+        self._follow_in_page(deformed, animation.names)
         self.deformed_view.animate_tracks(self._transforms + weight_widgets(animation, weights), self._duration)
         show_still(self.deformed_view, animation, new_character, state.result.window, weights)
         if new_character:  # the undeformed character depends on the clip alone (girth weight 0)
@@ -222,6 +226,17 @@ class MeshPanel(Panel):
             show_still(self.rest_view, rest, True, state.result.window)
         self._say_scale(deformed.mesh_scale)
         return deformed
+
+    def _follow_in_page(self, deformed, names):
+        """Tell the page's F script (``GirthInPage``) the segments' girth targets,
+        their places in the group and the factors they were sent with."""
+        view = self.deformed_view
+        with self.girth_in_page.hold_sync():
+            self.girth_in_page.targets = [view.meshes[n].geometry.morphAttributes["position"][GIRTH] for n in names]
+            self.girth_in_page.bases = [view.meshes[n].geometry.attributes["position"] for n in names]
+            self.girth_in_page.steps = [float(i) for i in np.asarray(deformed.hierarchy)]
+            self.girth_in_page.magnitude = float(deformed.magnitude)
+            self.girth_in_page.factors = [float(view.target_scales[n][GIRTH]) for n in names]
 
     def _say_scale(self, mesh_scale):
         deformed = self._deformed
@@ -240,5 +255,6 @@ class MeshPanel(Panel):
         scale = mesh_scale(deformed.hierarchy, deformed.magnitude, self.state.expansion)
         factors = np.where(deformed.hierarchy >= 0, scale, 1.0)
         self.deformed_view.scale_target(GIRTH, dict(zip(self.character.names, factors)))
+        self.girth_in_page.factors = [float(self.deformed_view.target_scales[n][GIRTH]) for n in self.character.names]
         self._say_scale(scale)
         return scale
