@@ -65,8 +65,11 @@ MODULES = {
     "kinematics": (["workbench/motion/kinematics.py"],
                    ["tests/motion/test_kinematics.py", "tests/motion/test_bvh.py"]),
     "bvh": (["workbench/motion/bvh.py"],
+            # test_export.py (15 s of whole-pipeline exports) left out: its BVH
+            # writing and reading is what test_bvh*.py check directly, in a second.
             ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py",
-             "tests/motion/test_bvh_limits.py", "tests/motion/test_export.py"]),
+             "tests/motion/test_bvh_limits.py", "tests/motion/test_bvh_units.py",
+             "tests/motion/test_bvh_export_points.py"]),
 }
 
 STATUS_KILLED = {"killed", "timeout"}
