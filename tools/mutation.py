@@ -69,7 +69,7 @@ MODULES = {
             # writing and reading is what test_bvh*.py check directly, in a second.
             ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py",
              "tests/motion/test_bvh_limits.py", "tests/motion/test_bvh_units.py",
-             "tests/motion/test_bvh_export_points.py"]),
+             "tests/motion/test_bvh_export_points.py", "tests/motion/test_bvh_reading.py"]),
 }
 
 STATUS_KILLED = {"killed", "timeout"}

@@ -6,6 +6,8 @@ non-integer."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -56,7 +58,11 @@ def assert_reproduces(exported, names, positions):
 
 
 def test_only_the_moved_end_site_becomes_a_joint():
-    motion = parse_bvh(rig(), unit_scale=1.0)
+    motion = parse_bvh(rig().replace("OFFSET 0 1 0", "OFFSET 0 85 0"), source="rig.bvh")
+    # Detected unit: C and C_end stand 85 and 170 units from A, turned 30 degrees with A,
+    # so the clip spans 170 cos 30 = 147.2 units along Y: 1.7 m / 147.2 snaps to 1 cm.
+    assert motion.metadata["height_units"] == pytest.approx(170 * math.cos(math.pi / 6))
+    assert motion.metadata["unit"] == "cm" and motion.unit_scale == 0.01
     positions = forward_kinematics(motion)
     positions[1, 2, 0] += 0.5  # B_end moves half a unit in the second frame only
     exported = motion_with_positions(motion, positions)
@@ -70,6 +76,11 @@ def test_only_the_moved_end_site_becomes_a_joint():
     np.testing.assert_array_equal(skeleton.offsets[3], [0, 0, 0])
     assert exported.values.shape == (2, 4 + 4 + 3 + 3)
     assert_reproduces(exported, motion.skeleton.names, positions)
+    # The clip's own unit, source, frame time and metadata travel with the export.
+    assert exported.unit_scale == 0.01 and exported.source == "rig.bvh"
+    assert exported.frame_time == 0.04
+    assert exported.metadata == {**motion.metadata, "exported_positions": True}
+    assert set(exported.metadata) == {"unit", "height_units", "exported_positions"}
 
 
 def test_integer_positions_are_not_truncated():

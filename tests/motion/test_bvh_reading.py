@@ -1,0 +1,94 @@
+"""BVH reading at its edges: each file below is written by hand, and the
+expected error (its line, its words) or value is read off the text."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.motion import bvh
+from workbench.motion.bvh import BVHError, load_bvh, parse_bvh
+
+
+def one_joint(rows, channels="Xposition", frames=None, tail="\n") -> str:
+    """A root with the given channels and an End Site; lines 1-9 hierarchy, 10 MOTION."""
+    count = len(channels.split())
+    text = (f"HIERARCHY\nROOT A\n{{\nOFFSET 0 0 0\nCHANNELS {count} {channels}\n"
+            f"End Site\n{{\nOFFSET 0 1 0\n}}\n}}\nMOTION\n"
+            f"Frames: {len(rows) if frames is None else frames}\nFrame Time: 0.5")
+    return text + "".join("\n" + row for row in rows) + tail
+
+
+def test_values_at_the_limit_are_read_and_beyond_it_name_their_column():
+    limit = bvh.MAX_ABS_VALUE
+    motion = parse_bvh(one_joint([f"{limit:g} {-limit:g} 1"], "Xposition Yposition Zposition"),
+                       unit_scale=1.0)
+    np.testing.assert_array_equal(motion.values, [[limit, -limit, 1.0]])
+    with pytest.raises(BVHError, match=r"clip\.bvh, line 14: value 3 \('2e\+07'\)"):
+        parse_bvh(one_joint([f"{limit:g} 0 2e+07"], "Xposition Yposition Zposition"),
+                  source="clip.bvh")
+
+
+def test_a_text_ending_at_frame_time_is_refused_by_its_size():
+    # 'Frames: 1' of one channel needs at least two characters ("0\n"); none follow.
+    with pytest.raises(BVHError, match=r"line 12: 'Frames: 1' of 1 channels needs at least 2 "
+                                       r"characters, the file has 0 after 'Frame Time:'"):
+        parse_bvh(one_joint([], frames=1, tail="\n"))
+    # One character without its line end is enough to be read.
+    motion = parse_bvh(one_joint(["7"], tail=""), unit_scale=1.0)
+    np.testing.assert_array_equal(motion.values, [[7.0]])
+
+
+def test_a_colon_in_the_frame_count_is_a_bad_count():
+    with pytest.raises(BVHError, match=r"line 12: 'Frames:' needs a whole number, found '2:5'"):
+        parse_bvh(one_joint(["0", "0"], frames="2:5"))
+
+
+def test_a_repeated_channel_names_the_channels_line():
+    text = one_joint(["0 0"], "Xrotation Xrotation").replace("Xrotation Xrotation",
+                                                             "\nXrotation\nXrotation")
+    with pytest.raises(BVHError, match=r"line 5: repeated channel on joint 'A'"):
+        parse_bvh(text)
+
+
+def test_load_bvh_names_the_kind_of_file_and_keeps_the_unit_given(tmp_path):
+    path = tmp_path / "clip.bvh"
+    path.write_text(one_joint(["1", "2"]))
+    motion = load_bvh(path, unit_scale=0.02)
+    assert motion.unit_scale == 0.02 and motion.source == str(path)
+    with pytest.raises(BVHError, match=r"not a regular file .*not a BVH file"):
+        load_bvh("/dev/zero")
+    big = tmp_path / "big.bvh"
+    with big.open("wb") as stream:
+        stream.truncate(bvh.MAX_FILE_BYTES + 1)
+    with pytest.raises(BVHError, match=r"a BVH file is at most"):
+        load_bvh(big)
+
+
+def test_bytes_that_are_not_utf8_are_replaced_not_fatal(tmp_path):
+    path = tmp_path / "latin1.bvh"
+    path.write_bytes(one_joint(["1"]).replace("ROOT A", "ROOT A\xe9").encode("latin-1"))
+    motion = load_bvh(path, unit_scale=1.0)
+    assert motion.skeleton.names[0] == "A\ufffd"
+
+
+@pytest.mark.parametrize("line_end", ["\r\n", "\r"])
+def test_crlf_and_cr_line_ends_read_like_lf(line_end):
+    text = one_joint(["1 2", "3 4"], "Xposition Zrotation")
+    expected = parse_bvh(text, unit_scale=1.0)
+    motion = parse_bvh(text.replace("\n", line_end), unit_scale=1.0)
+    np.testing.assert_array_equal(motion.values, [[1, 2], [3, 4]])
+    np.testing.assert_array_equal(motion.values, expected.values)
+    assert motion.skeleton.names == ("A", "A_end")
+
+
+def test_a_misspelt_header_names_the_key_and_the_line():
+    text = one_joint(["0"]).replace("Frames: 1", "Frame: 1")
+    with pytest.raises(BVHError, match=r"clip\.bvh, line 12: expected 'Frames:', found 'Frame: 1'"):
+        parse_bvh(text, source="clip.bvh")
+
+
+def test_save_bvh_names_the_kind_of_file_it_refuses_to_write(tmp_path):
+    motion = parse_bvh(one_joint(["0"]), unit_scale=1.0)
+    with pytest.raises(ValueError, match=r"the BVH file"):
+        bvh.save_bvh(motion, tmp_path)
