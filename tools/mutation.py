@@ -36,6 +36,12 @@ EQUIVALENTS = ROOT / "docs" / "mutation.md"
 TARGET_KILL_RATE = 0.85
 TIMEOUT_MULTIPLIER = 5.0
 TIMEOUT_CONSTANT_S = 10.0
+# module -> (multiplier, constant s), where the default limit is far too long: mutmut
+# stops a mutant after (test time + constant) x multiplier x 2 seconds of CPU time,
+# which does not grow with the machine's load. The BVH reader's loop mutants (a line
+# reader that never advances) each burnt (3 + 10) x 5 x 2 = 130 CPU seconds, minutes
+# of wall time under nice; its tests use 3 CPU seconds in all.
+TIMEOUTS = {"bvh": (2.0, 2.0)}
 
 # name -> (files to mutate, fnmatch patterns relative to the project root; the fast tests)
 MODULES = {
@@ -75,8 +81,9 @@ MODULES = {
 STATUS_KILLED = {"killed", "timeout"}
 
 
-def mutmut_config(files, tests) -> str:
+def mutmut_config(files, tests, timeouts=(TIMEOUT_MULTIPLIER, TIMEOUT_CONSTANT_S)) -> str:
     tests = [t for t in tests if (ROOT / t).exists()]
+    multiplier, constant = timeouts
     lines = ["", "[tool.mutmut]",
              'source_paths = ["workbench"]',
              f"only_mutate = {json.dumps(files)}",
@@ -88,8 +95,8 @@ def mutmut_config(files, tests) -> str:
              # constant) x the multiplier; mutmut's defaults (1 s, 15) let a mutant that
              # loops run for a quarter of an hour, and timed out mutants whose tests take
              # a second when a busy machine (a load of 10-30) starved them for a few.
-             f"timeout_multiplier = {TIMEOUT_MULTIPLIER}",
-             f"timeout_constant = {TIMEOUT_CONSTANT_S}",
+             f"timeout_multiplier = {multiplier}",
+             f"timeout_constant = {constant}",
              ""]
     return "\n".join(lines)
 
@@ -111,7 +118,7 @@ def prepare(name: str) -> Path:
             link.symlink_to(ROOT / entry, target_is_directory=True)
     pyproject = (ROOT / "pyproject.toml").read_text()
     pyproject = re.sub(r"(?ms)^\[tool\.mutmut\].*?(?=^\[|\Z)", "", pyproject)
-    (folder / "pyproject.toml").write_text(pyproject + mutmut_config(files, tests))
+    (folder / "pyproject.toml").write_text(pyproject + mutmut_config(files, tests, TIMEOUTS.get(name, (TIMEOUT_MULTIPLIER, TIMEOUT_CONSTANT_S))))
     return folder
 
 

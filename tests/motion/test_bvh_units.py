@@ -28,8 +28,9 @@ def two_points(rows, extra_joint=False) -> str:
     return "\n".join(lines) + "\n"
 
 
-def b_above(height, x=0.0):
-    return (x, 0.0, 0.0, 0.0, height, 0.0)
+def b_above(height, x=0.0, y=0.0, b_x=0.0):
+    """A at (x, y, 0), B ``height`` above it (and ``b_x`` beside it)."""
+    return (x, y, 0.0, b_x, height, 0.0)
 
 
 def test_height_is_the_median_over_the_25_evenly_spaced_frames():
@@ -43,7 +44,8 @@ def test_height_is_the_median_over_the_25_evenly_spaced_frames():
             heights.append(7.0 if frame == 1 else 1.0)
         else:
             heights.append(1.0 if frame // 2 < 12 else 5.0)
-    motion = parse_bvh(two_points([b_above(h) for h in heights]))
+    # A stands 10 units up, so the extent is a difference of coordinates, not their sum.
+    motion = parse_bvh(two_points([b_above(h, y=10.0) for h in heights]))
     assert motion.metadata["height_units"] == 5.0
     # 1.7 / 5 = 0.34 m per unit: 2.94 times the nearest unit (the meter), beyond a
     # factor of 2 (and within 3), so the estimate itself is kept.
@@ -69,9 +71,11 @@ def test_exactly_a_factor_of_two_from_a_unit_still_snaps():
 
 def test_a_clip_collapsed_in_most_frames_measures_its_first_frame():
     # Median extent 0 (two of three frames have every point at A): the height falls
-    # back to frame 0's extent, 2 along Y (A at x=5 does not count: the extent is
-    # across the points, per axis). 1.7 / 2 = 0.85 m per unit snaps to the meter.
-    rows = [b_above(2.0, x=5.0), b_above(0.0, x=5.0), b_above(0.0, x=5.0)]
+    # back to frame 0's extent, the larger of its 1.5 along X and 2 along Y (A at
+    # x=5 does not count: the extent is across the points, per axis, not across a
+    # point's coordinates nor across all of them). 1.7 / 2 = 0.85 m per unit snaps
+    # to the meter.
+    rows = [b_above(2.0, x=5.0, b_x=-1.5), b_above(0.0, x=5.0), b_above(0.0, x=5.0)]
     for extra in (False, True):
         motion = parse_bvh(two_points(rows, extra_joint=extra))
         assert motion.metadata["height_units"] == 2.0
@@ -80,8 +84,10 @@ def test_a_clip_collapsed_in_most_frames_measures_its_first_frame():
 
 
 def test_a_clip_collapsed_to_a_point_gets_a_height_of_one_unit():
-    # No extent anywhere: height 1 unit, 1.7 m per unit snaps to the meter.
-    motion = parse_bvh(two_points([b_above(0.0, x=3.0)] * 3, extra_joint=True))
-    assert motion.metadata["height_units"] == 1.0
-    assert motion.metadata["unit"] == "m"
-    assert motion.unit_scale == 1.0
+    # No extent anywhere: height 1 unit, 1.7 m per unit snaps to the meter; a single
+    # frame as well as several.
+    for n_frames in (1, 3):
+        motion = parse_bvh(two_points([b_above(0.0, x=3.0)] * n_frames, extra_joint=True))
+        assert motion.metadata["height_units"] == 1.0
+        assert motion.metadata["unit"] == "m"
+        assert motion.unit_scale == 1.0
