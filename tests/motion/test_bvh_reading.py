@@ -47,8 +47,8 @@ def test_a_colon_in_the_frame_count_is_a_bad_count():
 def test_a_repeated_channel_names_the_channels_line():
     text = one_joint(["0 0"], "Xrotation Xrotation").replace("Xrotation Xrotation",
                                                              "\nXrotation\nXrotation")
-    with pytest.raises(BVHError, match=r"line 5: repeated channel on joint 'A'"):
-        parse_bvh(text)
+    with pytest.raises(BVHError, match=r"^clip\.bvh, line 5: repeated channel on joint 'A'"):
+        parse_bvh(text, source="clip.bvh")
 
 
 def test_load_bvh_names_the_kind_of_file_and_keeps_the_unit_given(tmp_path):
@@ -92,3 +92,65 @@ def test_save_bvh_names_the_kind_of_file_it_refuses_to_write(tmp_path):
     motion = parse_bvh(one_joint(["0"]), unit_scale=1.0)
     with pytest.raises(ValueError, match=r"the BVH file"):
         bvh.save_bvh(motion, tmp_path)
+
+
+def test_a_leading_blank_line_an_indented_motion_and_a_tab_after_it_are_read():
+    text = one_joint(["1", "2"])
+    expected = parse_bvh(text, unit_scale=1.0).values
+    for variant in ("\n" + text, text.replace("MOTION\n", "\t  MOTION\n"),
+                    text.replace("MOTION\n", "MOTION\t\n")):
+        np.testing.assert_array_equal(parse_bvh(variant, unit_scale=1.0).values, expected)
+
+
+def test_a_name_that_starts_with_motion_is_a_name():
+    text = one_joint(["0"]).replace("ROOT A", "ROOT\nMotionless")
+    assert parse_bvh(text, unit_scale=1.0).skeleton.names == ("Motionless", "Motionless_end")
+
+
+def test_an_empty_file_ends_on_line_one():
+    with pytest.raises(BVHError, match=r"^empty\.bvh, line 1: file ends inside the HIERARCHY "
+                                       r"section while expecting 'HIERARCHY'"):
+        parse_bvh("", source="empty.bvh")
+
+
+def test_the_hierarchy_may_hold_exactly_the_limit_of_words():
+    # 20 words of a one-joint hierarchy (HIERARCHY ROOT A { OFFSET 0 0 0 CHANNELS 1
+    # Xposition End Site { OFFSET 0 1 0 } }) and repeated OFFSETs of 4 words each,
+    # one word a line, so word n stands on line n.
+    limit = bvh.MAX_HIERARCHY_TOKENS
+    assert (limit - 20) % 4 == 0
+    def padded(extra_offsets):
+        head, motion = one_joint(["0"]).split("MOTION")
+        head = head.replace("OFFSET 0 0 0\n", "OFFSET 0 0 0\n" * (1 + extra_offsets), 1)
+        return "\n".join(head.split()) + "\nMOTION" + motion
+    exact = padded((limit - 20) // 4)
+    assert len(exact.split("MOTION")[0].split()) == limit
+    assert parse_bvh(exact, unit_scale=1.0).values.shape == (1, 1)
+    with pytest.raises(BVHError, match=rf"^<string>, line {limit + 1}: the HIERARCHY section is "
+                                       rf"longer than {limit} words"):
+        parse_bvh(padded((limit - 20) // 4 + 1), unit_scale=1.0)
+
+
+def test_a_missing_brace_names_what_was_found():
+    text = one_joint(["0"]).replace("ROOT A\n{\n", "ROOT A\n", 1)
+    with pytest.raises(BVHError, match=r"^<string>, line 3: expected '\{', found 'OFFSET'"):
+        parse_bvh(text)
+
+
+def test_a_bad_or_missing_offset_number_names_the_joint():
+    text = one_joint(["0"]).replace("OFFSET 0 1 0", "OFFSET 0 one 0")
+    with pytest.raises(BVHError, match=r"^<string>, line 8: expected a number for OFFSET of "
+                                       r"'A_end', found 'one'"):
+        parse_bvh(text)
+    cut = one_joint(["0"]).split("OFFSET 0 1 0")[0] + "OFFSET 0 1"
+    with pytest.raises(BVHError, match=r"line 8: file ends inside the HIERARCHY section while "
+                                       r"expecting OFFSET of 'A_end'"):
+        parse_bvh(cut)
+
+
+def test_offsets_at_the_limit_are_read_and_non_finite_ones_quoted():
+    limit = bvh.MAX_ABS_VALUE
+    text = one_joint(["0"]).replace("OFFSET 0 1 0", f"OFFSET 0 {limit:g} 0")
+    assert parse_bvh(text, unit_scale=1.0).skeleton.offsets[1, 1] == limit
+    with pytest.raises(BVHError, match=r"line 8: OFFSET of 'A_end' is not a finite number \('inf'\)"):
+        parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0", "OFFSET 0 inf 0"))
