@@ -154,3 +154,38 @@ def test_offsets_at_the_limit_are_read_and_non_finite_ones_quoted():
     assert parse_bvh(text, unit_scale=1.0).skeleton.offsets[1, 1] == limit
     with pytest.raises(BVHError, match=r"line 8: OFFSET of 'A_end' is not a finite number \('inf'\)"):
         parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0", "OFFSET 0 inf 0"))
+
+
+def test_exactly_the_limit_of_points_is_read_and_one_more_names_its_end_keyword():
+    # A root with n End Sites, "End" and "Site" on lines of their own: block i starts
+    # on line 6 + 5 i.
+    def root_with_ends(n):
+        return ("HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xposition\n"
+                + "End\nSite\n{\nOFFSET 0 1 0\n}\n" * n + "}\nMOTION\nFrames: 1\nFrame Time: 0.5\n0\n")
+    limit = bvh.MAX_POINTS
+    motion = parse_bvh(root_with_ends(limit - 1), unit_scale=1.0)
+    assert motion.skeleton.n_points == limit
+    assert motion.skeleton.names[-1] == f"A_end{limit - 1}"
+    with pytest.raises(BVHError, match=rf"^<string>, line {6 + 5 * (limit - 1)}: more than {limit} "
+                                       r"joints and End Sites"):
+        parse_bvh(root_with_ends(limit), unit_scale=1.0)
+
+
+def test_names_up_to_the_length_limit_are_read_and_repeated_names_refused():
+    limit = bvh.MAX_NAME_LENGTH
+    longest = "n" * limit
+    motion = parse_bvh(one_joint(["0"]).replace("ROOT A", f"ROOT {longest}")
+                       .replace("End Site\n{\nOFFSET 0 1 0\n}\n", ""), unit_scale=1.0)
+    assert motion.skeleton.names == (longest,)
+    with pytest.raises(BVHError, match=rf"^<string>, line 2: joint name 'n+'\.\.\. is longer than "
+                                       rf"{limit} characters"):
+        parse_bvh(one_joint(["0"]).replace("ROOT A", f"ROOT {longest}n"))
+    twice = one_joint(["0"]).replace("End Site\n{\nOFFSET 0 1 0\n}\n",
+                                     "JOINT B\n{\nOFFSET 0 1 0\n}\nJOINT B\n{\nOFFSET 0 2 0\n}\n")
+    with pytest.raises(BVHError, match=r"^<string>, line 10: joint name 'B' appears twice"):
+        parse_bvh(twice)
+
+
+def test_a_point_without_offset_sits_on_its_parent():
+    motion = parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0\n", ""), unit_scale=1.0)
+    np.testing.assert_array_equal(motion.skeleton.offsets, [[0, 0, 0], [0, 0, 0]])
