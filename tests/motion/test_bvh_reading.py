@@ -189,3 +189,25 @@ def test_names_up_to_the_length_limit_are_read_and_repeated_names_refused():
 def test_a_point_without_offset_sits_on_its_parent():
     motion = parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0\n", ""), unit_scale=1.0)
     np.testing.assert_array_equal(motion.skeleton.offsets, [[0, 0, 0], [0, 0, 0]])
+
+
+def test_an_end_site_name_taken_by_a_joint_gets_the_next_number():
+    # Joint "A_end" is listed before A's End Site, which therefore becomes "A_end2",
+    # and A's second End Site "A_end3".
+    text = one_joint(["0"]).replace(
+        "End Site\n{\nOFFSET 0 1 0\n}\n",
+        "JOINT A_end\n{\nOFFSET 1 0 0\n}\nEnd Site\n{\nOFFSET 0 1 0\n}\nEnd Site\n{\nOFFSET 0 2 0\n}\n")
+    motion = parse_bvh(text, unit_scale=1.0)
+    assert motion.skeleton.names == ("A", "A_end", "A_end2", "A_end3")
+    np.testing.assert_array_equal(motion.skeleton.is_end_site, [False, False, True, True])
+
+
+def test_a_hierarchy_without_root_says_what_it_expected():
+    with pytest.raises(BVHError, match=r"^<string>, line 1: file ends inside the HIERARCHY section "
+                                       r"while expecting ROOT$"):
+        parse_bvh("HIERARCHY\n")
+    with pytest.raises(BVHError, match=r"^<string>, line 2: expected ROOT, found 'JOINT'"):
+        parse_bvh("HIERARCHY\nJOINT A\n")
+    with pytest.raises(BVHError, match=r"line 2: file ends inside the HIERARCHY section "
+                                       r"while expecting the root's name$"):
+        parse_bvh("HIERARCHY\nROOT\n")
