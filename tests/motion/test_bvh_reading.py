@@ -211,3 +211,18 @@ def test_a_hierarchy_without_root_says_what_it_expected():
     with pytest.raises(BVHError, match=r"line 2: file ends inside the HIERARCHY section "
                                        r"while expecting the root's name$"):
         parse_bvh("HIERARCHY\nROOT\n")
+
+
+def test_crlf_errors_name_the_line_as_an_editor_shows_it():
+    text = one_joint(["0", "x"]).replace("\n", "\r\n")
+    with pytest.raises(BVHError, match=r"^<string>, line 15: 'x' is not a number"):
+        parse_bvh(text)
+
+
+def test_the_root_has_parent_minus_one_and_end_sites_take_no_channels_nor_children():
+    motion = parse_bvh(one_joint(["0"]), unit_scale=1.0)
+    np.testing.assert_array_equal(motion.skeleton.parents, [-1, 0])
+    with pytest.raises(BVHError, match=r"^<string>, line 9: End Site of 'A' cannot have CHANNELS"):
+        parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0", "OFFSET 0 1 0\nCHANNELS 1 Xposition"))
+    with pytest.raises(BVHError, match=r"^<string>, line 9: End Site of 'A' cannot have children"):
+        parse_bvh(one_joint(["0"]).replace("OFFSET 0 1 0", "OFFSET 0 1 0\nJOINT B"))
