@@ -48,7 +48,8 @@ MODULES = {
     "hmm": (["workbench/recognition/hmm*"],
             ["tests/recognition/test_hmm.py"]),
     "recognizer": (["workbench/recognition/recognizer.py"],
-                   ["tests/recognition/test_recognizer.py"]),
+                   ["tests/recognition/test_recognizer.py",
+                    "tests/recognition/test_recognizer_parts.py"]),
     "velocity": (["workbench/exaggeration/velocity.py"],
                  ["tests/exaggeration/test_velocity.py",
                   "tests/exaggeration/test_velocity_oracle.py"]),
@@ -77,7 +78,11 @@ def mutmut_config(files, tests) -> str:
              f"only_mutate = {json.dumps(files)}",
              f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
              # No cache shared with the real runs; the shared data is not beside the copy.
-             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data"]',
+             # No unraisable-exception plugin: it runs gc.collect() several times at the
+             # end of every session, which in each forked mutant walks (and copies) the
+             # whole heap the parent imported -- half of a one-test mutant's time.
+             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:unraisableexception", '
+             '"-m", "not browser and not shared_data"]',
              "use_git_change_detection = false",
              # A mutant's wall-clock limit is (its tests' time in the clean run + the
              # constant) x the multiplier; mutmut's defaults (1 s, 15) let a mutant that
@@ -230,10 +235,16 @@ def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[
     folder = BUILD / name
     if not mutants:
         mutants = list(json.loads((BUILD / f"{name}.json").read_text())["survivors"])
-    tests = [t for t in (only or MODULES[name][1]) if (ROOT / t).exists()]
-    for test in tests:   # the run's copy of the tests, brought up to date
-        shutil.copyfile(ROOT / test, folder / "mutants" / test)
-    args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data", *tests]
+    # files or pytest node ids (FILE::TEST) of files that exist
+    tests = [t for t in (only or MODULES[name][1]) if (ROOT / t.split("::")[0]).exists()]
+    # the run's copy of the tests, brought up to date (with the helper modules they import)
+    for source in sorted((ROOT / "tests").rglob("*.py")):
+        target = folder / "mutants" / source.relative_to(ROOT)
+        if not target.exists() or target.read_bytes() != source.read_bytes():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, target)
+    args = ["-p", "no:cacheprovider", "-p", "no:unraisableexception",
+            "-m", "not browser and not shared_data", *tests]
     run = subprocess.run([sys.executable, "-c", CHECK], cwd=folder / "mutants", env=environment(),
                          text=True, input=json.dumps([mutants, args]), capture_output=True,
                          check=False)
@@ -273,7 +284,8 @@ def main(argv=None) -> int:
                         help="run MODULE's current tests against the mutants named after it "
                              "(default: the survivors of its last run)")
     parser.add_argument("--tests", nargs="+", metavar="FILE",
-                        help="with --check: only these test files (the ones added since the run)")
+                        help="with --check: only these test files or FILE::TEST node ids "
+                             "(the ones added since the run)")
     args = parser.parse_args(argv)
     if args.check:
         verdicts = check(args.check, args.modules, args.tests)

@@ -82,7 +82,7 @@ def test_arrays_and_one_axis():
     rng = np.random.default_rng(0)
     t = np.linspace(0, 1, 60)
     shapes = {"up": t, "down": -t, "bump": np.sin(np.pi * t) - 0.5}
-    vocabulary = {k: [v + 0.02 * rng.normal(size=t.size) for _ in range(3)] for k, v in shapes.items()}
+    vocabulary = {k: [v + 0.02 * rng.normal(size=t.size) for _ in range(2)] for k, v in shapes.items()}
     for config in ("default", "paper"):
         recognizer = GestureRecognizer.from_recipe(config).fit(vocabulary)
         for name, shape in shapes.items():
@@ -94,7 +94,9 @@ def test_paper_configuration_is_the_papers_recipe(one_sample_vocabulary):
     paper = CONFIGS["paper"]
     assert (paper["n_states"], paper["n_mix"], paper["covariance_type"]) == (3, 3, "full")
     assert paper["topology"] == "ergodic" and paper["templates"] == "class"
-    recognizer = GestureRecognizer.from_recipe("paper").fit(one_sample_vocabulary)
+    # three gestures are enough to check the recipe's models (six take twice as long)
+    vocabulary = {name: one_sample_vocabulary[name] for name in ("swipe_left", "push", "pull")}
+    recognizer = GestureRecognizer.from_recipe("paper").fit(vocabulary)
     model = recognizer.models["push"]
     assert model.covars_.shape == (3, 3, recognizer.pipeline.n_components_,
                                    recognizer.pipeline.n_components_)
