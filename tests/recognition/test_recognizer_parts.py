@@ -369,7 +369,7 @@ def test_match_poses_keeps_the_size_of_still_gestures_and_samples(tilted_pair):
     assert pose_of(match_poses(small, mean[None], np.array([2.0]))[0])[1] == pytest.approx(2.0)
     # an empty gesture comes back empty, once per sample
     empty = match_poses(np.zeros((0, 3)), np.ones((2, 3)), np.ones(2))
-    assert empty.shape == (2, 0, 3)
+    assert empty.shape == (2, 0, 3) and empty.dtype == np.float64
 
 
 def test_match_pose_of_other_axis_counts_only_scales():
@@ -390,9 +390,15 @@ def test_shortest_arc_against_scipy():
     # small vectors still have a direction
     a, b = np.array([0.3, 0.0, 0.0]), np.array([0.0, 0.0, 0.4])
     assert np.allclose(_shortest_arc(a, b), _minimal_rotation(a, b), atol=1e-12)
-    # no direction: the identity
+    # no direction: the identity (a length of 1e-9 counts as none)
     assert np.array_equal(_shortest_arc(np.zeros(3), b), np.eye(3))
     assert np.array_equal(_shortest_arc(b, np.zeros(3)), np.eye(3))
+    assert np.array_equal(_shortest_arc(np.array([1e-9, 0.0, 0.0]), b), np.eye(3))
+    assert np.array_equal(_shortest_arc(b, np.array([1e-9, 0.0, 0.0])), np.eye(3))
+    # opposite short vectors: still the half turn (the cosine is -1 whatever the lengths)
+    short = _shortest_arc(np.array([0.3, 0.0, 0.0]), np.array([-0.4, 0.0, 0.0]))
+    assert np.allclose(short @ [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], atol=1e-12)
+    assert np.allclose(short @ short.T, np.eye(3), atol=1e-12)
     # opposite directions: a half turn about an axis across them
     a = np.array([0.2, -0.5, 0.8])
     half = _shortest_arc(a, -2.0 * a)

@@ -124,6 +124,9 @@ def test_the_adapted_template_is_the_one_matched(default_recognizer):
     _, _, best, template, _, _ = _oracle(recognizer, adapted)
     assert (best, template) == ("push", 1)
     _check_prediction(recognizer, adapted, p, "threshold-model")
+    # the batched path (more than four gestures) matches the same template
+    for many in recognizer.predict_many([adapted] * 5):
+        _check_prediction(recognizer, adapted, many, "threshold-model")
 
 
 def test_a_motionless_gesture_is_never_accepted(default_recognizer):
@@ -386,6 +389,9 @@ def test_adapting_a_class_model_retrains_it_on_every_kept_sample(two_samples):
 
 def test_adapt_refuses_what_it_cannot_use(two_samples):
     recognizer = GestureRecognizer(n_copies=0, n_iter=1, max_templates=1).fit(two_samples)
+    with pytest.raises(ValueError, match=r"cannot adapt 'circle': the recogniser knows "
+                                         r"push, swipe_left \(train it"):
+        recognizer.adapt(np.ones((30, 3)), "circle")
     with pytest.raises(ValueError, match="empty performance"):
         recognizer.adapt(np.zeros((0, 3)), "push")
     with pytest.raises(ValueError, match="has 2 axes, the gesture 3"):
@@ -511,3 +517,27 @@ def test_bad_settings_in_a_file_name_the_field(default_recognizer, tmp_path):
     bad.write_text(json.dumps(state))
     with pytest.raises(ModelFileError, match=r"unknown.json: max_templates must be >= 1"):
         GestureRecognizer.load(bad)
+
+
+def test_a_file_names_its_recipe_or_custom(tmp_path):
+    import json
+
+    sample = [np.sin(np.linspace(0, 3, 30))]
+    custom = GestureRecognizer(n_copies=0, n_iter=1).fit({"a": sample})
+    state = json.loads(custom.save(tmp_path / "custom.json").read_text())
+    assert state["config"] == "custom"
+    named = GestureRecognizer.from_recipe("resampled", n_copies=0, n_iter=1).fit({"a": sample})
+    assert json.loads(named.save(tmp_path / "named.json").read_text())["config"] == "resampled"
+
+
+@pytest.mark.parametrize("count", [2, 5])
+def test_normalized_rule_with_ergodic_templates(two_samples, probes, count):
+    # ergodic templates do not chain: one recognition scores them padded to one
+    # size, and the check by the best template alone
+    recognizer = GestureRecognizer(threshold_rule="normalized", topology="ergodic", max_skip=0,
+                                   states_per_frame=None, n_states=4, n_copies=0, n_iter=2,
+                                   rejection_slack=0.5).fit(two_samples)
+    assert recognizer._chain() is None
+    gestures = (probes + probes)[:count]
+    for gesture, p in zip(gestures, recognizer.predict_many(gestures)):
+        _check_prediction(recognizer, gesture, p, "normalized")
