@@ -370,6 +370,8 @@ def test_match_poses_keeps_the_size_of_still_gestures_and_samples(tilted_pair):
     # an empty gesture comes back empty, once per sample
     empty = match_poses(np.zeros((0, 3)), np.ones((2, 3)), np.ones(2))
     assert empty.shape == (2, 0, 3) and empty.dtype == np.float64
+    assert match_poses(np.zeros((0, 3), dtype=np.int64), np.ones((1, 3)), np.ones(1)).dtype \
+        == np.float64
 
 
 def test_match_pose_of_other_axis_counts_only_scales():
@@ -418,3 +420,48 @@ def test_arc_matrix_against_scipy():
         a, b = rng.normal(size=3), rng.normal(size=3)
         a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
         assert np.allclose(_arc_matrix(*a, *b), _minimal_rotation(a, b), atol=1e-12)
+
+
+def test_pose_limits_of_one_billionth():
+    # a mean reading or a size of exactly 1e-9 counts as none: no turn, no scaling
+    t = np.linspace(0.0, 1.0, 20)[:, None]
+    gesture = np.array([0.0, 0.3, 0.4]) + 0.2 * np.sin(2 * np.pi * t * [1.0, 2.0, 3.0])
+    mean = gesture.mean(axis=0)
+    size = np.sqrt(np.mean(np.sum((gesture - mean) ** 2, axis=1)))
+    sample_mean = np.array([0.4, 0.0, 0.3])
+    means = np.array([sample_mean, [1e-9, 0.0, 0.0]])
+    out = match_poses(gesture, means, np.array([1.0, 1.0]))
+    assert np.allclose(out[0], _expected_match(gesture, sample_mean, 1.0), atol=1e-12)
+    assert np.allclose(out[1], mean + (gesture - mean) / size, atol=1e-12)
+    # a sample of size 1e-9 leaves the gesture's size alone
+    kept = match_poses(gesture, sample_mean[None], np.array([1e-9]))[0]
+    assert np.allclose(kept, gesture @ _minimal_rotation(mean, sample_mean).T, atol=1e-12)
+    # a gesture whose mean reading is 1e-9 long is not turned
+    flat = np.array([[1e-9, 1.0, 0.0], [1e-9, -1.0, 0.0]])
+    for k_means in (sample_mean[None], means):
+        assert np.allclose(match_poses(flat, k_means, np.full(len(k_means), 1.0)), flat,
+                           atol=1e-12)
+    # a gesture whose movement is 1e-9 in size is not scaled
+    tiny = np.array([[1e-9, 0.0, 1.0], [-1e-9, 0.0, 1.0]])
+    assert np.allclose(match_poses(tiny, np.array([[0.0, 0.0, 1.0]]), np.array([5.0]))[0], tiny,
+                       atol=1e-15)
+
+
+def test_match_poses_with_a_mean_below_one_g_and_an_unturned_sample():
+    # the gesture's mean reading is 0.5 g long; one sample has no gravity to turn to
+    t = np.linspace(0.0, 1.0, 20)[:, None]
+    gesture = np.array([0.0, 0.3, 0.4]) + 0.2 * np.sin(2 * np.pi * t * [1.0, 2.0, 3.0])
+    sample_mean = np.array([0.4, 0.0, 0.3])
+    out = match_poses(gesture, np.array([sample_mean, np.zeros(3)]), np.array([0.7, 0.7]))
+    assert np.allclose(out[0], _expected_match(gesture, sample_mean, 0.7), atol=1e-12)
+
+
+def test_four_axes_are_only_scaled():
+    rng = np.random.default_rng(8)
+    gesture = rng.normal(size=(12, 4)) + [0.0, 0.0, 1.0, 0.5]
+    mean = gesture.mean(axis=0)
+    size = np.sqrt(np.mean(np.sum((gesture - mean) ** 2, axis=1)))
+    for K in (1, 2):
+        out = match_poses(gesture, rng.normal(size=(K, 4)), np.full(K, 2.0))
+        for k in range(K):
+            assert np.allclose(out[k], mean + 2.0 * (gesture - mean) / size, atol=1e-12)

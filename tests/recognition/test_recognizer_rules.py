@@ -512,6 +512,18 @@ def test_bad_settings_in_a_file_name_the_field(default_recognizer, tmp_path):
     bad.write_text(json.dumps(state))
     with pytest.raises(ModelFileError, match=r"unknown.json: settings: unknown field 'colour'"):
         GestureRecognizer.load(bad)
+    # a long name is cut to its first 40 characters
+    state["settings"]["n" * 50] = state["settings"].pop("colour")
+    bad.write_text(json.dumps(state))
+    with pytest.raises(ModelFileError) as caught:
+        GestureRecognizer.load(bad)
+    assert str(caught.value) == f"{bad}: settings: unknown field {'n' * 40!r}"
+    state = json.loads(path.read_text())
+    state["settings"]["n_frames"] = 40
+    bad.write_text(json.dumps(state))
+    with pytest.raises(ModelFileError) as caught:
+        GestureRecognizer.load(bad)
+    assert str(caught.value) == f"{bad}: settings.n_frames: differs from pipeline.n_frames"
     state = json.loads(path.read_text())
     state["settings"]["max_templates"] = 0
     bad.write_text(json.dumps(state))
