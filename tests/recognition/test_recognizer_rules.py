@@ -506,29 +506,24 @@ def test_bad_settings_in_a_file_name_the_field(default_recognizer, tmp_path):
     import json
 
     path = default_recognizer.save(tmp_path / "model.json")
-    state = json.loads(path.read_text())
-    state["settings"]["colour"] = 1
-    bad = tmp_path / "unknown.json"
-    bad.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError, match=r"unknown.json: settings: unknown field 'colour'"):
-        GestureRecognizer.load(bad)
+    bad = tmp_path / "bad.json"
+
+    def refused(change) -> str:
+        state = json.loads(path.read_text())
+        change(state["settings"])
+        bad.write_text(json.dumps(state))
+        with pytest.raises(ModelFileError) as caught:
+            GestureRecognizer.load(bad)
+        return str(caught.value)
+
+    assert refused(lambda s: s.update(colour=1)) == f"{bad}: settings: unknown field 'colour'"
     # a long name is cut to its first 40 characters
-    state["settings"]["n" * 50] = state["settings"].pop("colour")
-    bad.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError) as caught:
-        GestureRecognizer.load(bad)
-    assert str(caught.value) == f"{bad}: settings: unknown field {'n' * 40!r}"
-    state = json.loads(path.read_text())
-    state["settings"]["n_frames"] = 40
-    bad.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError) as caught:
-        GestureRecognizer.load(bad)
-    assert str(caught.value) == f"{bad}: settings.n_frames: differs from pipeline.n_frames"
-    state = json.loads(path.read_text())
-    state["settings"]["max_templates"] = 0
-    bad.write_text(json.dumps(state))
-    with pytest.raises(ModelFileError, match=r"unknown.json: max_templates must be >= 1"):
-        GestureRecognizer.load(bad)
+    assert refused(lambda s: s.update({"n" * 50: 1})) == \
+        f"{bad}: settings: unknown field {'n' * 40!r}"
+    assert refused(lambda s: s.update(n_frames=40)) == \
+        f"{bad}: settings.n_frames: differs from pipeline.n_frames"
+    assert refused(lambda s: s.update(max_templates=0)).startswith(
+        f"{bad}: max_templates must be >= 1")
 
 
 def test_a_file_names_its_recipe_or_custom(tmp_path):
