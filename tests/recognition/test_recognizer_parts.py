@@ -438,7 +438,7 @@ def test_pose_limits_of_one_billionth():
     assert np.allclose(kept, gesture @ _minimal_rotation(mean, sample_mean).T, atol=1e-12)
     # a gesture whose mean reading is 1e-9 long is not turned
     flat = np.array([[1e-9, 1.0, 0.0], [1e-9, -1.0, 0.0]])
-    for k_means in (sample_mean[None], means):
+    for k_means in (sample_mean[None], means, np.array([sample_mean, [0.0, 0.0, 1.0]])):
         assert np.allclose(match_poses(flat, k_means, np.full(len(k_means), 1.0)), flat,
                            atol=1e-12)
     # a gesture whose movement is 1e-9 in size is not scaled
@@ -465,3 +465,32 @@ def test_four_axes_are_only_scaled():
         out = match_poses(gesture, rng.normal(size=(K, 4)), np.full(K, 2.0))
         for k in range(K):
             assert np.allclose(out[k], mean + 2.0 * (gesture - mean) / size, atol=1e-12)
+
+
+def test_trim_edges_of_its_rules():
+    # integers come back as floats
+    assert trim_still_ends(np.zeros((5, 3), dtype=np.int64)).dtype == np.float64
+    assert trim_still_ends(np.zeros((40, 3), dtype=np.int64)).dtype == np.float64
+    # the median of the first three readings, not the second lowest of four
+    gesture = _spike(40, 15, 15)
+    gesture[:4, 2] = [1.05, 1.04, 0.97, 0.95]     # median of three 1.04: sample 3 moves
+    assert np.array_equal(trim_still_ends(gesture), gesture[1:32])
+    tail = _spike(40, 10, 15)
+    tail[-4:, 2] = [0.95, 0.97, 1.04, 1.05]       # median of the last three 1.04: sample 36 moves
+    assert np.array_equal(trim_still_ends(tail), tail[8:39])
+    # a reading exactly still_g away is still
+    edge = _spike(60, 20, 25)
+    edge[18, 0] = 0.08
+    edge[46, 0] = 0.08
+    assert np.array_equal(trim_still_ends(edge), edge[18:47])
+    # nothing moves from the press reading, though something does from the release's
+    one_sided = np.zeros((40, 3))
+    one_sided[10:30, 0], one_sided[30:, 0] = -0.07, 0.07
+    assert np.array_equal(trim_still_ends(one_sided), one_sided)
+    # a single moving sample, kept with five still ones each side
+    single = np.zeros((40, 3))
+    single[20, 0] = 0.5
+    assert np.array_equal(trim_still_ends(single, keep=5), single[15:26])
+    # a quarter of 101 samples is 25 (whole samples): 25 kept is enough
+    kept_25 = _spike(101, 40, 21)
+    assert np.array_equal(trim_still_ends(kept_25), kept_25[38:63])

@@ -548,3 +548,25 @@ def test_normalized_rule_with_ergodic_templates(two_samples, probes, count):
     gestures = (probes + probes)[:count]
     for gesture, p in zip(gestures, recognizer.predict_many(gestures)):
         _check_prediction(recognizer, gesture, p, "normalized")
+
+
+def test_the_hmm_settings_reach_every_template():
+    rng = np.random.default_rng(9)
+    sample = np.cumsum(rng.normal(size=(60, 3)), axis=0) * 0.1
+    sample[:, 2] = 1.0                                    # one axis never moves
+    # min_covar: the still axis's variance is the floor itself
+    floored = GestureRecognizer(n_copies=0, n_iter=2, trim=False, min_covar=0.3).fit(
+        {"a": [sample]})
+    assert floored.templates_["a"][0].covars_[..., 2] == pytest.approx(0.3)
+    # tol: a huge tolerance stops EM after its first gain
+    quick = GestureRecognizer(n_copies=0, n_iter=6, trim=False, tol=1e12).fit({"a": [sample]})
+    assert len(quick.training_history["a"]) < 6
+    # ergodic templates keep backward transitions (no skip chain is forced on them)
+    ergodic = GestureRecognizer(n_copies=0, n_iter=2, trim=False, topology="ergodic", max_skip=0,
+                                threshold_rule="own", states_per_frame=None, n_states=4).fit(
+        {"a": [sample]})
+    assert np.any(np.tril(ergodic.templates_["a"][0].transmat_, -1) > 0)
+    # the same settings train the same templates
+    again = GestureRecognizer(n_copies=2, n_iter=2).fit({"a": [sample]})
+    twice = GestureRecognizer(n_copies=2, n_iter=2).fit({"a": [sample]})
+    assert np.array_equal(again.templates_["a"][0].means_, twice.templates_["a"][0].means_)
