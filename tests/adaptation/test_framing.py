@@ -47,7 +47,7 @@ def _bundled():
         yield path.stem, motion, positions, body_map(motion.skeleton, rest_positions=positions[0])
 
 
-@pytest.mark.parametrize("aspect", ASPECTS[:2])
+@pytest.mark.parametrize("aspect", sorted(set(ASPECTS[:2])))   # 640/480 and 360/270 are one value
 def test_every_camera_frames_the_whole_bundled_character(aspect):
     checked = 0
     for name, motion, positions, bmap in _bundled():

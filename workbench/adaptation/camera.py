@@ -164,14 +164,6 @@ def _is_number_list(value) -> bool:
 
 # ---------------------------------------------------------------- inputs
 
-def _check_positions(positions) -> np.ndarray:
-    """Joint positions as a float array (F, P, 3), or a ValueError saying the shape."""
-    positions = np.asarray(positions, dtype=np.float64)
-    if positions.ndim != 3 or positions.shape[2] != 3 or positions.shape[0] < 1:
-        raise ValueError(f"positions must have shape (F, P, 3) with F >= 1, got {positions.shape}")
-    return positions
-
-
 def _window(window, n_frames: int) -> tuple[int, int]:
     if window is None:
         return 0, n_frames
@@ -442,7 +434,9 @@ def classic_views(positions, body_map=None, group: str | None = None, *, window=
     span = positions[first:stop]
     found = body_map if hasattr(body_map, "segments") else None
     if group is not None or center is not None:
-        _, center, _ = _group_points(body_map, group, center, positions.shape[1])
+        # a center alone needs no group (nor a body map): it is the one point looked at
+        points = body_map if group is not None else (int(center),)
+        _, center, _ = _group_points(points, group, center, positions.shape[1])
         target = span[:, center].mean(axis=0)
     else:
         target = span.reshape(-1, 3).mean(axis=0)
