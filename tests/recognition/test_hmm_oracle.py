@@ -392,6 +392,7 @@ def test_get_parameters_returns_copies():
     (dict(n_mix=0), r"n_states and n_mix must be >= 1, got 3, 0"),
     (dict(min_covar=-1e-3), r"min_covar must be >= 0, got -0.001"),
     (dict(init_params="stx"), r"init_params may contain only 's', 't', 'm', 'c', 'w'; got \['x'\]"),
+    (dict(init_params="sX"), r"init_params may contain only 's', 't', 'm', 'c', 'w'; got \['X'\]"),
 ])
 def test_settings_are_checked_before_training(settings, message):
     with pytest.raises(ValueError, match=message):
@@ -453,3 +454,83 @@ def test_features_must_match_the_parameters():
         model.fit(np.zeros((2, 5, 3)))
     with pytest.raises(ValueError, match="sequences have 3 features, the model has 2"):
         model.score(np.zeros((5, 3)))
+
+
+def test_defaults_are_the_papers_model_and_settings_are_kept():
+    model = GaussianMixtureHMM()
+    assert (model.n_states, model.n_mix, model.covariance_type) == (3, 3, "full")   # the paper's 3 x 3, full
+    assert (model.n_iter, model.tol, model.topology, model.min_covar) == (20, 1e-2, "ergodic", 1e-3)
+    assert (model.covariance_center, model.init_params, model.random_state) == ("updated", "stmcw", 0)
+    given = GaussianMixtureHMM(2, 4, "diag", n_iter=5, tol=0.5, topology="left-right", min_covar=0.1,
+                               covariance_center="previous", init_params="mc", random_state=7)
+    assert (given.n_states, given.n_mix, given.covariance_type, given.n_iter, given.tol, given.topology,
+            given.min_covar, given.covariance_center, given.init_params, given.random_state) == \
+        (2, 4, "diag", 5, 0.5, "left-right", 0.1, "previous", "mc", 7)
+
+
+@pytest.mark.parametrize("recursions", ["scaled", "log space"])
+def test_one_iteration_of_a_left_right_model_equals_the_update_written_out(recursions, monkeypatch):
+    """Structural zeros (log 0 = -inf) through either recursion: no warning, and the
+    update of the enumeration."""
+    params = _parameters(3, 2, 2, "full", seed=25)
+    params["startprob"] = np.array([0.8, 0.2, 0.0])
+    params["transmat"] = np.array([[0.6, 0.4, 0.0], [0.0, 0.7, 0.3], [0.0, 0.0, 1.0]])
+    X = np.random.default_rng(26).normal(scale=1.5, size=(3, 5, 2))
+    if recursions == "log space":
+        monkeypatch.setattr(hmm_module, "scaled_forward", lambda *args: None)
+    expected, total = _one_em_step(params, X)
+    model = GaussianMixtureHMM.from_parameters(**params, n_iter=1, tol=-np.inf, min_covar=1e-9,
+                                               topology="left-right").fit(X)
+    assert model.history_[0] == pytest.approx(total, rel=1e-10)
+    for name, value in expected.items():
+        np.testing.assert_allclose(getattr(model, name + "_"), value, rtol=1e-8, atol=1e-11, err_msg=name)
+
+
+@pytest.mark.parametrize("recursions", ["scaled", "log space"])
+def test_a_transition_of_probability_1e_300_is_reestimated(recursions, monkeypatch):
+    """State 0 emits around 0, state 1 around 100, and 0 -> 1 has probability 1e-300:
+    the one switch of 0, 0, 0, 100, 100 goes through it, so the best forward and backward
+    states are e^690 apart and the transitions are summed in log space. By hand: of the 3
+    transitions out of state 0, one is the switch."""
+    params = {"startprob": np.array([1.0, 0.0]),
+              "transmat": np.array([[1.0 - 1e-300, 1e-300], [0.0, 1.0]]),
+              "weights": np.ones((2, 1)), "means": np.array([[[0.0]], [[100.0]]]),
+              "covars": np.ones((2, 1, 1))}
+    X = np.array([[[0.0], [0.0], [0.0], [100.0], [100.0]]])
+    if recursions == "log space":
+        monkeypatch.setattr(hmm_module, "scaled_forward", lambda *args: None)
+    model = GaussianMixtureHMM.from_parameters(**params, n_iter=1, tol=-np.inf, min_covar=1e-9).fit(X)
+    np.testing.assert_allclose(model.transmat_, [[2 / 3, 1 / 3], [0.0, 1.0]], rtol=1e-12)
+    # log P: the one path, log(1e-300) and five N(x | x, 1)
+    assert model.history_[0] == pytest.approx(np.log(1e-300) - 2.5 * np.log(2 * np.pi), rel=1e-12)
+
+
+def test_one_iteration_over_sequences_of_several_lengths():
+    """Sequences of 3 and 4 frames are two batches; the statistics of both add up."""
+    params = _parameters(3, 2, 2, "diag", seed=27)
+    rng = np.random.default_rng(28)
+    X = [rng.normal(scale=1.5, size=(n, 2)) for n in (4, 3, 4, 3, 3)]
+    expected, total = _one_em_step(params, X)
+    model = GaussianMixtureHMM.from_parameters(**params, n_iter=1, tol=-np.inf, min_covar=1e-9).fit(X)
+    assert model.history_[0] == pytest.approx(total, rel=1e-10)
+    for name, value in expected.items():
+        np.testing.assert_allclose(getattr(model, name + "_"), value, rtol=1e-8, atol=1e-11, err_msg=name)
+
+
+def test_a_tiny_positive_tolerance_runs_every_iteration():
+    params = _parameters(2, 2, 2, "diag", seed=29)
+    X = np.random.default_rng(30).normal(size=(4, 8, 2))
+    model = GaussianMixtureHMM.from_parameters(**params, n_iter=5, tol=1e-300).fit(X)
+    assert np.all(np.diff(model.history_) > 1e-300)      # every gain is above it
+    assert model.n_iter_ == 5 and not model.converged_
+
+
+def test_the_seed_makes_training_repeatable():
+    """Identical frames: the components are separated only by the seeded jitter."""
+    X = np.ones((3, 6, 2))
+    first = GaussianMixtureHMM(2, 3, "diag", n_iter=0).fit(X)
+    again = GaussianMixtureHMM(2, 3, "diag", n_iter=0).fit(X)
+    other = GaussianMixtureHMM(2, 3, "diag", n_iter=0, random_state=1).fit(X)
+    np.testing.assert_array_equal(first.means_, again.means_)
+    assert not np.array_equal(first.means_, other.means_)
+    assert np.abs(first.means_ - 1.0).max() < 1e-4
