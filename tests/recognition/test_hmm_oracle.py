@@ -534,3 +534,15 @@ def test_the_seed_makes_training_repeatable():
     np.testing.assert_array_equal(first.means_, again.means_)
     assert not np.array_equal(first.means_, other.means_)
     assert np.abs(first.means_ - 1.0).max() < 1e-4
+
+
+def test_a_row_holding_a_one_and_a_tiny_probability_is_reestimated():
+    """[1, 1e-20] sums to 1 in floating point: the 1 is an ordinary probability, its
+    expected transitions count like any other (the update of the enumeration)."""
+    params = _parameters(2, 1, 1, "diag", seed=31)
+    params["transmat"] = np.array([[1.0, 1e-20], [0.3, 0.7]])
+    X = np.random.default_rng(32).normal(size=(3, 4, 1))
+    expected, _ = _one_em_step(params, X)
+    model = GaussianMixtureHMM.from_parameters(**params, n_iter=1, tol=-np.inf, min_covar=1e-9).fit(X)
+    np.testing.assert_allclose(model.transmat_, expected["transmat"], rtol=1e-9, atol=1e-30)
+    assert model.transmat_[0, 0] > 0.99
