@@ -556,3 +556,64 @@ def test_framed_keeps_or_drops_the_distance():
     one_point = positions[:, :1] * 0 + [0.0, 0.0, 0.0]
     one_point = np.concatenate([one_point, one_point + [0.0, 2.0, 0.0]], axis=1)
     assert framed(placement, one_point * [1, 0, 1], None, keep_distance=False).distance == pytest.approx(0.05)
+
+
+def test_defaults_of_the_file_and_the_views():
+    with pytest.raises(ValueError, match=r"^<camera>: line 1: not JSON \("):
+        CameraPlacement.from_json("{not json")
+    with pytest.raises(ValueError, match="^frame_points needs at least one finite point$"):
+        frame_points(np.zeros((0, 3)), -Z, Y)
+    with pytest.raises(ValueError, match="^the camera's up is along its direction: no picture orientation$"):
+        view_basis(Y, Y)
+    with pytest.raises(ValueError, match="^the group has no points$"):
+        auto_camera(standing(3), DT, [])
+    with pytest.raises(ValueError, match="^pass a BodyMap and a group, or the group's point indices as a chain "
+                                         "or chains$"):
+        auto_camera(standing(3), DT)
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    camera = frame_points(points, -Z, Y)
+    assert camera.how == "" and camera.unit_scale == 1.0 and camera.fov_deg == 40.0
+    assert frame_points(points, -Z, Y, fov_deg=0.5).fov_deg == 0.5          # any angle above 0
+    views = classic_views(standing(3))
+    assert all(view.unit_scale == 1.0 and view.fov_deg == 40.0 for view in views.values())
+
+
+def test_classic_views_center_given_with_a_group():
+    positions = _turning_arm(20)
+    views = classic_views(positions, _figure_map(), "right_arm", center=8)
+    np.testing.assert_allclose(views["side"].target, positions[:, 8].mean(axis=0))
+
+
+def test_default_distance_of_a_small_character_and_other_axes():
+    tan = 2 * math.tan(math.pi / 6)
+    small = standing(3) * 0.5                        # 0.81 tall: its own height, not 1
+    assert cam._default_distance(small, 1, 60.0) == pytest.approx(1.3 * 0.81 / tan)
+    zup = standing(3)[..., [0, 2, 1]]               # Z up: the height is along Z
+    assert cam._default_distance(zup, 2, 60.0) == pytest.approx(1.3 * 1.62 / tan)
+    # no height: the widest extent of one axis (x from 5 to 7), not of all coordinates together
+    flat = np.zeros((2, 3, 3))
+    flat[:, :, 0] = [5.0, 6.0, 7.0]
+    flat[:, 2, 2] = 0.5
+    assert cam._default_distance(flat, 1, 60.0) == pytest.approx(1.3 * 2.0 / tan)
+
+
+def test_points_on_the_camera_plane_project_without_warnings():
+    camera = _placement(position=np.zeros(3), target=-Z, direction=-Z, up=Y, fov_deg=90.0)
+    ndc = project(camera, [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]], aspect=1.0)   # depth 0
+    assert ndc[0, 0] == np.inf and ndc[0, 2] == 0.0
+    assert np.isnan(ndc[1, 0])
+
+
+def test_framed_uses_the_aspect_and_the_height():
+    positions = np.zeros((2, 2, 3))
+    positions[:, 1] = [4.0, 1.0, 0.0]                # 4 wide, 1 tall
+    placement = _placement(direction=-Z, up=Y, fov_deg=90.0, distance=1e-3)
+    # a picture a quarter as wide as tall: the width decides, 2 / (1 x 0.25)
+    narrow = framed(placement, positions, aspect=0.25, margin=0.0, keep_distance=False)
+    assert narrow.distance == pytest.approx(8.0)
+    # a pole 2 tall seen from above: nothing to fit in the picture, only the near limit,
+    # 5 % of the height (0.1) in front of its top, 1 above its middle
+    pole = np.zeros((2, 2, 3))
+    pole[:, 1] = [0.0, 2.0, 0.0]
+    above = _placement(direction=-Y, up=Z, fov_deg=90.0, distance=1e-3)
+    assert framed(above, pole, margin=0.0, keep_distance=False).distance == pytest.approx(1.1)
