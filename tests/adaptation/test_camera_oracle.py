@@ -296,6 +296,11 @@ def test_view_direction_sum_and_cancelling():
                                                         [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
         np.testing.assert_allclose(direction, [-sign, 0.0, 0.0], atol=1e-12)
         assert how == "principal axis of the normals (the signed sum cancels: back-and-forth motion)"
+    # the same with a small sum (|S| = 0.01 of unit terms): the sign of -S still decides
+    for sign in (1.0, -1.0):
+        direction, how = view_direction(sign * np.array([[1.0, 0.0, 0.0], [-0.99, 0.0, 0.0]]))
+        np.testing.assert_allclose(direction, [-sign, 0.0, 0.0], atol=1e-12)
+        assert how.startswith("principal axis")
     assert view_direction(np.zeros((0, 3))) == (None, "no motion")
 
 
@@ -303,6 +308,8 @@ def test_view_direction_sum_and_cancelling():
     # exactly 0.2 along the front: the front rule
     ((math.sqrt(0.96), 0.0, 0.2), None, (-math.sqrt(0.96), 0.0, -0.2), "camera on the side the character faces"),
     ((0.0, 0.0, -1.0), None, (0.0, 0.0, -1.0), "camera on the side the character faces"),
+    ((0.8, 0.0, -0.6), None, (0.8, 0.0, -0.6), "camera on the side the character faces"),
+    ((0.8, -0.6, 0.0), None, (0.8, -0.6, 0.0), "camera above the character"),
     ((math.sqrt(0.96), 0.2, 0.0), None, (-math.sqrt(0.96), -0.2, 0.0), "camera above the character"),
     ((0.0, -1.0, 0.0), None, (0.0, -1.0, 0.0), "camera above the character"),
     ((-1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0), "camera on the side of the group"),
@@ -430,6 +437,8 @@ def test_checks_of_the_arguments():
             auto_camera(positions, body_map=R_ARM, **args)
     camera = auto_camera(positions, DT, R_ARM, fov_deg=179.0, distance=1e-6, front=Z, unit_scale=0.5)
     assert camera.fov_deg == 179.0 and camera.distance == 1e-6 and camera.unit_scale == 0.5
+    camera = auto_camera(positions, DT, R_ARM, fov_deg=0.5)
+    assert camera.fov_deg == 0.5 and camera.unit_scale == 1.0
 
 
 def test_placement_geometry():
