@@ -626,3 +626,65 @@ def test_framed_uses_the_aspect_and_the_height():
     pole[:, 1] = [0.0, 2.0, 0.0]
     above = _placement(direction=-Y, up=Z, fov_deg=90.0, distance=1e-3)
     assert framed(above, pole, margin=0.0, keep_distance=False).distance == pytest.approx(1.1)
+
+
+def test_flip_above_the_floor_is_described():
+    # the arm turns in a plane whose front side is below the floor (as in test_auto_camera)
+    positions = _turning_arm(40, np.array([0.0, 0.6, -0.8]))
+    camera = auto_camera(positions, DT, _figure_map(), "right_arm", distance=3.0)
+    assert camera.how == ("D = -S/|S|; "
+                          "camera on the side the character faces, flipped to keep the camera above "
+                          "the floor; distance given; front from the hips")
+    assert camera.position[1] >= positions[..., 1].min()
+
+
+def test_motion_threshold_with_z_up():
+    """The height is measured along the up axis: a pole 1 tall along Z, the end moving along Y."""
+    still = auto_camera(_end_moving(0.0049)[..., [0, 2, 1]], 1.0, [(0, 1)], center=0, front=X, up_axis=2)
+    moving = auto_camera(_end_moving(0.0051)[..., [0, 2, 1]], 1.0, [(0, 1)], center=0, front=X, up_axis=2)
+    assert still.how.startswith("fallback") and moving.how.startswith("D =")
+
+
+def test_front_lateral_bar_scales_with_the_height_along_the_up_axis():
+    # Z up, in centimetres: 162 tall, so hips 5e-8 apart are under the bar of 1.62e-7
+    zup = standing(3)[..., [0, 2, 1]] * 100.0
+    zup[:, 13] = zup[:, 9] - [5e-8, 0.0, 0.0]
+    assert character_front(zup, _figure_map(), up_axis=2)[1] == "convention (+Z, or -Y when Z is up)"
+    zup[:, 13] = zup[:, 9] - [2e-7, 0.0, 0.0]
+    assert character_front(zup, _figure_map(), up_axis=2)[1] == "from the hips"
+    # under 1 tall the bar is 1e-9 itself
+    small = standing(3) * 0.3
+    small[:, 13] = small[:, 9] - [1.5e-9, 0.0, 0.0]
+    assert character_front(small, _figure_map())[1] == "from the hips"
+    small[:, 13] = small[:, 9] - [0.5e-9, 0.0, 0.0]
+    assert character_front(small, _figure_map())[1] == "convention (+Z, or -Y when Z is up)"
+
+
+def test_front_needs_both_sides_of_a_pair():
+    body = _figure_map(hips=False, shoulders=True)
+    body.segments["left_thigh"] = Segment("left_thigh", 9, 10)      # a left hip without a right one
+    assert character_front(standing(3), body)[1] == "from the shoulders"
+
+
+def test_character_height_per_frame():
+    positions = np.zeros((3, 2, 3))
+    positions[:, 0, 1] = [0.0, 0.5, 3.0]
+    positions[:, 1, 1] = [1.0, 2.0, 3.5]       # extents 1, 1.5, 0.5: the median 1
+    assert character_height(positions) == 1.0
+
+
+def test_camera_up_is_perpendicular_to_the_view_when_looking_almost_down():
+    almost = np.array([0.0, -1.0, 1e-7]) / math.hypot(1.0, 1e-7)
+    up = cam._camera_up(almost, Y, Z)
+    assert abs(np.dot(up, almost)) < 1e-12 and np.linalg.norm(up) == pytest.approx(1.0)
+
+
+def test_a_center_near_the_body_axis_gives_no_side():
+    """A sagittal swing with the elbow 0.076 from the body's mean across (under 5 % of the
+    1.62 height, 0.081): no side hint, the sign of the sum is kept."""
+    positions = _turning_arm(30, X)
+    positions[:, 6:9, 0] += 0.15
+    body_x = positions[:, :, 0].mean()
+    assert 0.07 < abs(positions[0, 7, 0] - body_x) < 0.081
+    camera = auto_camera(positions, DT, R_ARM, center=7, front=Z)
+    assert "the paper's sign of S" in camera.how
