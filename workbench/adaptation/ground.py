@@ -432,8 +432,11 @@ def _scale_branch(positions, heights, frames, under, level, ancestors, subtree, 
             inside = (k >= 0) & subtree[child, np.maximum(k, 0)]
             if inside.any():
                 h_k = heights[f[inside], k[inside]]
-                scale[inside] = np.clip((keep_height[rows][inside] - level[rows][inside])
-                                        / (h_k - h_u[inside]), 0.0, 1.0)
+                # keep under the level (a ground given above a support joint) and the
+                # lowest point: the quotient is -inf, clipped to 0 (the ground wins)
+                with np.errstate(divide="ignore"):
+                    scale[inside] = np.clip((keep_height[rows][inside] - level[rows][inside])
+                                            / (h_k - h_u[inside]), 0.0, 1.0)
         origin = positions[f, anchor, :][:, None, :]                      # (n, 1, 3)
         mask = subtree[child][:, :, None]                                 # (n, P, 1)
         block = positions[f]
@@ -500,11 +503,17 @@ class _Corrector:
                 continue
             shrunk = True
             heights = self.out[..., self.up] + self.lift[:, None]
-            level = target[rows, k]
+            # Foot k's level in the lifted frame: its original height, raised like the primary
+            # foot's by ``extra`` (the lift of frames where no limb could be shrunk). With the
+            # original height alone, a frame raised by ``extra`` could have foot k above its
+            # level: a "shrink" that stretched, or divided by zero on a collapsed branch.
+            level = target[rows, k] + self.extra[rows]
             stuck, points = _scale_branch(self.out, heights, rows, joint[rows, k], level, self.ancestors,
                                           self.subtree, self.eligible)
-            if stuck.size:  # no ancestor above: lift to that foot instead
-                self.extra[stuck] += target[stuck, k] - heights[stuck, points]
+            if stuck.size:  # no ancestor above: lift to that foot instead, seen by the next shrink too
+                rise = target[stuck, k] + self.extra[stuck] - heights[stuck, points]
+                self.extra[stuck] += rise
+                self.lift[stuck] += rise
         return shrunk
 
     def _shrink_under(self, keep_support: bool) -> bool:
