@@ -46,7 +46,7 @@ MODULES = {
                 ["tests/capture/test_capture_measure.py",
                  "tests/capture/test_capture_simulated.py"]),
     "hmm": (["workbench/recognition/hmm*"],
-            ["tests/recognition/test_hmm.py"]),
+            ["tests/recognition/test_hmm.py", "tests/recognition/test_hmm_oracle.py"]),
     "recognizer": (["workbench/recognition/recognizer.py"],
                    ["tests/recognition/test_recognizer.py",
                     "tests/recognition/test_recognizer_parts.py",
@@ -60,13 +60,16 @@ MODULES = {
                ["tests/mesh/test_deform.py", "tests/mesh/test_deform_oracle.py"]),
     "ground": (["workbench/adaptation/ground.py"],
                ["tests/adaptation/test_ground_constraint.py",
-                "tests/adaptation/test_ground_parts.py"]),
+                "tests/adaptation/test_ground_parts.py",
+                "tests/adaptation/test_ground_oracle.py"]),
     "camera": (["workbench/adaptation/camera.py"],
-               ["tests/adaptation/test_auto_camera.py"]),
+               ["tests/adaptation/test_auto_camera.py", "tests/adaptation/test_framing.py",
+                "tests/adaptation/test_camera_oracle.py"]),
     "kinematics": (["workbench/motion/kinematics.py"],
                    ["tests/motion/test_kinematics.py", "tests/motion/test_bvh.py"]),
     "bvh": (["workbench/motion/bvh.py"],
-            ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py"]),
+            ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py",
+             "tests/motion/test_bvh_limits.py", "tests/motion/test_export.py"]),
 }
 
 STATUS_KILLED = {"killed", "timeout"}
@@ -229,10 +232,13 @@ print(json.dumps(verdicts))
 """
 
 
-def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[str, str]:
+def check(name: str, mutants: list[str], only: list[str] | None = None,
+          exclude: list[str] | None = None) -> dict[str, str]:
     """Run the module's tests as they are now against each named mutant (default: the
     survivors of the last run), switched on through mutmut's trampoline in the run's
-    copy of the package: which mutants the tests added since kill."""
+    copy of the package: which mutants the tests added since kill. ``exclude``: tests
+    (``-k`` words) left out, e.g. the tests of a fix made after the run, which fail on
+    the run's copy of the module whatever the mutant."""
     folder = BUILD / name
     if not mutants:
         mutants = list(json.loads((BUILD / f"{name}.json").read_text())["survivors"])
@@ -246,6 +252,8 @@ def check(name: str, mutants: list[str], only: list[str] | None = None) -> dict[
             shutil.copyfile(source, target)
     args = ["-p", "no:cacheprovider", "-p", "no:unraisableexception",
             "-m", "not browser and not shared_data", *tests]
+    if exclude:
+        args += ["-k", " and ".join(f"not {word}" for word in exclude)]
     run = subprocess.run([sys.executable, "-c", CHECK], cwd=folder / "mutants", env=environment(),
                          text=True, input=json.dumps([mutants, args]), capture_output=True,
                          check=False)
@@ -287,9 +295,12 @@ def main(argv=None) -> int:
     parser.add_argument("--tests", nargs="+", metavar="FILE",
                         help="with --check: only these test files or FILE::TEST node ids "
                              "(the ones added since the run)")
+    parser.add_argument("--exclude", nargs="+", metavar="WORD",
+                        help="with --check: leave out the tests these -k words name (the tests "
+                             "of a fix made after the run)")
     args = parser.parse_args(argv)
     if args.check:
-        verdicts = check(args.check, args.modules, args.tests)
+        verdicts = check(args.check, args.modules, args.tests, args.exclude)
         for mutant, verdict in sorted(verdicts.items()):
             print(f"{verdict:9s} {mutant}")
         killed = sum(v == "killed" for v in verdicts.values())
