@@ -135,6 +135,10 @@ def test_a_motionless_gesture_is_never_accepted(default_recognizer):
         assert not p.accepted and p.label == UNKNOWN
 
 
+
+def test_an_empty_batch_gives_no_predictions(default_recognizer):
+    assert default_recognizer.predict_many([]) == []
+
 @pytest.fixture(scope="module")
 def two_samples():
     return _vocabulary(("swipe_left", "push"), seeds=(1, 2))

@@ -820,6 +820,8 @@ class GestureRecognizer:
         A gesture without any movement is never accepted."""
         self._check_fitted()
         raw = [gesture_array(g) for g in gestures]
+        if not raw:  # nothing to score (the feature pipeline refuses an empty batch)
+            return []
         prepared = [self._prepare(array) for array in raw]
         matched = self.threshold_rule in ("normalized", "threshold-model")
         if matched and 0 < len(raw) <= _FEW_SEQUENCES:
