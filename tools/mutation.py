@@ -52,9 +52,11 @@ MODULES = {
                 ["tests/capture/test_capture_measure.py",
                  "tests/capture/test_capture_simulated.py"]),
     "hmm": (["workbench/recognition/hmm*"],
-            ["tests/recognition/test_hmm.py"]),
+            ["tests/recognition/test_hmm.py", "tests/recognition/test_hmm_oracle.py"]),
     "recognizer": (["workbench/recognition/recognizer.py"],
-                   ["tests/recognition/test_recognizer.py"]),
+                   ["tests/recognition/test_recognizer.py",
+                    "tests/recognition/test_recognizer_parts.py",
+                    "tests/recognition/test_recognizer_rules.py"]),
     "velocity": (["workbench/exaggeration/velocity.py"],
                  ["tests/exaggeration/test_velocity.py",
                   "tests/exaggeration/test_velocity_oracle.py"]),
@@ -67,7 +69,8 @@ MODULES = {
                 "tests/adaptation/test_ground_parts.py",
                 "tests/adaptation/test_ground_oracle.py"]),
     "camera": (["workbench/adaptation/camera.py"],
-               ["tests/adaptation/test_auto_camera.py"]),
+               ["tests/adaptation/test_auto_camera.py", "tests/adaptation/test_framing.py",
+                "tests/adaptation/test_camera_oracle.py"]),
     "kinematics": (["workbench/motion/kinematics.py"],
                    ["tests/motion/test_kinematics.py", "tests/motion/test_bvh.py"]),
     "bvh": (["workbench/motion/bvh.py"],
@@ -89,7 +92,11 @@ def mutmut_config(files, tests, timeouts=(TIMEOUT_MULTIPLIER, TIMEOUT_CONSTANT_S
              f"only_mutate = {json.dumps(files)}",
              f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
              # No cache shared with the real runs; the shared data is not beside the copy.
-             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data"]',
+             # No unraisable-exception plugin: it runs gc.collect() several times at the
+             # end of every session, which in each forked mutant walks (and copies) the
+             # whole heap the parent imported -- half of a one-test mutant's time.
+             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:unraisableexception", '
+             '"-m", "not browser and not shared_data"]',
              "use_git_change_detection = false",
              # A mutant's wall-clock limit is (its tests' time in the clean run + the
              # constant) x the multiplier; mutmut's defaults (1 s, 15) let a mutant that
@@ -245,10 +252,16 @@ def check(name: str, mutants: list[str], only: list[str] | None = None,
     folder = BUILD / name
     if not mutants:
         mutants = list(json.loads((BUILD / f"{name}.json").read_text())["survivors"])
-    tests = [t for t in (only or MODULES[name][1]) if (ROOT / t).exists()]
-    for test in tests:   # the run's copy of the tests, brought up to date
-        shutil.copyfile(ROOT / test, folder / "mutants" / test)
-    args = ["-p", "no:cacheprovider", "-m", "not browser and not shared_data", *tests]
+    # files or pytest node ids (FILE::TEST) of files that exist
+    tests = [t for t in (only or MODULES[name][1]) if (ROOT / t.split("::")[0]).exists()]
+    # the run's copy of the tests, brought up to date (with the helper modules they import)
+    for source in sorted((ROOT / "tests").rglob("*.py")):
+        target = folder / "mutants" / source.relative_to(ROOT)
+        if not target.exists() or target.read_bytes() != source.read_bytes():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, target)
+    args = ["-p", "no:cacheprovider", "-p", "no:unraisableexception",
+            "-m", "not browser and not shared_data", *tests]
     if exclude:
         args += ["-k", " and ".join(f"not {word}" for word in exclude)]
     run = subprocess.run([sys.executable, "-c", CHECK], cwd=folder / "mutants", env=environment(),
@@ -290,7 +303,8 @@ def main(argv=None) -> int:
                         help="run MODULE's current tests against the mutants named after it "
                              "(default: the survivors of its last run)")
     parser.add_argument("--tests", nargs="+", metavar="FILE",
-                        help="with --check: only these test files (the ones added since the run)")
+                        help="with --check: only these test files or FILE::TEST node ids "
+                             "(the ones added since the run)")
     parser.add_argument("--exclude", nargs="+", metavar="WORD",
                         help="with --check: leave out the tests these -k words name (the tests "
                              "of a fix made after the run)")
