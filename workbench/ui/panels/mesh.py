@@ -236,7 +236,11 @@ class MeshPanel(Panel):
             self.girth_in_page.bases = [view.meshes[n].geometry.attributes["position"] for n in names]
             self.girth_in_page.steps = [float(i) for i in np.asarray(deformed.hierarchy)]
             self.girth_in_page.magnitude = float(deformed.magnitude)
-            self.girth_in_page.factors = [float(view.target_scales[n][GIRTH]) for n in names]
+            self.girth_in_page.factors = self._girth_factors(names)
+
+    def _girth_factors(self, names) -> list:
+        """The factor each segment's girth target was last sent with, as the page holds it."""
+        return [float(self.deformed_view.target_scales[n][GIRTH]) for n in names]
 
     def _say_scale(self, mesh_scale):
         deformed = self._deformed
@@ -255,6 +259,6 @@ class MeshPanel(Panel):
         scale = mesh_scale(deformed.hierarchy, deformed.magnitude, self.state.expansion)
         factors = np.where(deformed.hierarchy >= 0, scale, 1.0)
         self.deformed_view.scale_target(GIRTH, dict(zip(self.character.names, factors)))
-        self.girth_in_page.factors = [float(self.deformed_view.target_scales[n][GIRTH]) for n in self.character.names]
+        self.girth_in_page.factors = self._girth_factors(self.character.names)
         self._say_scale(scale)
         return scale
