@@ -180,6 +180,8 @@ class Prediction:
     accepted : whether the best score passed that gesture's threshold.
     best_label : the gesture with the highest log-likelihood, even when rejected.
     per_frame : the best log-likelihood / T.
+    ranking : every label, the best score first (equal scores in the order of
+        ``labels_``, so that a tie always gives the same label).
     check : the score the rejection compares with the best gesture's threshold
         (per frame): ``per_frame`` itself; with ``threshold_rule="normalized"``
         the gesture's per-frame score after :func:`match_pose`; with
@@ -521,7 +523,12 @@ class GestureRecognizer:
         ``templates="class"`` the gesture's one HMM is retrained on its
         training samples plus the kept performances. The feature pipeline
         (standardisation, PCA) stays as fitted; the rejection thresholds are
-        calibrated again. Returns self.
+        calibrated again. The new template's copies and HMM are seeded with
+        ``random_state + 1000 * c + 500 + k`` for the gesture's index c in
+        ``labels_`` and the k-th adaptation of this recogniser, as ``fit``
+        seeds template 0 of gesture c with ``random_state + 1000 * c``: the
+        same adaptations give the same templates, each with copies of its own.
+        Returns self.
         """
         self._check_fitted()
         label = str(label)

@@ -1,0 +1,228 @@
+"""GestureRecognizer at its edges, each against a second computation written here or
+an invariant: the seeds of adapted templates (each adaptation trained like a
+training sample, with a seed of its own), model files that lack a setting or hold
+a huge one, the scoring paths of templates that do not chain (full covariances,
+velocities, more training samples than one batch) and of the very last template,
+tied scores, the stillness rule at its bound, and readings stored as float32."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.special import logsumexp
+from scipy.stats import multivariate_normal
+
+from workbench.recognition.model_files import ModelFileError
+from workbench.recognition.recognizer import (GestureRecognizer, is_motionless, match_pose,
+                                              match_poses, pose_of)
+
+
+def _walk(seed, n=40):
+    rng = np.random.default_rng(seed)
+    return np.cumsum(rng.normal(size=(n, 3)), axis=0) * 0.05 + np.array([0.0, 0.0, 1.0])
+
+
+def _same_template(a, b):
+    return all(np.array_equal(getattr(a, name), getattr(b, name))
+               for name in ("startprob_", "transmat_", "weights_", "means_", "covars_"))
+
+
+# ---------------------------------------------------------------- adaptation seeds
+def test_an_adapted_template_is_trained_like_a_sample_with_its_own_seed():
+    # Adapting gesture c (its index among the sorted labels) for the k-th time
+    # trains like fit trains template 0 of gesture c, seeded random_state +
+    # 1000 c + 500 + k. A second recogniser fit with random_state R + 500 + k
+    # on the same vocabulary trains template 0 of c with exactly that seed, from
+    # the same originals (so the same feature pipeline); adapting with c's own
+    # training sample must give its template bit for bit.
+    vocabulary = {"a": [_walk(1)], "b": [_walk(2)]}
+    R = 3
+    settings = dict(n_copies=2, n_iter=2, trim=False)
+    recognizer = GestureRecognizer(random_state=R, **settings).fit(vocabulary)
+    sample = vocabulary["b"][0]
+    recognizer.adapt(sample, "b")
+    recognizer.adapt(sample, "b")
+    adapted = recognizer.templates_["b"][1:]
+    assert len(adapted) == 2
+    for k, template in enumerate(adapted, start=1):
+        reference = GestureRecognizer(random_state=R + 500 + k, **settings).fit(vocabulary)
+        assert _same_template(template, reference.templates_["b"][0])
+    # every adaptation gets fresh copies: the two templates of one performance differ
+    assert not np.array_equal(adapted[0].means_, adapted[1].means_)
+
+
+# ---------------------------------------------------------------- model files
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    recognizer = GestureRecognizer(n_copies=0, n_iter=1, trim=False).fit({"a": [_walk(4)]})
+    return recognizer.save(tmp_path_factory.mktemp("model") / "model.json")
+
+
+@pytest.mark.parametrize("field", ["rejection", "n_copies", "random_state"])
+def test_a_file_without_a_setting_names_it(saved, tmp_path, field):
+    state = json.loads(saved.read_text())
+    del state["settings"][field]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(state))
+    with pytest.raises(ModelFileError) as caught:
+        GestureRecognizer.load(bad)
+    assert str(caught.value) == f"{bad}: settings: missing field {field!r}"
+
+
+def test_a_long_message_about_a_file_is_cut_to_200_characters(saved, tmp_path):
+    # a setting's value is not bounded: the message that quotes it is cut
+    state = json.loads(saved.read_text())
+    state["settings"]["max_skip"] = -10 ** 250
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(state))
+    with pytest.raises(ModelFileError) as caught:
+        GestureRecognizer.load(bad)
+    text = str(caught.value)
+    assert text.startswith(f"{bad}: max_skip must be >= 0 and needs topology='left-right', "
+                           f"got -1000")
+    assert len(text) == len(f"{bad}: ") + 200
+
+
+# ---------------------------------------------------------------- other scoring paths
+def _mixture_forward(model, x, end):
+    """log P(x | model) for x (T, d): log-space Forward over Gaussian mixtures
+    (scipy's densities, full or diagonal covariances)."""
+    S, M, d = model.means_.shape
+    log_b = np.empty((len(x), S))
+    for i in range(S):
+        parts = []
+        for m in range(M):
+            cov = model.covars_[i, m] if model.covariance_type == "full" \
+                else np.diag(model.covars_[i, m])
+            parts.append(np.log(model.weights_[i, m])
+                         + multivariate_normal(model.means_[i, m], cov).logpdf(x).reshape(-1))
+        log_b[:, i] = logsumexp(parts, axis=0)
+    with np.errstate(divide="ignore"):
+        log_a, log_pi = np.log(model.transmat_), np.log(model.startprob_)
+    alpha = log_pi + log_b[0]
+    for t in range(1, len(x)):
+        alpha = logsumexp(alpha[:, None] + log_a, axis=0) + log_b[t]
+    return float(alpha[-1]) if end else float(logsumexp(alpha))
+
+
+def _expected(recognizer, array):
+    """(scores by label, best label, per-frame check) of a prepared gesture
+    under the "normalized" rule, worked out with _mixture_forward."""
+    end = bool(recognizer.end_state) and recognizer.topology == "left-right"
+    x = recognizer.pipeline.transform([array])[0]
+    per_template = {label: [_mixture_forward(m, x, end) for m in recognizer.templates_[label]]
+                    for label in recognizer.labels_}
+    scores = {label: max(values) for label, values in per_template.items()}
+    best = max(recognizer.labels_, key=scores.get)
+    template = int(np.argmax(per_template[best]))
+    sample = recognizer.samples_[best][recognizer.template_sources_[best][template][0]]
+    matched = recognizer.pipeline.transform([match_pose(array, sample)])[0]
+    check = _mixture_forward(recognizer.templates_[best][template], matched, end) / len(matched)
+    return scores, best, template, x.shape[0], check
+
+
+def _assert_prediction(recognizer, array, p):
+    scores, best, _, T, check = _expected(recognizer, array)
+    assert p.log_likelihoods == pytest.approx(scores, rel=1e-8)
+    assert p.best_label == best
+    assert p.per_frame == pytest.approx(scores[best] / T, rel=1e-8)
+    assert p.check == pytest.approx(check, rel=1e-8)
+    assert p.accepted == (check >= recognizer.thresholds_[best])
+
+
+def _tilted(array, degrees):
+    angle = np.radians(degrees)
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(angle), -np.sin(angle)],
+                     [0.0, np.sin(angle), np.cos(angle)]])
+    return array @ turn.T
+
+
+def test_full_covariance_chains_with_velocities_and_more_samples_than_a_batch():
+    # Full covariances do not chain: one recognition scores every template
+    # padded to one size, ending in the last state, and the check by the best
+    # template alone. Five training samples: the calibration scores them as
+    # a large batch, so the one-size templates are first made for the recognition.
+    # Velocities as features: the check matches the samples, not the frames.
+    vocabulary = {"a": [_walk(s) for s in (11, 12, 13)], "b": [_walk(s) for s in (14, 15)]}
+    recognizer = GestureRecognizer(covariance_type="full", threshold_rule="normalized",
+                                   derivatives=True, n_copies=0, n_iter=2, trim=False,
+                                   rejection_slack=0.5).fit(vocabulary)
+    assert recognizer._chain() is None
+    probes = [_tilted(_walk(12), 20.0) * 1.2, _walk(16)]
+    for array, p in zip(probes, recognizer.predict_many(probes)):
+        _assert_prediction(recognizer, array, p)
+
+
+def test_the_check_by_the_last_template_of_the_last_gesture():
+    # chained templates: the check scores the best template alone, here the
+    # very last one (its own sample, tilted)
+    vocabulary = {"a": [_walk(21)], "b": [_walk(22), _walk(23)]}
+    recognizer = GestureRecognizer(threshold_rule="normalized", n_copies=0, n_iter=2,
+                                   trim=False).fit(vocabulary)
+    assert recognizer._chain() is not None
+    probe = _tilted(_walk(23), 15.0)
+    _, best, template, _, _ = _expected(recognizer, probe)
+    assert (best, template) == ("b", 1)
+    _assert_prediction(recognizer, probe, recognizer.predict(probe))
+
+
+# ---------------------------------------------------------------- ties
+@pytest.mark.parametrize("count", [1, 5])
+def test_tied_scores_rank_in_the_order_of_the_labels(count):
+    # one sample under six names, no copies: six identical templates, so every
+    # label scores the sample the same; the first label is the best, the ranking
+    # keeps the labels' order (one gesture and five take different paths)
+    sample = _walk(5)
+    names = ["f", "b", "d", "a", "e", "c"]
+    recognizer = GestureRecognizer(n_copies=0, n_iter=2, trim=False).fit(
+        {name: [sample] for name in names})
+    for p in recognizer.predict_many([sample] * count):
+        assert len(set(p.log_likelihoods.values())) == 1
+        assert p.best_label == "a" and p.label == "a"
+        assert p.ranking == sorted(names)
+
+
+# ---------------------------------------------------------------- stillness
+def test_a_spread_equal_to_the_allowance_is_still():
+    # "constant to within 1e-6 of its size": a spread of exactly
+    # 1e-6 (1 + max |value|) is still; the smallest float above it is not
+    # readings 0 and -s: spread s, largest size s; s = 1e-6 (1 + s) has a
+    # solution in floats, found by iterating the map
+    s = 1e-6
+    for _ in range(20):
+        s = 1e-6 * (1.0 + s)
+    assert 1e-6 * (1.0 + s) == s
+    assert is_motionless(np.array([[0.0], [-s], [0.0]]))
+    assert not is_motionless(np.array([[0.0], [np.nextafter(-s, -1.0)], [0.0]]))
+
+def test_the_allowance_is_per_axis():
+    # an axis at rest near 0 g may not borrow the allowance of an axis at 100
+    gesture = np.zeros((6, 2))
+    gesture[:, 1] = 100.0
+    gesture[3, 0] = 5e-6                                    # above 1e-6 (1 + 5e-6)
+    assert not is_motionless(gesture)
+    gesture[3, 0] = 5e-7
+    assert is_motionless(gesture)
+
+
+# ---------------------------------------------------------------- float32 readings
+def test_float32_readings_give_the_float64_pose():
+    # a pose depends on the values, not on how they are stored: float32 readings
+    # (exact in float64) give what their float64 copies give, to the last bits
+    rng = np.random.default_rng(8)
+    gesture = (rng.normal(size=(50, 3)) * 0.3 + [0.1, 0.2, 0.95]).astype(np.float32)
+    means = np.array([[0.0, 0.3, 0.9], [0.2, -0.1, 1.0]], dtype=np.float32)
+    sizes = np.array([0.37, 0.81], dtype=np.float32)
+    wide = gesture.astype(np.float64)
+    mean, size = pose_of(gesture)
+    mean64, size64 = pose_of(wide)
+    assert mean.dtype == np.float64 and np.asarray(size).dtype == np.float64
+    assert np.allclose(mean, mean64, rtol=1e-14, atol=0) and size == pytest.approx(size64, rel=1e-14)
+    # K = 2 samples: the rotations of every sample at once
+    for got in (match_poses(gesture, means, sizes), match_poses(wide, means, sizes),
+                match_poses(gesture, means.astype(np.float64), sizes.astype(np.float64))):
+        expected = match_poses(wide, means.astype(np.float64), sizes.astype(np.float64))
+        assert got.dtype == np.float64
+        assert np.allclose(got, expected, rtol=1e-13, atol=1e-14)
