@@ -226,3 +226,139 @@ def test_float32_readings_give_the_float64_pose():
         expected = match_poses(wide, means.astype(np.float64), sizes.astype(np.float64))
         assert got.dtype == np.float64
         assert np.allclose(got, expected, rtol=1e-13, atol=1e-14)
+
+
+# ---------------------------------------------------------------- training starts
+def test_a_plain_left_right_template_starts_from_the_mean_length():
+    # max_skip 0: EM's own left-right start, whose stay probability is
+    # 1 - S / (the mean length of the sequences), here (20 + 21) / 2 frames, and S =
+    # round(0.5 x round(20.5)) = 10 states (n_iter 0: the start itself is kept)
+    vocabulary = {"a": [_walk(1, 40), _walk(2, 42)]}
+    recognizer = GestureRecognizer(n_copies=0, n_iter=0, max_skip=0, trim=False,
+                                   templates="class", threshold_rule="own").fit(vocabulary)
+    assert [f.shape[0] for f in recognizer.pipeline.transform(recognizer.samples_["a"])] == [20, 21]
+    model = recognizer.templates_["a"][0]
+    assert model.n_states == 10
+    stay = 1.0 - 10 / 20.5
+    expected = np.diag(np.full(10, stay)) + np.diag(np.full(9, 1.0 - stay), 1)
+    expected[-1, -1] = 1.0
+    assert np.allclose(model.transmat_, expected, rtol=0, atol=1e-15)
+
+
+def test_the_seed_reaches_the_mixtures_of_a_still_gesture():
+    # the frames of a still gesture are all the same: the two components of its
+    # states start apart only by a seeded jitter, so the same seed gives the same
+    # template and another seed another one
+    still = np.tile([0.0, 0.0, 1.0], (30, 1))
+    vocabulary = {"moving": [_walk(3, 30)], "still": [still]}
+
+    def means(seed):
+        return GestureRecognizer(n_mix=2, n_copies=0, n_iter=0, trim=False, threshold_rule="own",
+                                 random_state=seed).fit(vocabulary).templates_["still"][0].means_
+
+    first = means(4)
+    assert not np.array_equal(first[:, 0], first[:, 1])
+    assert np.array_equal(first, means(4))
+    assert not np.array_equal(first, means(5))
+
+
+def test_one_copy_joins_the_training():
+    vocabulary = {"a": [_walk(6)]}
+    none = GestureRecognizer(n_copies=0, n_iter=2, trim=False).fit(vocabulary)
+    one = GestureRecognizer(n_copies=1, n_iter=2, trim=False).fit(vocabulary)
+    assert not np.allclose(none.templates_["a"][0].means_, one.templates_["a"][0].means_)
+
+
+@pytest.mark.parametrize("space, noise, rotation", [("raw", "uniform", 10.0),
+                                                    ("features", "gaussian", 0.0),
+                                                    ("raw", "none", 0.0)])
+def test_copies_are_made_in_the_space_asked_for(space, noise, rotation):
+    # "raw": noise on the readings, then the features; "features": noise on the
+    # sample's feature sequence (augment's own copies, with the seed given)
+    from workbench.recognition.augment import augment
+
+    sample = _walk(7)
+    recognizer = GestureRecognizer(n_copies=3, n_iter=1, trim=False, rotation=rotation, snr=4.0,
+                                   time_warp=0.2, amplitude=0.1, augment_space=space,
+                                   noise=noise, derivatives=True).fit({"a": [sample]})
+    features = recognizer.pipeline.transform([sample])[0]
+    settings = dict(kind=noise, seed=11, time_warp_strength=0.2, rotation_deg=rotation,
+                    amplitude=0.1)
+    if space == "features":
+        expected = augment(features, 3, 4.0, **settings)
+    else:
+        expected = recognizer.pipeline.transform(list(augment(sample, 3, 4.0, **settings)))
+    got = recognizer._copies(sample, 11)
+    assert len(got) == 3
+    for a, b in zip(got, expected):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
+def test_one_axis_copies_are_not_turned():
+    # a rotation turns the remote's three axes; one axis is left as it is
+    from workbench.recognition.augment import augment
+
+    sample = np.sin(np.linspace(0.0, 3.0, 40))[:, None]
+    recognizer = GestureRecognizer(n_copies=2, n_iter=1, trim=False, rotation=10.0,
+                                   time_warp=0.0, amplitude=0.0).fit({"a": [sample]})
+    expected = recognizer.pipeline.transform(list(augment(sample, 2, 4.0, seed=3)))
+    for a, b in zip(recognizer._copies(sample, 3), expected):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
+# ---------------------------------------------------------------- the line
+def test_a_check_exactly_on_the_line_is_accepted():
+    # rule "own" with no slack: the line is the worst training sample's own
+    # score per frame, so that sample lies exactly on it and is accepted
+    vocabulary = {"a": [_walk(s) for s in (1, 2, 3)], "b": [_walk(s) for s in (4, 5)]}
+    recognizer = GestureRecognizer(n_copies=0, n_iter=2, trim=False, threshold_rule="own",
+                                   rejection_slack=0.0).fit(vocabulary)
+    samples = [array for label in recognizer.labels_ for array in recognizer.samples_[label]]
+    predictions = recognizer.predict_many(samples)
+    on_line = [p for p in predictions if p.check == recognizer.thresholds_[p.best_label]]
+    assert on_line and all(p.accepted for p in predictions)
+
+
+def test_an_unfitted_recognizer_says_what_to_do():
+    from workbench.checks import NotFittedError
+
+    for call in (lambda r: r.predict(np.ones((20, 3))), lambda r: r.models,
+                 lambda r: r.score_many([np.ones((20, 3))])):
+        with pytest.raises(NotFittedError) as caught:
+            call(GestureRecognizer())
+        assert str(caught.value) == "GestureRecognizer is not fitted: call fit() or load() first"
+
+
+# ---------------------------------------------------------------- noise of the copies
+def test_a_still_sample_trains_with_copies_and_no_noise():
+    # a gesture that does not move has no signal to scale noise by: its copies
+    # are the sample itself, so its template is the one trained without copies
+    still = np.tile([0.0, 0.0, 1.0], (30, 1))
+    vocabulary = {"moving": [_walk(3, 30)], "still": [still]}
+    with_copies = GestureRecognizer(n_copies=3, n_iter=2, trim=False, time_warp=0.0,
+                                    rotation=0.0, amplitude=0.0).fit(vocabulary)
+    copies = with_copies._copies(still, 5)
+    assert len(copies) == 3
+    expected = with_copies.pipeline.transform([still])[0]
+    assert all(np.array_equal(copy, expected) for copy in copies)
+
+
+def test_axes_that_read_the_same_still_get_noise():
+    # the three axes equal in every frame: each axis moves, so the copies are noisy
+    t = np.linspace(0.0, 1.0, 40)
+    same = np.repeat(np.sin(2 * np.pi * t)[:, None], 3, axis=1)
+    recognizer = GestureRecognizer(n_copies=2, n_iter=1, trim=False, time_warp=0.0,
+                                   rotation=0.0, amplitude=0.0).fit({"a": [same]})
+    features = recognizer.pipeline.transform([same])[0]
+    for copy in recognizer._copies(same, 5):
+        assert not np.allclose(copy, features)
+
+
+@pytest.mark.parametrize("snr", [0.0, -1.0, float("inf")])
+def test_a_bad_snr_is_refused_whatever_the_samples(snr):
+    still = np.tile([0.0, 0.0, 1.0], (30, 1))
+    with pytest.raises(ValueError, match=r"snr must be a positive number, got"):
+        GestureRecognizer(n_copies=2, snr=snr).fit({"still": [still]})
+    # no copies, or copies without noise: the snr is not used
+    GestureRecognizer(n_copies=0, n_iter=1, snr=snr).fit({"still": [still]})
+    GestureRecognizer(n_copies=2, n_iter=1, snr=snr, noise="none").fit({"still": [still]})

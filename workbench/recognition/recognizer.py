@@ -377,6 +377,11 @@ class GestureRecognizer:
                              "covariance_type='diag', n_mix=1, templates='sample')")
         if int(self.max_templates) < 1:
             raise ValueError(f"max_templates must be >= 1, got {self.max_templates}")
+        # checked here, not only by augment: a still sample gets no noise and
+        # would let a bad snr through until a moving one came
+        if int(self.n_copies) > 0 and self.noise != "none" and not (
+                math.isfinite(float(self.snr)) and float(self.snr) > 0):
+            raise ValueError(f"snr must be a positive number, got {self.snr}")
 
     def __repr__(self):
         changed = {k: v for k, v in self.get_params().items() if _DEFAULTS.get(k, object()) != v}
