@@ -294,16 +294,66 @@ def test_copies_are_made_in_the_space_asked_for(space, noise, rotation):
         assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
 
 
-def test_one_axis_copies_are_not_turned():
-    # a rotation turns the remote's three axes; one axis is left as it is
+@pytest.mark.parametrize("axes, turned", [(1, 0.0), (2, 10.0)])
+def test_copies_of_fewer_axes(axes, turned):
+    # a rotation turns two axes in their plane; one axis is left as it is
     from workbench.recognition.augment import augment
 
-    sample = np.sin(np.linspace(0.0, 3.0, 40))[:, None]
+    t = np.linspace(0.0, 3.0, 40)
+    sample = np.column_stack([np.sin(t), np.cos(2 * t)])[:, :axes]
     recognizer = GestureRecognizer(n_copies=2, n_iter=1, trim=False, rotation=10.0,
                                    time_warp=0.0, amplitude=0.0).fit({"a": [sample]})
-    expected = recognizer.pipeline.transform(list(augment(sample, 2, 4.0, seed=3)))
+    expected = recognizer.pipeline.transform(list(augment(sample, 2, 4.0, seed=3,
+                                                          rotation_deg=turned)))
     for a, b in zip(recognizer._copies(sample, 3), expected):
         assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
+def test_a_template_is_the_hmm_of_its_sample_and_its_copies():
+    # template t of gesture c: an HMM seeded random_state + 1000 c + t, trained on
+    # the sample's features and its copies, the m-th sample's seeded with that
+    # seed x 7919 + m (built here from GaussianMixtureHMM and augment)
+    from workbench.recognition.augment import augment
+    from workbench.recognition.hmm import GaussianMixtureHMM
+
+    vocabulary = {"a": [_walk(31)], "b": [_walk(32), _walk(33)]}
+    settings = dict(n_copies=2, n_iter=3, max_skip=0, trim=False, snr=4.0, time_warp=0.3,
+                    rotation=10.0, amplitude=0.2, random_state=7)
+    recognizer = GestureRecognizer(**settings).fit(vocabulary)
+    pipeline = recognizer.pipeline
+    seed = 7 + 1000 * 1 + 1                                # gesture "b", its second template
+    sample = vocabulary["b"][1]
+    copies = augment(sample, 2, 4.0, seed=seed * 7919 + 0, time_warp_strength=0.3,
+                     rotation_deg=10.0, amplitude=0.2)
+    features = [pipeline.transform([sample])[0]] + list(pipeline.transform(list(copies)))
+    T = features[0].shape[0]
+    model = GaussianMixtureHMM(max(2, round(0.5 * T)), 1, "diag", n_iter=3, tol=1e-2,
+                               topology="left-right", min_covar=0.1,
+                               random_state=seed).fit(features)
+    assert _same_template(recognizer.templates_["b"][1], model)
+
+
+@pytest.mark.parametrize("recipe", ["default", "paper"])
+def test_the_noise_floor_lifts_what_em_learnt(recipe):
+    # EM runs the same with either floor; "noise" then lifts the variances to
+    # var(feature over the sample) / snr (diagonal: each variance; full: the
+    # state-and-component mean of each diagonal entry, by adding to the diagonal)
+    sample = _walk(41, 60) * 3.0
+    settings = dict(n_copies=2, n_iter=2, snr=2.0, min_covar=1e-3, trim=False)
+    fixed = GestureRecognizer.from_recipe(recipe, **settings).fit({"a": [sample]})
+    noise = GestureRecognizer.from_recipe(recipe, variance_floor="noise", **settings).fit(
+        {"a": [sample]})
+    before, after = fixed.templates_["a"][0].covars_, noise.templates_["a"][0].covars_
+    x = fixed.pipeline.transform([sample])[0]
+    floor = np.maximum(x.var(axis=0) / 2.0, 1e-3)
+    if recipe == "default":
+        assert np.array_equal(after, np.maximum(before, floor))
+        assert np.any(after > before)
+    else:
+        mean_diagonal = np.diagonal(before, axis1=-2, axis2=-1).mean(axis=(0, 1))
+        lift = np.maximum(floor - mean_diagonal, 0.0)
+        assert np.any(lift > 0)
+        assert np.allclose(after, before + np.diag(lift), rtol=1e-13, atol=1e-15)
 
 
 # ---------------------------------------------------------------- the line

@@ -452,6 +452,11 @@ class GestureRecognizer:
             Called after every Baum-Welch iteration of every gesture (of its
             first template).
 
+        Template t of gesture c (its index in ``labels_``) is an HMM seeded
+        ``random_state + 1000 * c + t``, trained on its samples' features and
+        their copies; the copies of its m-th sample are seeded with that seed
+        ``* 7919 + m``.
+
         Returns
         -------
         self
