@@ -412,3 +412,45 @@ def test_a_bad_snr_is_refused_whatever_the_samples(snr):
     # no copies, or copies without noise: the snr is not used
     GestureRecognizer(n_copies=0, n_iter=1, snr=snr).fit({"still": [still]})
     GestureRecognizer(n_copies=2, n_iter=1, snr=snr, noise="none").fit({"still": [still]})
+
+
+# ---------------------------------------------------------------- calibrated lines
+def test_calibrated_lines_with_fresh_copies_by_hand():
+    # one template per gesture from both its samples.
+    # positives: each sample of c under c's template, and fresh copies of
+    # c's samples (augment seeded 10_000_019 + 1000 c + sample index) under c's
+    # templates; negatives: the other gestures' samples. Scores per frame by a
+    # plain Forward pass ending in the last state.
+    from tests.recognition.forward_oracle import forward_log
+    from workbench.recognition.augment import augment
+
+    vocabulary = {"a": [_walk(51), _walk(52)], "b": [_walk(53), _walk(54)]}
+    recognizer = GestureRecognizer(threshold_rule="calibrated", templates="class", n_copies=2,
+                                   n_iter=2, trim=False, rejection=0.4,
+                                   rejection_slack=0.1).fit(vocabulary)
+
+    def per_frame(model, x):
+        return forward_log(model.startprob_, model.transmat_, model.means_[:, 0],
+                           model.covars_[:, 0], x, True) / x.shape[0]
+
+    pipeline = recognizer.pipeline
+    set_by_copies = []
+    for c, label in enumerate(recognizer.labels_):
+        models = recognizer.templates_[label]
+        originals, fresh, negatives = [], [], []
+        for owner in recognizer.labels_:
+            for index, sample in enumerate(recognizer.samples_[owner]):
+                values = [per_frame(m, pipeline.transform([sample])[0]) for m in models]
+                if owner != label:
+                    negatives.append(max(values))
+                    continue
+                originals.append(values[0])       # the class template (it has no other)
+                copies = augment(sample, 2, 4.0, seed=10_000_019 + 1000 * c + index,
+                                 time_warp_strength=0.3, rotation_deg=10.0, amplitude=0.2)
+                for x in pipeline.transform(list(copies)):
+                    fresh.append(max(per_frame(m, x) for m in models))
+        worst, best_negative = min(originals + fresh), max(negatives)
+        expected = min(worst - 0.1, best_negative + 0.4 * (worst - best_negative))
+        assert recognizer.thresholds_[label] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        set_by_copies.append(min(fresh) < min(originals))
+    assert all(set_by_copies)                  # a fresh copy is the worst positive
