@@ -454,3 +454,48 @@ def test_calibrated_lines_with_fresh_copies_by_hand():
         assert recognizer.thresholds_[label] == pytest.approx(expected, rel=1e-9, abs=1e-9)
         set_by_copies.append(min(fresh) < min(originals))
     assert all(set_by_copies)                  # a fresh copy is the worst positive
+
+
+# ---------------------------------------------------------------- training messages
+def test_every_refused_vocabulary_gets_its_whole_message():
+    sample = _walk(61)
+
+    def refused(vocabulary) -> str:
+        with pytest.raises(ValueError) as caught:
+            GestureRecognizer(n_copies=0, n_iter=1).fit(vocabulary)
+        return str(caught.value)
+
+    assert refused({}) == "the vocabulary is empty: give {label: [recordings...]}"
+    assert refused([("a", sample)]) == "the vocabulary is empty: give {label: [recordings...]}"
+    assert refused({1: [sample], "1": [sample]}) == \
+        "two gestures have the same name once written as text"
+    assert refused({"unknown": [sample]}) == \
+        "'unknown' is reserved for rejected gestures; rename that gesture"
+    assert refused({"a": []}) == "gesture 'a' has no samples"
+    assert refused({"a": [sample, np.zeros((0, 3))]}) == \
+        "gesture 'a', sample 1: it is empty (no samples in the press window)"
+    assert refused({"a": [sample], "b": [sample[:, :2]]}) == \
+        "samples have different numbers of axes: [2, 3]"
+    # a stack of samples is (N, n, d); one of more dimensions is refused sample by sample
+    stack = np.stack([sample, sample])[None]
+    assert refused({"a": stack}) == \
+        "a gesture must be a Recording or an (n, d) array, got shape (2, 40, 3)"
+
+
+# ---------------------------------------------------------------- the feature pipeline's settings
+def test_the_pipeline_gets_every_feature_setting():
+    sample = _walk(62, 40)
+    # frame_step 3: 40 samples become ceil(40 / 3) = 14 frames
+    stepped = GestureRecognizer(n_copies=0, n_iter=1, trim=False, frame_step=3).fit({"a": [sample]})
+    assert stepped.pipeline.transform([sample])[0].shape == (14, 3)
+    # velocities double the 3 axes to 6 features: 8 components are clipped to 6
+    clipped = GestureRecognizer(n_copies=0, n_iter=1, trim=False, derivatives=True,
+                                n_components=8).fit({"a": [sample]})
+    assert clipped.pipeline.n_components_ == 6
+    # standardised: the frames' mean and spread over the training frames
+    scaled = GestureRecognizer(n_copies=0, n_iter=1, trim=False, standardize=True).fit(
+        {"a": [sample], "b": [_walk(63, 40)]})
+    frames = np.concatenate([scaled.pipeline.resampled(s) for label in scaled.labels_
+                             for s in scaled.samples_[label]])
+    assert np.allclose(scaled.pipeline.scale_mean_, frames.mean(axis=0), rtol=1e-12)
+    assert np.allclose(scaled.pipeline.scale_std_, frames.std(axis=0), rtol=1e-12)
