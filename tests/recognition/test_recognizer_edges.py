@@ -499,3 +499,15 @@ def test_the_pipeline_gets_every_feature_setting():
                              for s in scaled.samples_[label]])
     assert np.allclose(scaled.pipeline.scale_mean_, frames.mean(axis=0), rtol=1e-12)
     assert np.allclose(scaled.pipeline.scale_std_, frames.std(axis=0), rtol=1e-12)
+
+
+def test_a_loaded_recognizer_scores_the_normalized_checks(tmp_path):
+    # a loaded recogniser has built none of its scoring structures yet: more than
+    # four gestures take the batched path, whose check scores single templates
+    vocabulary = {"a": [_walk(71), _walk(72)], "b": [_walk(73)]}
+    trained = GestureRecognizer(threshold_rule="normalized", n_copies=0, n_iter=2, trim=False,
+                                rejection_slack=0.5).fit(vocabulary)
+    loaded = GestureRecognizer.load(trained.save(tmp_path / "model.json"))
+    probes = [_tilted(_walk(s), 10.0 * s - 700.0) for s in (71, 72, 73, 74, 75)]
+    for array, p in zip(probes, loaded.predict_many(probes)):
+        _assert_prediction(loaded, array, p)
