@@ -511,3 +511,61 @@ def test_a_loaded_recognizer_scores_the_normalized_checks(tmp_path):
     probes = [_tilted(_walk(s), 10.0 * s - 700.0) for s in (71, 72, 73, 74, 75)]
     for array, p in zip(probes, loaded.predict_many(probes)):
         _assert_prediction(loaded, array, p)
+
+
+@pytest.mark.parametrize("params, message", [
+    (dict(augment_space="pixels"), "augment_space must be 'raw' or 'features', got 'pixels'"),
+    (dict(augment_space="features", rotation=5.0),
+     "rotation turns the remote's axes: it needs augment_space='raw'"),
+    (dict(templates="all"), "templates must be one of ('class', 'sample'), got 'all'"),
+    (dict(variance_floor="none"), "variance_floor must be one of ('fixed', 'noise'), got 'none'"),
+    (dict(max_skip=-1),
+     "max_skip must be >= 0 and needs topology='left-right', got -1 with 'left-right'"),
+    (dict(topology="ergodic", max_skip=1, threshold_rule="own"),
+     "max_skip must be >= 0 and needs topology='left-right', got 1 with 'ergodic'"),
+    (dict(threshold_rule="best"), "threshold_rule must be one of ('threshold-model', "
+                                  "'normalized', 'own', 'calibrated'), got 'best'"),
+    (dict(n_mix=2), "threshold_rule='threshold-model' needs left-right templates of one "
+                    "diagonal Gaussian per state, one per sample (topology='left-right', "
+                    "covariance_type='diag', n_mix=1, templates='sample')"),
+    (dict(max_templates=0), "max_templates must be >= 1, got 0"),
+])
+def test_every_refused_setting_gets_its_whole_message(params, message):
+    with pytest.raises(ValueError) as caught:
+        GestureRecognizer(**params).fit({"a": [_walk(64)]})
+    assert str(caught.value) == message
+
+
+# ---------------------------------------------------------------- padded banks
+def _chain_model(n_states, backward=False, seed=0):
+    """A left-right chain of one diagonal Gaussian per state (with ``backward``
+    also a step back from every state: not left-right)."""
+    from workbench.recognition.hmm import GaussianMixtureHMM
+
+    rng = np.random.default_rng(seed)
+    transmat = np.eye(n_states) * 0.6 + np.eye(n_states, k=1) * 0.4
+    transmat[-1, -1] = 1.0
+    if backward:
+        transmat = np.eye(n_states) * 0.5 + np.eye(n_states, k=1) * 0.3 + np.eye(n_states, k=-1) * 0.2
+        transmat /= transmat.sum(axis=1, keepdims=True)
+    return GaussianMixtureHMM.from_parameters(np.eye(n_states)[0], transmat,
+                                              np.ones((n_states, 1)),
+                                              rng.normal(size=(n_states, 1, 2)),
+                                              np.ones((n_states, 1, 2)), covariance_type="diag")
+
+
+def test_only_left_right_templates_of_different_sizes_are_padded():
+    from workbench.recognition.recognizer import _padded_bank
+
+    def sizes(models, one_size=False):
+        return sorted(g["S"] for g in _padded_bank(models, one_size=one_size).groups)
+
+    # two sizes: each padded to its bucket (3 stays, 5 -> 6)
+    assert sizes([_chain_model(3), _chain_model(5)]) == [3, 6]
+    # one size: nothing to pad
+    assert sizes([_chain_model(5), _chain_model(5, seed=1)]) == [5]
+    # a step back anywhere (here only to the previous state): no padding at all
+    assert sizes([_chain_model(3), _chain_model(5, backward=True)]) == [3, 5]
+    assert sizes([_chain_model(3), _chain_model(5, backward=True)], one_size=True) == [3, 5]
+    # above the largest bucket (3072 states) a template keeps its own size
+    assert sizes([_chain_model(3), _chain_model(3073)]) == [3, 3073]
