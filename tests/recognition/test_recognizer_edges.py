@@ -16,7 +16,7 @@ from scipy.stats import multivariate_normal
 
 from workbench.recognition.model_files import ModelFileError
 from workbench.recognition.recognizer import (GestureRecognizer, is_motionless, match_pose,
-                                              match_poses, pose_of)
+                                              match_poses, pose_maps, pose_of)
 
 
 def _walk(seed, n=40):
@@ -171,17 +171,19 @@ def test_the_check_by_the_last_template_of_the_last_gesture():
 # ---------------------------------------------------------------- ties
 @pytest.mark.parametrize("count", [1, 5])
 def test_tied_scores_rank_in_the_order_of_the_labels(count):
-    # one sample under six names, no copies: six identical templates, so every
-    # label scores the sample the same; the first label is the best, the ranking
-    # keeps the labels' order (one gesture and five take different paths)
-    sample = _walk(5)
-    names = ["f", "b", "d", "a", "e", "c"]
-    recognizer = GestureRecognizer(n_copies=0, n_iter=2, trim=False).fit(
-        {name: [sample] for name in names})
-    for p in recognizer.predict_many([sample] * count):
-        assert len(set(p.log_likelihoods.values())) == 1
+    # two samples under four names each, no copies: the names of one sample have
+    # identical templates, so they tie; the ranking keeps the labels' order within
+    # each tie (one gesture and five take different paths)
+    first, second = _walk(5), _walk(6)
+    vocabulary = {name: [first if name in "aceg" else second] for name in "hgfedcba"}
+    recognizer = GestureRecognizer(n_copies=0, n_iter=2, trim=False).fit(vocabulary)
+    for p in recognizer.predict_many([first] * count):
+        scores = p.log_likelihoods
+        assert len({scores[name] for name in "aceg"}) == 1
+        assert len({scores[name] for name in "bdfh"}) == 1
+        assert scores["a"] > scores["b"]
         assert p.best_label == "a" and p.label == "a"
-        assert p.ranking == sorted(names)
+        assert p.ranking == list("acegbdfh")
 
 
 # ---------------------------------------------------------------- stillness
@@ -220,6 +222,10 @@ def test_float32_readings_give_the_float64_pose():
     mean64, size64 = pose_of(wide)
     assert mean.dtype == np.float64 and np.asarray(size).dtype == np.float64
     assert np.allclose(mean, mean64, rtol=1e-14, atol=0) and size == pytest.approx(size64, rel=1e-14)
+    # the maps themselves, of a float32 gesture
+    maps = pose_maps(gesture, means.astype(np.float64), sizes.astype(np.float64))(wide)
+    wide_maps = pose_maps(wide, means.astype(np.float64), sizes.astype(np.float64))(wide)
+    assert np.allclose(maps, wide_maps, rtol=1e-13, atol=1e-14)
     # K = 2 samples: the rotations of every sample at once
     for got in (match_poses(gesture, means, sizes), match_poses(wide, means, sizes),
                 match_poses(gesture, means.astype(np.float64), sizes.astype(np.float64))):
@@ -424,7 +430,7 @@ def test_calibrated_lines_with_fresh_copies_by_hand():
     from tests.recognition.forward_oracle import forward_log
     from workbench.recognition.augment import augment
 
-    vocabulary = {"a": [_walk(51), _walk(52)], "b": [_walk(53), _walk(54)]}
+    vocabulary = {"a": [_walk(52), _walk(51)], "b": [_walk(54), _walk(53)]}
     recognizer = GestureRecognizer(threshold_rule="calibrated", templates="class", n_copies=2,
                                    n_iter=2, trim=False, rejection=0.4,
                                    rejection_slack=0.1).fit(vocabulary)
@@ -434,7 +440,7 @@ def test_calibrated_lines_with_fresh_copies_by_hand():
                            model.covars_[:, 0], x, True) / x.shape[0]
 
     pipeline = recognizer.pipeline
-    set_by_copies = []
+    set_by_copies, by_second = [], []
     for c, label in enumerate(recognizer.labels_):
         models = recognizer.templates_[label]
         originals, fresh, negatives = [], [], []
@@ -448,12 +454,14 @@ def test_calibrated_lines_with_fresh_copies_by_hand():
                 copies = augment(sample, 2, 4.0, seed=10_000_019 + 1000 * c + index,
                                  time_warp_strength=0.3, rotation_deg=10.0, amplitude=0.2)
                 for x in pipeline.transform(list(copies)):
-                    fresh.append(max(per_frame(m, x) for m in models))
-        worst, best_negative = min(originals + fresh), max(negatives)
+                    fresh.append((max(per_frame(m, x) for m in models), index))
+        worst, best_negative = min(originals + [v for v, _ in fresh]), max(negatives)
         expected = min(worst - 0.1, best_negative + 0.4 * (worst - best_negative))
         assert recognizer.thresholds_[label] == pytest.approx(expected, rel=1e-9, abs=1e-9)
-        set_by_copies.append(min(fresh) < min(originals))
+        set_by_copies.append(min(fresh)[0] < min(originals))
+        by_second.append(min(fresh)[1] == 1)
     assert all(set_by_copies)                  # a fresh copy is the worst positive
+    assert any(by_second)                      # for one gesture a copy of its second sample
 
 
 # ---------------------------------------------------------------- training messages
