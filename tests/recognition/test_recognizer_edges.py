@@ -51,6 +51,9 @@ def test_an_adapted_template_is_trained_like_a_sample_with_its_own_seed():
         assert _same_template(template, reference.templates_["b"][0])
     # every adaptation gets fresh copies: the two templates of one performance differ
     assert not np.array_equal(adapted[0].means_, adapted[1].means_)
+    # fitting again starts the count again
+    recognizer.fit(vocabulary).adapt(sample, "b")
+    assert _same_template(recognizer.templates_["b"][1], adapted[0])
 
 
 # ---------------------------------------------------------------- model files

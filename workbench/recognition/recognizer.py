@@ -496,6 +496,7 @@ class GestureRecognizer:
                                         frame_step=int(self.frame_step)).fit(originals)
         self.labels_ = labels
         self._forget_banks()
+        self.adapted_ = 0                               # adaptations since this fit (seeds)
         self.templates_, self.template_sources_, self.template_histories_ = {}, {}, {}
         self.samples_ = samples
         self.n_trained_ = {label: len(arrays) for label, arrays in samples.items()}
@@ -535,7 +536,8 @@ class GestureRecognizer:
         (standardisation, PCA) stays as fitted; the rejection thresholds are
         calibrated again. The new template's copies and HMM are seeded with
         ``random_state + 1000 * c + 500 + k`` for the gesture's index c in
-        ``labels_`` and the k-th adaptation of this recogniser, as ``fit``
+        ``labels_`` and the k-th adaptation of this recogniser (counted from
+        when it was fitted or loaded), as ``fit``
         seeds template 0 of gesture c with ``random_state + 1000 * c``: the
         same adaptations give the same templates, each with copies of its own.
         Returns self.
