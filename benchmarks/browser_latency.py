@@ -3,12 +3,13 @@ Chromium. Four medians, each over at least ten changes (``--presses``):
 
 1. notebook 00 from a cold kernel: open it (a new kernel starts), run all cells,
    until the last cell has finished (target < 12 s);
-2. an order change -> updated 3D view: from the input event (a key on the B,
-   duration or start slider, a new group in the dropdown, a click on another
-   method) to the first animation frame whose pixels differ, with the
+2. an order change -> updated 3D view and plots: from the input event (a key
+   on the B, duration or start slider, a new group in the dropdown, a click on
+   another method) to the first animation frame whose pixels differ, with the
    Exaggerate step's view held at the frame where the exaggeration peaks, so
-   only the update can alter the picture (target < 200 ms; the plots update
-   from the same kernel reply);
+   only the update can alter the picture, and to the moment both plots of the
+   step (F(t) and the speeds) show a changed line: the later of the two
+   (target < 200 ms; the view alone is printed too);
 3. the Mesh step's F slider -> updated mesh view, the same way (target < 50 ms);
 4. a gesture's release in the live loop -> the exaggerated motion playing: from
    the kernel's release (its wall clock, time.time()) to the first browser frame
@@ -128,16 +129,22 @@ def order_changes(page, presses: int) -> float:
     everything = []
 
     def measure(what, act):
-        latencies = []
+        views, both = [], []
         for step in range(presses):
             lab.kernel_eval(page, _HOLD_AT_PEAK)
             lab.wait_kernel_idle(page)
             page.wait_for_timeout(300)
-            latency = lab.time_view_update(page, view, lambda: act(step), timeout_ms=5000)
-            latencies.append(float("inf") if latency is None else latency)
+            shown, plots = lab.time_view_and_plots_update(page, view, lambda: act(step), timeout_ms=5000)
+            shown = float("inf") if shown is None else shown
+            views.append(shown)
+            if len(plots) != 2:
+                raise RuntimeError(f"the Exaggerate step shows {len(plots)} plots, not F(t) and the speeds")
+            # both plots redraw on every order change; one that did not (in 5 s) counts as never
+            both.append(max([shown, *(float("inf") if p is None else p for p in plots)]))
             lab.wait_kernel_idle(page)
-        report(f"order change ({what}) -> updated 3D view", latencies, ORDER_TARGET_MS)
-        everything.extend(latencies)
+        report(f"order change ({what}) -> updated 3D view", views, None)
+        report(f"order change ({what}) -> updated 3D view and both plots", both, ORDER_TARGET_MS)
+        everything.extend(both)
 
     for description, keys in (("magnitude B", ("PageUp", "PageDown")),
                               ("duration (s)", ("PageDown", "PageUp")),
@@ -153,7 +160,7 @@ def order_changes(page, presses: int) -> float:
     methods = ("Cartoon Animation Filter", "Paper: velocity curve")
     measure("method", lambda step: page.locator(".widget-toggle-buttons:visible button",
                                                 has_text=methods[step % 2]).first.click())
-    return report("any order change -> updated 3D view", everything, ORDER_TARGET_MS)
+    return report("any order change -> updated 3D view and both plots", everything, ORDER_TARGET_MS)
 
 
 def live_releases(page, presses: int) -> float:

@@ -339,6 +339,54 @@ def time_view_update(page, view_index: int, act, timeout_ms: float = 5000.0) -> 
     return page.evaluate(_WAIT_JS, timeout_ms)
 
 
+# The plots too: every visible bqplot figure's paths are remembered, and the time
+# (same clock as the input event) at which each figure first shows a path whose
+# shape differs (a new "d", or a new path) is kept.
+_ARM_PLOTS_JS = """() => {
+    const figures = [...document.querySelectorAll('.bqplot.figure')].filter((f) => f.offsetParent !== null);
+    const shapes = (figure) => [...figure.querySelectorAll('path')].map((p) => p.getAttribute('d') || '');
+    const probe = {changedAt: figures.map(() => null), observers: []};
+    figures.forEach((figure, index) => {
+        const before = new Set(shapes(figure));
+        const observer = new MutationObserver(() => {
+            if (probe.changedAt[index] !== null) return;
+            if (shapes(figure).some((d) => !before.has(d))) {
+                probe.changedAt[index] = performance.now();
+                observer.disconnect();
+            }
+        });
+        observer.observe(figure, {attributes: true, attributeFilter: ['d'], childList: true, subtree: true});
+        probe.observers.push(observer);
+    });
+    window.__plotProbe = probe;
+    return figures.length;
+}"""
+
+_WAIT_PLOTS_JS = """(timeoutMs) => new Promise((resolve) => {
+    const probe = window.__plotProbe, start = performance.now();
+    const inputAt = window.__latencyProbe.inputAt;
+    const tick = () => {
+        const done = probe.changedAt.every((t) => t !== null);
+        if (done || performance.now() - start > timeoutMs) {
+            probe.observers.forEach((o) => o.disconnect());
+            resolve(probe.changedAt.map((t) => (t === null || inputAt === null) ? null : t - inputAt));
+        } else setTimeout(tick, 10);
+    };
+    tick();
+})"""
+
+
+def time_view_and_plots_update(page, view_index: int, act, timeout_ms: float = 5000.0):
+    """``time_view_update`` for the 3D view, and the milliseconds from the same
+    input until each plot on the screen showed a changed line (None: it did not
+    change within ``timeout_ms``). Returns (view ms or None, [plot ms or None, ...])."""
+    page.evaluate(_ARM_JS, view_index)
+    page.evaluate(_ARM_PLOTS_JS)
+    act()
+    view = page.evaluate(_WAIT_JS, timeout_ms)
+    return view, page.evaluate(_WAIT_PLOTS_JS, timeout_ms)
+
+
 def slider(page, description: str):
     """The handle of the visible ipywidgets slider labelled exactly ``description``."""
     label = page.locator(".widget-label", has_text=re.compile(rf"^\s*{re.escape(description)}\s*$"))

@@ -165,6 +165,57 @@ def test_a_paused_view_draws_only_when_its_picture_changes(workbench_page):
     assert page.console_log.errors() == []
 
 
+# Count the frames the scene is really drawn in ("beforeRender" fires only then; a
+# view off the screen skips the drawing and fires "afterRender" alone).
+_COUNT_DRAWS_JS = """(sceneId) => {
+    const scene = window.__models[sceneId];
+    window.__draws = 0;
+    if (!scene.__drawsCounted) { scene.on('beforeRender', () => { window.__draws++; }); scene.__drawsCounted = true; }
+}"""
+
+
+_SCROLL_JS = """(top) => {
+    const notebook = window.jupyterapp.shell.currentWidget.content;
+    (notebook.outerNode || notebook.node).scrollTop = top;
+}"""
+
+
+def test_a_view_off_the_screen_skips_its_frames_and_its_animation_goes_on(workbench_page):
+    """A playing view scrolled out of sight draws nothing (workbench.ui.graphics:
+    DrawWhenSeen), its action still advances, and it draws again once back."""
+    page, _ = workbench_page
+    session.open_step(page, session.EXAGGERATE_STEP)
+    scene_id, action_id = lab.kernel_eval(
+        page, "_s = app.panel('exaggerate').view.stage\n"
+              "app.panel('exaggerate').view.playhead.play()\n"
+              "print(_s.scene.model_id, _s.action.model_id)").split()
+    lab.widget_object(page, scene_id)
+    lab.widget_object(page, action_id)
+    view = lab.threejs_views(page).nth(session.visible_view_indices(page)[0])
+    draws = lambda: int(page.evaluate("() => window.__draws"))  # noqa: E731
+    page.evaluate(_COUNT_DRAWS_JS, scene_id)
+    page.wait_for_timeout(1000)
+    assert draws() >= 3, f"playing on the screen, the view drew {draws()} frames in 1 s"
+    try:
+        page.evaluate(_SCROLL_JS, 10**7)  # the end of the notebook: the app's view goes out of sight
+        page.wait_for_timeout(300)
+        box = view.bounding_box()
+        assert box is None or box["y"] + box["height"] < 0, f"the view is still on the screen: {box}"
+        page.evaluate(_COUNT_DRAWS_JS, scene_id)
+        before = lab.action_time(page, action_id)
+        page.wait_for_timeout(1500)
+        after = lab.action_time(page, action_id)
+        assert draws() == 0, f"out of sight, the view drew {draws()} frames in 1.5 s"
+        assert after["running"] and after["wall"] - before["wall"] > 1000, \
+            f"out of sight, the animation stopped: its clock moved {after['wall'] - before['wall']:.0f} ms"
+    finally:
+        page.evaluate(_SCROLL_JS, 0)
+    page.wait_for_timeout(700)
+    assert draws() >= 2, "back on the screen, the view does not draw"
+    assert not lab.is_blank(lab.pixels(view))
+    assert page.console_log.errors() == []
+
+
 def test_drawing_pad_turns_a_stroke_into_a_recording(workbench_page, artifacts):
     page, _ = workbench_page
     session.open_step(page, session.RECORD_STEP)

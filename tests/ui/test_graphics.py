@@ -53,3 +53,17 @@ def test_the_app_shows_the_probe():
     app = Workbench()
     assert isinstance(app.graphics, GraphicsProbe)
     assert app.graphics in app.widget.children
+
+
+def test_every_view_of_a_stage_is_watched_by_its_page_script():
+    """Each stage's DrawWhenSeen holds all its renderers (the main one and any
+    added view), so every view draws only while on the screen; the page script
+    recognises the same software renderers as the kernel."""
+    from workbench.ui.view3d import Stage
+
+    stage = Stage(320, 240)
+    assert stage.draw_when_seen.renderers == [stage.renderer]
+    _, _, second = stage.add_view(200, 150)
+    assert stage.draw_when_seen.renderers == [stage.renderer, second]
+    assert graphics.SOFTWARE_PATTERN in graphics.DrawWhenSeen._esm
+    assert graphics.is_software("ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero)))")

@@ -19,8 +19,28 @@ setting that fits; a view already on screen keeps its own until it is shown
 again. The exported standalone page is always multisampled
 (``workbench.ui.export``): it is made to be opened anywhere.
 
+A view draws only while it is on the screen (``DrawWhenSeen``, one per
+stage, holding the stage's renderers). pythreejs draws a playing view every
+frame wherever it is: scrolled out of sight in a tutorial, or in a step of the
+app that is not shown (the steps are a stack, the others hidden). With software
+WebGL every such frame costs the page's main thread as much as a visible one:
+a tutorial with six playing views kept it busy 2.8 s out of every 3 s, and
+every change waited behind those frames. The script watches each renderer
+view's element (an IntersectionObserver); while it is off the screen or hidden
+the frame is not drawn, but the scene's "afterRender" event still fires, so
+the animation goes on (the action advances its mixer on that event) and the
+page's clock stays right. A view that comes back on the screen is drawn at
+once, as it is at that moment. A view pythreejs has frozen (its WebGL context
+handed to another view) stays frozen while it is out of sight, instead of
+taking a context back from a view on the screen.
+
+The same script answers the multisampling question for its own views in the
+page, before they take their WebGL context, so a tutorial (which shows no
+``GraphicsProbe``) draws in software without multisampling too, from its first
+view on.
+
 No module offers this: pythreejs sets multisampling per renderer when it is
-made, and knows nothing of the browser's renderer.
+made, knows nothing of the browser's renderer, and draws every view.
 """
 
 from __future__ import annotations
@@ -29,16 +49,20 @@ import re
 import weakref
 
 import anywidget
+import traitlets
+from ipywidgets import Widget, widget_serialization
 from traitlets import Unicode
 
-__all__ = ["GraphicsProbe", "is_software", "register", "set_multisampling", "multisampling"]
+__all__ = ["GraphicsProbe", "DrawWhenSeen", "is_software", "register", "set_multisampling", "multisampling",
+           "SOFTWARE_PATTERN"]
 
 # Names WebGL gives its renderer when it draws on the CPU: Chromium's SwiftShader
 # (also through ANGLE: "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device ...)"),
 # Mesa's llvmpipe and softpipe, Windows' "Microsoft Basic Render Driver".
-_SOFTWARE = re.compile(r"swiftshader|llvmpipe|softpipe|basic render|software", re.IGNORECASE)
+SOFTWARE_PATTERN = r"swiftshader|llvmpipe|softpipe|basic render|software"
+_SOFTWARE = re.compile(SOFTWARE_PATTERN, re.IGNORECASE)
 
-_ESM = r"""
+_RENDERER_NAME_JS = r"""
 function rendererName() {
   const canvas = document.createElement('canvas');
   const gl = canvas.getContext('webgl2') || canvas.getContext('webgl');
@@ -49,6 +73,9 @@ function rendererName() {
   if (lose) lose.loseContext();
   return name;
 }
+"""
+
+_ESM = _RENDERER_NAME_JS + r"""
 function render({ model, el }) {
   el.style.display = 'none';
   if (model.get('renderer')) return;
@@ -104,3 +131,82 @@ class GraphicsProbe(anywidget.AnyWidget):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.observe(lambda change: set_multisampling(not is_software(change["new"])), "renderer")
+
+
+_DRAW_WHEN_SEEN_ESM = _RENDERER_NAME_JS + r"""
+const PREFIX = "IPY_MODEL_";
+const SOFTWARE = new RegExp(%r, "i");
+let software = null;  // asked once per page
+function drawsInSoftware() {
+  if (software === null) { try { software = SOFTWARE.test(rendererName()); } catch (error) { software = false; } }
+  return software;
+}
+// A renderer view draws while its element is on the screen; off it, the frame is
+// skipped but "afterRender" still fires, so the animation (which advances on it) goes on.
+function drawOnlyWhenSeen(view) {
+  if (view.__drawWhenSeen || typeof view.renderScene !== "function" || !view.el) return;
+  view.__drawWhenSeen = true;
+  const draw = view.renderScene.bind(view);
+  let seen = true;  // until the observer first says otherwise
+  const observer = new IntersectionObserver((entries) => {
+    const now = entries[entries.length - 1].isIntersecting;
+    const back = now && !seen;
+    seen = now;
+    if (back) draw();  // what it shows now, at once
+  });
+  observer.observe(view.el);
+  view.renderScene = function (scene, camera) {
+    if (seen) return draw(scene, camera);
+    const shown = scene || this.scene;
+    if (shown && shown.ipymodel) shown.ipymodel.trigger("afterRender", shown, this.renderer, camera || this.camera);
+  };
+  view.once("remove", () => observer.disconnect());
+}
+export default {
+  initialize({ model }) {
+    let stopped = false;
+    const renderers = async () => {
+      const found = [];
+      for (const ref of model.get("renderers")) {
+        try { found.push(await model.widget_manager.get_model(ref.slice(PREFIX.length))); }
+        catch (error) { /* a closed view */ }
+      }
+      return found;
+    };
+    // Software WebGL: these views take their context without multisampling.
+    const settle = async () => {
+      if (!drawsInSoftware()) return;
+      for (const renderer of await renderers()) {
+        if (renderer.get("_antialias")) { renderer.set("_antialias", false); renderer.save_changes(); }
+      }
+    };
+    // Views are made whenever a renderer is displayed: look for new ones now and then.
+    const watch = async () => {
+      if (stopped) return;
+      for (const renderer of await renderers()) {
+        for (const pending of Object.values(renderer.views || {})) {
+          try { drawOnlyWhenSeen(await pending); } catch (error) { /* a view being removed */ }
+        }
+      }
+      setTimeout(watch, 500);
+    };
+    model.on("change:renderers", settle);
+    settle().then(watch);
+    return () => { stopped = true; };
+  },
+};
+""" % SOFTWARE_PATTERN
+
+
+class DrawWhenSeen(anywidget.AnyWidget):
+    """The page script that lets the ``renderers`` (pythreejs Renderers, one
+    stage's views) draw only while they are on the screen, and take their WebGL
+    context without multisampling where the page draws in software (see the
+    module docstring). It lives as a model in the page: never displayed."""
+
+    _esm = _DRAW_WHEN_SEEN_ESM
+    renderers = traitlets.List(traitlets.Instance(Widget)).tag(sync=True, **widget_serialization)
+
+    def add(self, renderer) -> None:
+        """Watch another view of the stage (``Stage.add_view``)."""
+        self.renderers = [*self.renderers, renderer]

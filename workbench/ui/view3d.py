@@ -97,6 +97,8 @@ class Stage:
         self.renderer = graphics.register(three.Renderer(camera=self.camera, scene=self.scene,
                                                          controls=[self.controls], width=self.width,
                                                          height=self.height))
+        # Off the screen (scrolled away, a hidden step) its views skip their frames.
+        self.draw_when_seen = graphics.DrawWhenSeen(renderers=[self.renderer])
         self.title = widgets.HTML(f"<b style='font-size:17px'>{title}</b>")
         self.zoom_in = widgets.Button(description="zoom in",
                                       tooltip="move the camera closer (or ctrl + wheel)",
@@ -142,6 +144,7 @@ class Stage:
         controls = three.OrbitControls(controlling=camera, target=[0.0, 0.0, 0.0], enableZoom=False)
         renderer = graphics.register(three.Renderer(camera=camera, scene=self.scene, controls=[controls],
                                                     width=int(width), height=int(height)))
+        self.draw_when_seen.add(renderer)
         return camera, controls, renderer
 
     def zoom(self, factor: float, view=None):
