@@ -78,7 +78,9 @@ MODULES = {
             # writing and reading is what test_bvh*.py check directly, in a second.
             ["tests/motion/test_bvh.py", "tests/motion/test_bvh_oracle.py",
              "tests/motion/test_bvh_limits.py", "tests/motion/test_bvh_units.py",
-             "tests/motion/test_bvh_export_points.py", "tests/motion/test_bvh_reading.py"]),
+             "tests/motion/test_bvh_export_points.py", "tests/motion/test_bvh_reading.py",
+             "tests/motion/test_bvh_hierarchy.py", "tests/motion/test_bvh_motion_section.py",
+             "tests/motion/test_bvh_layout.py"]),
 }
 
 STATUS_KILLED = {"killed", "timeout"}
