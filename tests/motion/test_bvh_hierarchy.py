@@ -150,3 +150,16 @@ def test_an_end_site_with_a_child_block_names_its_parent():
     text = words_on_lines("HIERARCHY ROOT A { CHANNELS 1 Xposition JOINT B { End Site { End Site")
     with pytest.raises(BVHError, match=r"^c, line 14: End Site of 'B' cannot have children$"):
         parse_bvh(text + TAIL, source="c")
+
+
+def test_a_generated_end_site_name_beyond_the_length_limit_names_the_end_line():
+    # "<parent>_end" is 4 characters longer than the parent's name: a parent of 252
+    # characters gives an End Site name of exactly 256, one of 253 a name of 257.
+    # "End" stands on line 5, "Site" on line 6.
+    def rig(name):
+        return f"HIERARCHY\nROOT {name}\n{{\nCHANNELS 1 Xposition\nEnd\nSite\n{{\n}}\n}}\n{TAIL}0\n"
+    names = parse_bvh(rig("n" * 252), unit_scale=1.0).skeleton.names
+    assert names == ("n" * 252, "n" * 252 + "_end")
+    with pytest.raises(BVHError, match=r"^c, line 5: joint name 'n+'\.\.\. is longer than 256 "
+                                       r"characters$"):
+        parse_bvh(rig("n" * 253), source="c")

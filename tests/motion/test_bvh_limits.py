@@ -5,6 +5,7 @@ read correctly without recursion."""
 from __future__ import annotations
 
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -104,9 +105,18 @@ def test_a_runaway_hierarchy_is_refused():
 
 
 def test_a_huge_frame_line_is_not_split_into_memory():
-    text = chain(2, n_frames=1).rstrip("\n").rsplit("\n", 1)[0] + "\n" + "0 " * 1_000_000 + "\n"
-    with pytest.raises(BVHError, match=r"frame has 1000000 values, the hierarchy declares 4"):
-        parse_bvh(text)
+    # A line of 300 000 two-digit values (0.9 MB of text): split into a list it would
+    # take some 18 MB (300 000 small strings); the reader holds the line and at most one
+    # more copy of it (measured: 1.8 MB).
+    text = chain(2, n_frames=1).rstrip("\n").rsplit("\n", 1)[0] + "\n" + "10 " * 300_000 + "\n"
+    tracemalloc.start()
+    try:
+        with pytest.raises(BVHError, match=r"frame has 300000 values, the hierarchy declares 4"):
+            parse_bvh(text)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 4 * len(text), f"{peak / 1e6:.1f} MB for a {len(text) / 1e6:.1f} MB line"
 
 
 def test_special_and_oversized_files(tmp_path):

@@ -57,6 +57,11 @@ def test_a_hierarchy_without_motion_names_its_last_line():
         parse_bvh(HIERARCHY + "\n\n", source="clip.bvh")
 
 
+def test_a_one_line_hierarchy_without_motion_names_line_one():
+    with pytest.raises(BVHError, match=r"^c, line 1: no MOTION section$"):
+        parse_bvh("HIERARCHY ROOT A { CHANNELS 1 Xposition }", source="c")
+
+
 def test_a_hierarchy_without_channels_has_no_motion():
     head = HIERARCHY.replace("CHANNELS 3 Xposition Yposition Zrotation\n", "")
     # MOTION on line 10 now.

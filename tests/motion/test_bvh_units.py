@@ -91,3 +91,26 @@ def test_a_clip_collapsed_to_a_point_gets_a_height_of_one_unit():
         assert motion.metadata["height_units"] == 1.0
         assert motion.metadata["unit"] == "m"
         assert motion.unit_scale == 1.0
+
+
+def test_the_25_frames_of_a_601_frame_clip_are_every_25th():
+    # 601 frames: 25 evenly spaced ones are the multiples of 25 (0, 25, ..., 600), all of
+    # extent 5; every other frame has extent 1. Another spacing misses them: 26 frames
+    # would be the multiples of 24, of which only 0 and 600 are multiples of 25.
+    heights = [5.0 if frame % 25 == 0 else 1.0 for frame in range(601)]
+    motion = parse_bvh(two_points([b_above(h) for h in heights]))
+    assert motion.metadata["height_units"] == 5.0
+    assert motion.unit_scale == pytest.approx(0.34, rel=1e-12)
+
+
+@pytest.mark.parametrize("z", [0.0, 1e7])
+def test_a_collapsed_clip_far_from_the_origin_measures_its_first_frame_exactly(z):
+    # As in the collapsed clip above, the height falls back to frame 0's extent: B stands
+    # b beside A along X, A at X = 0. Ten million units up the Z axis (the largest value
+    # a file may hold) the extent is still b to the last bit, as at the origin.
+    b = 0.123456789
+    rows = [(0.0, 0.0, z, b, 0.0, 0.0)] + [(0.0, 0.0, z, 0.0, 0.0, 0.0)] * 2
+    text = two_points([]).replace("Frames: 0", "Frames: 3")
+    text += "".join(" ".join(repr(v) for v in row) + "\n" for row in rows)
+    motion = parse_bvh(text)
+    assert motion.metadata["height_units"] == b
