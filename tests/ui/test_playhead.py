@@ -87,9 +87,11 @@ def test_only_changed_keyframes_are_sent_in_place(monkeypatch):
     rng = np.random.default_rng(1)
     clip = np.cumsum(rng.normal(scale=0.1, size=(61, 3, 3)), axis=0)
     clip[:, 2] += 0.5  # only the last point moves
-    sent = []
+    sent, messages = [], []
     monkeypatch.setattr(Widget, "send_state", lambda self, key=None: sent.append(
         (self, [key] if isinstance(key, str) else sorted(key or ()))))
+    monkeypatch.setattr(Widget, "send", lambda self, content, buffers=None: messages.append(
+        (self, content, buffers)))
     view.show(clip, 1 / 30, [-1, 0, 1])
     assert view.stage.action is action  # no new clip or action: the page plays on
     second = {t.name: t for t in action.clip.tracks}
@@ -97,10 +99,19 @@ def test_only_changed_keyframes_are_sent_in_place(monkeypatch):
     changed = sorted(name for name in first if not np.array_equal(first[name][1], second[name].values))
     # the moved point's sphere and the bone ending there (whose length and turn changed)
     assert changed == ["xb2.quaternion", "xb2.scale", "xj2.position"]
-    # and only those tracks were sent, their values alone
+    # no track sends anything itself: the changed ones go to the page script in one message
     widgets = [t for t, _ in first.values()]
-    tracks = [(widget.name, keys) for widget, keys in sent if any(widget is t for t in widgets)]
-    assert sorted(tracks) == [(name, ["values"]) for name in changed]
+    assert [widget.name for widget, keys in sent if keys and any(widget is t for t in widgets)] == []
+    assert len(messages) == 1
+    script, content, buffers = messages[0]
+    assert script is view.stage.page_animation() and content["kind"] == "keyframes"
+    by_id = {f"IPY_MODEL_{t.model_id}": t for t in widgets}
+    assert sorted(by_id[ref].name for ref in content["tracks"]) == changed
+    data = np.frombuffer(buffers[0], dtype=np.float32)
+    assert sum(content["lengths"]) == data.size
+    offsets = np.concatenate([[0], np.cumsum(content["lengths"])])
+    for k, ref in enumerate(content["tracks"]):  # each slice is that track's new values
+        np.testing.assert_array_equal(data[offsets[k]:offsets[k + 1]], by_id[ref].values)
 
 
 def test_keyframes_go_in_a_new_action_until_the_page_script_runs():

@@ -14,9 +14,15 @@ hundred messages for a skeleton, each answered), and the action's own play
 state starts over. Here a few lines of JavaScript (an anywidget, no build
 step) look at the mixer's actions on every animation frame and point every
 interpolant whose track got new arrays at them. The kernel then updates the
-track widgets in place (one binary array message per changed track, nothing
-for the others): the same action plays on, at its own time, with the new
-keyframes from the next frame drawn.
+track widgets in place, nothing for the tracks that did not change: the same
+action plays on, at its own time, with the new keyframes from the next frame
+drawn. New values on the same times (an order changed: B, start, the group)
+go to this script in one binary message (``send_keyframes``) instead of one
+message per track (about 70 for the wave after a change of B, each handled on
+its own by the page, with frames drawn between them); the script writes them
+into the arrays the tracks already hold, which the action's interpolants
+sample, and draws the next frame. The kernel's track widgets take the same
+values without sending them (exports and the stored notebook use them).
 
 The render loop
 ---------------
@@ -59,6 +65,7 @@ made, as before.
 from __future__ import annotations
 
 import anywidget
+import numpy as np
 import traitlets
 from ipywidgets import Widget, widget_serialization
 
@@ -142,12 +149,32 @@ export default {
             if (stopped) return;
             try {
                 if (mixer && mixer.obj) {
-                    const m = mixer.obj, scene = sceneModel(m), newKeyframes = refresh(m);
+                    const m = mixer.obj, scene = sceneModel(m), newKeyframes = refresh(m) || written;
+                    written = false;
                     if (scene) { holdOrRun(m, scene, newKeyframes); keepDrawing(m, scene); }
                 }
             } catch (error) { /* an action being made or closed */ }
             requestAnimationFrame(tick);
         };
+        // New keyframes of many tracks in one message: written into the arrays the
+        // tracks (and so the action's interpolants) already sample, drawn on the next frame.
+        let written = false;
+        model.on("msg:custom", async (content, buffers) => {
+            if (!content || content.kind !== "keyframes" || !buffers || !buffers.length) return;
+            const raw = buffers[0], bytes = raw instanceof ArrayBuffer ? new Uint8Array(raw)
+                : new Uint8Array(raw.buffer, raw.byteOffset, raw.byteLength);
+            const data = new Float32Array(bytes.slice().buffer);
+            let offset = 0;
+            for (let k = 0; k < content.tracks.length; k++) {
+                const n = content.lengths[k], values = data.subarray(offset, offset + n);
+                offset += n;
+                try {
+                    const track = await model.widget_manager.get_model(content.tracks[k].slice(PREFIX.length));
+                    const target = track.obj && track.obj.values;
+                    if (target && target.length === n) { target.set(values); written = true; }
+                } catch (error) { /* a closed track */ }
+            }
+        });
         model.on("change:mixer", follow);
         follow().then(() => { model.set("running", true); model.save_changes(); });
         requestAnimationFrame(tick);
@@ -166,3 +193,14 @@ class PageAnimation(anywidget.AnyWidget):
     mixer = traitlets.Instance(Widget, allow_none=True).tag(sync=True, **widget_serialization)
     #: set by the page once its script runs: until then new keyframes go in a new clip and action
     running = traitlets.Bool(False).tag(sync=True)
+
+    def send_keyframes(self, batch) -> int:
+        """Send new values of several keyframe tracks (``batch``: (track widget,
+        values (n,) float32) pairs, each on the times the page already holds) in
+        one binary message; the script writes them into the tracks' arrays in
+        place. Returns the bytes sent."""
+        values = [np.ascontiguousarray(v, dtype=np.float32).reshape(-1) for _, v in batch]
+        data = np.concatenate(values) if values else np.zeros(0, np.float32)
+        self.send({"kind": "keyframes", "tracks": [f"IPY_MODEL_{w.model_id}" for w, _ in batch],
+                   "lengths": [int(v.size) for v in values]}, buffers=[data.tobytes()])
+        return int(data.nbytes)

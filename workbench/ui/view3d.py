@@ -265,11 +265,13 @@ class SkeletonView:
         self._trails[key] = line
         return line
 
-    def _track_widget(self, track: dict, in_place: bool):
+    def _track_widget(self, track: dict, in_place: bool, batch: list | None = None):
         """The widget of a track dict and whether its keyframes changed: the
         widget already in the browser when they are the same; with ``in_place``,
-        that widget given the new arrays (only those that changed are sent);
-        else a new widget."""
+        that widget given the new arrays (only those that changed are sent:
+        with ``batch``, new values on the same times are not sent by the widget
+        but appended to ``batch`` as (widget, values), for one message to the
+        page script); else a new widget."""
         cached = self._track_widgets.get(track["name"])
         if cached is not None:
             times, values, widget = cached
@@ -281,6 +283,11 @@ class SkeletonView:
                     if not same_times:
                         widget.times = track["times"]
                     widget.values = track["values"]
+                    if same_times and batch is not None and len(values) == len(track["values"]):
+                        # the kernel's widget holds them (exports, the stored notebook) and the
+                        # page gets them with the others in one message: not sent on their own
+                        widget._states_to_send.discard("values")
+                        batch.append((widget, track["values"]))
                 self._track_widgets[track["name"]] = (track["times"], track["values"], widget)
                 return widget, True
         widget = make_track(track)
@@ -297,8 +304,9 @@ class SkeletonView:
         is the widget already there, and a trail's positions are replaced in
         place. While the tracks (names and duration) stay the same, as on a
         new order for the same clip, the changed tracks get their new arrays in
-        place (one binary message each, ``workbench.ui.pageanimation``) and the
-        action plays on, at its own time: no new clip, action or node message.
+        place (all of them in one binary message to the page script,
+        ``workbench.ui.pageanimation``) and the action plays on, at its own
+        time: no new clip, action or node message.
         Otherwise a new clip and action are made, from the unchanged track
         widgets and new ones; the new action starts at the
         playhead's time, playing if it was (no jump back to frame 0); the first
@@ -330,11 +338,13 @@ class SkeletonView:
                        and [t["name"] for t in tracks] == [t["name"] for t in self.tracks])
         script = stage.page_animation() if same_tracks else None
         in_place = same_tracks and script.running  # the page's script points the action at them
-        track_widgets = []
+        track_widgets, batch = [], [] if in_place else None
         for track in tracks:
-            widget, new = self._track_widget(track, in_place)
+            widget, new = self._track_widget(track, in_place, batch)
             track_widgets.append(widget)
             changed = changed or (new and track["name"].startswith("o"))
+        if batch:
+            script.send_keyframes(batch)
         trails = [self._trail(("x", p), positions[:, p], COLORS["trail_x"]) for p in trail_points]
         if ghost is not None:
             trails += [self._trail(("o", p), ghost[:, p], COLORS["trail_o"]) for p in trail_points]
