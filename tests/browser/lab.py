@@ -280,10 +280,8 @@ def run_notebook(page, server, notebook: str, artifacts: Path, settle_ms: int = 
             # test that opens that step checks it.
             run.hidden_views.append(index)
             continue
-        image = pixels(view)
         path = artifacts / f"{stem}-view{index}.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(view.screenshot(animations="allow"))
+        image = pixels(view, save=path)  # one screenshot: checked and kept
         run.screenshots.append(path)
         if is_blank(image):
             run.blank_views.append(index)
