@@ -13,9 +13,9 @@ Chromium. Four medians, each over at least ten changes (``--presses``):
 3. the Mesh step's F slider -> updated mesh view, the same way (target < 50 ms);
 4. a gesture's release in the live loop -> the exaggerated motion playing: from
    the kernel's release (its wall clock, time.time()) to the first browser frame
-   in which the running action samples the new keyframes (its tracks' arrays
-   are updated in place, ``workbench.ui.pageanimation``; the page's clock, same
-   machine) (target < 300 ms). The gestures come from the simulated remote, on
+   in which the running action samples the new keyframes (written into its
+   tracks' arrays in place, ``workbench.ui.pageanimation``; the page's clock,
+   same machine) (target < 300 ms). The gestures come from the simulated remote, on
    limb groups that move in the clip (an order on a still limb changes no
    keyframe; it is applied, the status line says so, and it is not timed).
 
@@ -58,15 +58,17 @@ _p.view.playhead.seek(float(_r.fade.argmax() * _r.frame_time))
 """
 
 # Wait (in the page) until a running action of the live view's mixer samples new
-# keyframes (an interpolant holding other arrays than when armed; a new action
-# counts too): resolves with the page's wall clock (ms) of that frame.
+# keyframes (an interpolant whose keyframe values differ from those it held when
+# armed: they are written into its arrays in place; a new action counts too):
+# resolves with the page's wall clock (ms) of that frame.
 _NEW_ACTION_JS = """([mixerId, timeoutMs]) => new Promise((resolve) => {
     const mixer = window.__models[mixerId].obj;
     const arrays = (action) => action._interpolants.map((i) => i.sampleValues);
-    const before = new Map(mixer._actions.map((a) => [a, arrays(a)]));
+    const before = new Map(mixer._actions.map((a) => [a, arrays(a).map((values) => values.slice())]));
+    const differs = (values, old) => values.length !== old.length || values.some((v, i) => v !== old[i]);
     const start = performance.now();
     const fresh = (a) => a.isRunning() && (!before.has(a) ||
-        arrays(a).some((values, i) => values !== before.get(a)[i]));
+        arrays(a).some((values, i) => differs(values, before.get(a)[i])));
     const tick = () => {
         if (mixer._actions.some(fresh)) resolve(performance.timeOrigin + performance.now());
         else if (performance.now() - start > timeoutMs) resolve(null);
