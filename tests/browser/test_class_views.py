@@ -62,6 +62,9 @@ def test_each_recording_is_seen_replayed_relabelled_and_deleted(class_page, arti
         page.locator(".jp-OutputArea-output button:visible", has_text="Record a simulated gesture").first.click()
         count = "print(len(app.state.recordings))"
         assert lab.wait_kernel_output(page, count, str(expected), 30) == str(expected)
+        # the toggle comes back up just after the recording is kept: a click before that
+        # would only lift it (seen on a busy machine), so wait as a person would
+        lab.wait_kernel_output(page, "print(app.panel('record').record_button.value)", "False", 30)
     lab.wait_kernel_idle(page)
     page.wait_for_timeout(500)
     files = _kernel_json(page, _FILES)

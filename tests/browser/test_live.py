@@ -5,6 +5,8 @@ exported page and BVH replay it."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from . import lab, session
@@ -95,6 +97,11 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
     # The simulated remote's performances vary (tempo, size, tilt): one may be answered
     # "unknown" and order nothing; the press timing is what is checked, on the first accepted.
     releases = "print(len(app.panel('live').live.releases))"
+    # a gesture on a limb that moves in the wave (the right arm), so the order shows
+    gesture = page.locator(".widget-dropdown:visible",
+                           has=page.locator(".widget-label", has_text=re.compile(r"^\s*gesture\s*$")))
+    gesture.locator("select").select_option("swipe_right")
+    lab.wait_kernel_output(page, "print(app.panel('live').live.gesture.value)", "swipe_right")
     for attempt in range(1, 5):
         page.locator(".jp-OutputArea-output button:visible", has_text="Perform (press B)").first.click()
         lab.wait_kernel_output(page, releases, str(attempt), timeout_s=30)
@@ -104,6 +111,11 @@ def test_a_gesture_exaggerates_from_the_press(live_page, artifacts):
         lab.kernel_eval(page, "print([r.message for r in app.panel('live').live.releases])")
     press_wall, start = (float(v) for v in lab.kernel_eval(
         page, "_l = app.panel('live').live\nprint(_l.press_wall, _l.orders[0].start)").split())
+    moved = lab.kernel_eval(page, "from workbench.ui.live import STILL_FRACTION, figure_height\n"
+                                  "_l = app.panel('live').live\n"
+                                  "print(_l.orders[0].group, _l.releases[-1].change / figure_height(_l.performance.original),"
+                                  " STILL_FRACTION)").split()
+    assert float(moved[1]) >= float(moved[2]), f"the order on the {moved[0]} changes nothing visible: {moved}"
     shown_at_press = _shown_at(page, press_wall)
     difference = _circular(start, shown_at_press, duration)
     print(f"order starts at {start:.3f} s; the browser showed {shown_at_press:.3f} s at the press "
@@ -160,6 +172,7 @@ def test_the_export_replays_the_performance(live_page, browser, artifacts):
         assert not lab.is_blank(still)
         # the page's own play button (no kernel) plays the performance
         exported.locator("button").first.click()
-        if lab.wait_for_change(exported, view, still, timeout_s=4.0) <= 0.002:  # known: seen in whole-suite runs only; alone this test passes
-            pytest.xfail("the exported page does not play within 4 s: seen only when the whole "
-                         "suite ran before it (not yet found)")
+        # (software WebGL, the exported page multisampled, the lab's page open beside it: a
+        # frame can take a while on a busy machine, hence the 8 s)
+        assert lab.wait_for_change(exported, view, still, timeout_s=8.0) > 0.002, \
+            "the exported page's play button does not play the performance"
