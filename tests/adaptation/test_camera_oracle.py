@@ -688,3 +688,24 @@ def test_a_center_near_the_body_axis_gives_no_side():
     assert 0.07 < abs(positions[0, 7, 0] - body_x) < 0.081
     camera = auto_camera(positions, DT, R_ARM, center=7, front=Z)
     assert "the paper's sign of S" in camera.how
+
+
+def test_a_projected_up_exactly_at_the_threshold_is_still_used():
+    """The up vector is replaced by the character's front only when its part across
+    the view is shorter than 1e-6; exactly 1e-6 is still an up."""
+    from workbench.adaptation.camera import _camera_up
+
+    direction, front = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    np.testing.assert_array_equal(_camera_up(direction, np.array([1e-6, 0.0, 5.0]), front), [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(_camera_up(direction, np.array([0.9e-6, 0.0, 5.0]), front), [0.0, 1.0, 0.0])
+
+
+def test_an_up_exactly_1e_9_across_the_view_still_orients_the_picture():
+    from workbench.adaptation.camera import view_basis
+
+    right, top, forward = view_basis([0.0, 0.0, 1.0], [1e-9, 0.0, 3.0])
+    np.testing.assert_array_equal(top, [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(forward, [0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(right, np.cross(forward, top))
+    with pytest.raises(ValueError, match="up is along its direction"):
+        view_basis([0.0, 0.0, 1.0], [0.9e-9, 0.0, 3.0])
