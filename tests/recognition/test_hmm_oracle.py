@@ -546,3 +546,16 @@ def test_a_row_holding_a_one_and_a_tiny_probability_is_reestimated():
     model = GaussianMixtureHMM.from_parameters(**params, n_iter=1, tol=-np.inf, min_covar=1e-9).fit(X)
     np.testing.assert_allclose(model.transmat_, expected["transmat"], rtol=1e-9, atol=1e-30)
     assert model.transmat_[0, 0] > 0.99
+
+
+def test_an_iteration_that_gains_exactly_tol_does_not_end_training():
+    """Training stops once an iteration gains less than ``tol``; a gain of exactly
+    ``tol`` goes on (hmmlearn's rule too: ``delta < tol``)."""
+    X = np.random.default_rng(5).normal(size=(6, 12, 2))
+    free = GaussianMixtureHMM(2, 1, "diag", n_iter=6, tol=-np.inf).fit(X)
+    gains = np.diff(free.history_)
+    assert len(free.history_) == 6 and gains[0] > gains[1] > gains[2] > 0, gains
+    tol = free.history_[2] - free.history_[1]  # the second gain, computed as fit does
+    stopped = GaussianMixtureHMM(2, 1, "diag", n_iter=6, tol=tol).fit(X)
+    # the second gain equals tol: on; the third is smaller: stop after four iterations
+    assert stopped.history_ == free.history_[:4] and stopped.converged_
