@@ -559,3 +559,18 @@ def test_an_iteration_that_gains_exactly_tol_does_not_end_training():
     stopped = GaussianMixtureHMM(2, 1, "diag", n_iter=6, tol=tol).fit(X)
     # the second gain equals tol: on; the third is smaller: stop after four iterations
     assert stopped.history_ == free.history_[:4] and stopped.converged_
+
+
+def test_a_state_left_exactly_at_the_occupancy_floor_keeps_its_transitions():
+    """A state whose expected transitions sum to the floor (1e-10) or less keeps its
+    row; only a larger sum is normalised into new probabilities."""
+    X = np.random.default_rng(6).normal(size=(4, 10, 2))
+    model = GaussianMixtureHMM(2, 1, "diag", n_iter=2).fit(X)
+    start, trans, mixtures, _ = model._estep(hmm_module.as_batches(X))
+    assert hmm_module._MIN_OCCUPANCY == 1e-10
+    trans = np.array(trans, dtype=float)
+    trans[0] = [1e-10, 0.0]  # the floor exactly
+    before = model.transmat_.copy()
+    model._mstep(start, trans, mixtures)
+    np.testing.assert_array_equal(model.transmat_[0], before[0])
+    np.testing.assert_allclose(model.transmat_[1], trans[1] / trans[1].sum())
