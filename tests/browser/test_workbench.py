@@ -130,12 +130,19 @@ def test_playing_the_animation_changes_pixels(workbench_page):
     assert lab.wait_for_change(page, view, first, timeout_s=3.0) > 0.002, "playing, yet the picture is still"
 
 
-# Count the frames the Exaggerate view's scene draws (its "afterRender" events).
-_COUNT_RENDERS_JS = """(sceneId) => {
+# Count a scene's events into window[counter] from 0: "afterRender" follows every
+# frame the scene goes through; "beforeRender" fires only when it is really drawn
+# (a view off the screen skips the drawing and fires "afterRender" alone).
+_COUNT_EVENTS_JS = """([sceneId, event, counter]) => {
     const scene = window.__models[sceneId];
-    window.__renders = 0;
-    if (!scene.__counted) { scene.on('afterRender', () => { window.__renders++; }); scene.__counted = true; }
+    window[counter] = 0;
+    scene.__counting = scene.__counting || {};
+    if (!scene.__counting[counter]) { scene.on(event, () => { window[counter]++; }); scene.__counting[counter] = true; }
 }"""
+
+
+def _count(page, scene_id: str, event: str, counter: str) -> None:
+    page.evaluate(_COUNT_EVENTS_JS, [scene_id, event, counter])
 
 
 def test_a_paused_view_draws_only_when_its_picture_changes(workbench_page):
@@ -148,7 +155,7 @@ def test_a_paused_view_draws_only_when_its_picture_changes(workbench_page):
     renders = lambda: int(page.evaluate("() => window.__renders"))  # noqa: E731
     lab.kernel_eval(page, "app.panel('exaggerate').view.playhead.pause()")
     page.wait_for_timeout(800)
-    page.evaluate(_COUNT_RENDERS_JS, scene_id)
+    _count(page, scene_id, 'afterRender', '__renders')
     page.wait_for_timeout(1500)
     assert renders() == 0, f"paused, the view drew {renders()} frames in 1.5 s"
     view = lab.threejs_views(page).nth(session.visible_view_indices(page)[0])
@@ -163,15 +170,6 @@ def test_a_paused_view_draws_only_when_its_picture_changes(workbench_page):
     page.wait_for_timeout(1500)
     assert renders() - drawn >= 5, "playing again, the view does not draw every frame"
     assert page.console_log.errors() == []
-
-
-# Count the frames the scene is really drawn in ("beforeRender" fires only then; a
-# view off the screen skips the drawing and fires "afterRender" alone).
-_COUNT_DRAWS_JS = """(sceneId) => {
-    const scene = window.__models[sceneId];
-    window.__draws = 0;
-    if (!scene.__drawsCounted) { scene.on('beforeRender', () => { window.__draws++; }); scene.__drawsCounted = true; }
-}"""
 
 
 _SCROLL_JS = """(top) => {
@@ -193,7 +191,7 @@ def test_a_view_off_the_screen_skips_its_frames_and_its_animation_goes_on(workbe
     lab.widget_object(page, action_id)
     view = lab.threejs_views(page).nth(session.visible_view_indices(page)[0])
     draws = lambda: int(page.evaluate("() => window.__draws"))  # noqa: E731
-    page.evaluate(_COUNT_DRAWS_JS, scene_id)
+    _count(page, scene_id, 'beforeRender', '__draws')
     page.wait_for_timeout(1000)
     assert draws() >= 3, f"playing on the screen, the view drew {draws()} frames in 1 s"
     try:
@@ -201,7 +199,7 @@ def test_a_view_off_the_screen_skips_its_frames_and_its_animation_goes_on(workbe
         page.wait_for_timeout(300)
         box = view.bounding_box()
         assert box is None or box["y"] + box["height"] < 0, f"the view is still on the screen: {box}"
-        page.evaluate(_COUNT_DRAWS_JS, scene_id)
+        _count(page, scene_id, 'beforeRender', '__draws')
         before = lab.action_time(page, action_id)
         page.wait_for_timeout(1500)
         after = lab.action_time(page, action_id)

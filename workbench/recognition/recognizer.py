@@ -75,9 +75,9 @@ training originals give *positives* (samples of c under c's models; a sample's
 own template is left out when c has others) and *negatives* (samples of the
 other gestures under c's models); fresh augmented copies of c's samples,
 made with seeds the training never used (``10_000_019 + 1000 c`` + the
-sample's index), join the positives as stand-ins for new performances. The threshold is ``rejection_slack`` nats per frame below the
-worst positive, or lower when the negatives come close: never above the point
-``rejection`` of the way from the best negative up to the worst positive.
+sample's index), join the positives as stand-ins for new performances. The
+threshold is ``rejection_slack`` nats per frame below the worst positive, or
+lower when the negatives come close: never above the point ``rejection`` of the way from the best negative up to the worst positive.
 A gesture whose check is below that gesture's threshold is "unknown"
 (:class:`Prediction` gives the check and the line the plain score must reach).
 

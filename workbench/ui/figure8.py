@@ -56,7 +56,7 @@ def limb_outlines(character, body_map, exaggerate, magnitudes=MAGNITUDES, expans
                 rest = deform(character, replace(result, positions=result.original,
                                                  fade=np.zeros_like(np.asarray(result.fade))),
                               body_map, expansion=float(expansion))
-                per_segment = int(np.asarray(rest.character.vertices).shape[1])
+                per_segment = int(np.asarray(character.vertices).shape[1])
                 points = rest.world_vertices([frame])[0][keep].reshape(-1, 3)
                 horizontal = 0 if np.ptp(points[:, 0]) >= np.ptp(points[:, 2]) else 2
                 cells["rest"] = points[:, [horizontal, 1]] * unit_scale

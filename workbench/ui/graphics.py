@@ -62,8 +62,14 @@ __all__ = ["GraphicsProbe", "DrawWhenSeen", "is_software", "register", "set_mult
 SOFTWARE_PATTERN = r"swiftshader|llvmpipe|softpipe|basic render|software"
 _SOFTWARE = re.compile(SOFTWARE_PATTERN, re.IGNORECASE)
 
+# The name is asked once per page (a throw-away WebGL context) and kept on the
+# page's global object: every stage's script and the probe read the same answer.
 _RENDERER_NAME_JS = r"""
 function rendererName() {
+  if (globalThis.__workbenchWebGLRenderer === undefined) globalThis.__workbenchWebGLRenderer = askRendererName();
+  return globalThis.__workbenchWebGLRenderer;
+}
+function askRendererName() {
   const canvas = document.createElement('canvas');
   const gl = canvas.getContext('webgl2') || canvas.getContext('webgl');
   if (!gl) return 'none';
@@ -136,10 +142,8 @@ class GraphicsProbe(anywidget.AnyWidget):
 _DRAW_WHEN_SEEN_ESM = _RENDERER_NAME_JS + r"""
 const PREFIX = "IPY_MODEL_";
 const SOFTWARE = new RegExp(%r, "i");
-let software = null;  // asked once per page
 function drawsInSoftware() {
-  if (software === null) { try { software = SOFTWARE.test(rendererName()); } catch (error) { software = false; } }
-  return software;
+  try { return SOFTWARE.test(rendererName()); } catch (error) { return false; }
 }
 // A renderer view draws while its element is on the screen; off it, the frame is
 // skipped but "afterRender" still fires, so the animation (which advances on it) goes on.

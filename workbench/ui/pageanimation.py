@@ -136,7 +136,7 @@ export default {
             }
             if (draw) { m.update(0); scene.trigger("rerender", mixer, {}); }
         };
-        let clock = null, still = 0;
+        let clock = null, still = 0, written = false;  // written: keyframes came in one message
         const keepDrawing = (m, scene) => {
             const playing = m._actions.some((a) => started(a, m) && a.timeScale !== 0);
             still = playing && m.time === clock ? still + 1 : 0;
@@ -158,7 +158,6 @@ export default {
         };
         // New keyframes of many tracks in one message: written into the arrays the
         // tracks (and so the action's interpolants) already sample, drawn on the next frame.
-        let written = false;
         model.on("msg:custom", async (content, buffers) => {
             if (!content || content.kind !== "keyframes" || !buffers || !buffers.length) return;
             const raw = buffers[0], bytes = raw instanceof ArrayBuffer ? new Uint8Array(raw)

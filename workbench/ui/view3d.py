@@ -265,25 +265,25 @@ class SkeletonView:
         self._trails[key] = line
         return line
 
-    def _track_widget(self, track: dict, in_place: bool, batch: list | None = None):
+    def _track_widget(self, track: dict, batch: list | None):
         """The widget of a track dict and whether its keyframes changed: the
-        widget already in the browser when they are the same; with ``in_place``,
-        that widget given the new arrays (only those that changed are sent:
-        with ``batch``, new values on the same times are not sent by the widget
-        but appended to ``batch`` as (widget, values), for one message to the
-        page script); else a new widget."""
+        widget already in the browser when they are the same; in place (a
+        ``batch`` list, not None), that widget given the new arrays: new times
+        are sent by the widget, new values on the same times are not but are
+        appended to ``batch`` as (widget, values), for one message to the page
+        script; else a new widget."""
         cached = self._track_widgets.get(track["name"])
         if cached is not None:
             times, values, widget = cached
             same_times = np.array_equal(times, track["times"])
             if same_times and np.array_equal(values, track["values"]):
                 return widget, False
-            if in_place:
+            if batch is not None:
                 with widget.hold_sync():
                     if not same_times:
                         widget.times = track["times"]
                     widget.values = track["values"]
-                    if same_times and batch is not None and len(values) == len(track["values"]):
+                    if same_times and len(values) == len(track["values"]):
                         # the kernel's widget holds them (exports, the stored notebook) and the
                         # page gets them with the others in one message: not sent on their own
                         widget._states_to_send.discard("values")
@@ -340,7 +340,7 @@ class SkeletonView:
         in_place = same_tracks and script.running  # the page's script points the action at them
         track_widgets, batch = [], [] if in_place else None
         for track in tracks:
-            widget, new = self._track_widget(track, in_place, batch)
+            widget, new = self._track_widget(track, batch)
             track_widgets.append(widget)
             changed = changed or (new and track["name"].startswith("o"))
         if batch:
