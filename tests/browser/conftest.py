@@ -21,10 +21,27 @@ def browser_available() -> None:
         pytest.skip(reason)
 
 
+# The lab of this session, once a test has asked for it.
+_RUNNING_LABS: list[LabServer] = []
+
+
 @pytest.fixture(scope="session")
 def lab_server(tmp_path_factory, browser_available) -> LabServer:
     with start_lab(tmp_path_factory.mktemp("lab")) as server:
-        yield server
+        _RUNNING_LABS.append(server)
+        try:
+            yield server
+        finally:
+            _RUNNING_LABS.remove(server)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels_stopped_after_each_module():
+    """Each module's kernels are shut down when the module ends (after its own
+    module fixtures have closed their pages)."""
+    yield
+    for server in _RUNNING_LABS:
+        server.stop_kernels()
 
 
 @pytest.fixture(scope="session")
@@ -35,9 +52,12 @@ def browser(browser_available):
 
 @pytest.fixture
 def lab_page(browser):
-    """A fresh browser page (1280x900) whose console is recorded; closed afterwards."""
+    """A fresh browser page (1280x900) whose console is recorded; closed afterwards, and the
+    kernels of its notebooks shut down."""
     with recorded_page(browser) as page:
         yield page
+    for server in _RUNNING_LABS:  # its notebook's kernel too
+        server.stop_kernels()
 
 
 @pytest.fixture(scope="session")

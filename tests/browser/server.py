@@ -115,6 +115,20 @@ class LabServer:
     notebooks: Path
     log: Path
 
+    def stop_kernels(self) -> int:
+        """Shut down every kernel of this lab (through its REST API); return how many.
+
+        A closed page leaves its kernel running, as JupyterLab does for people;
+        a test module that is done with its notebooks stops them, so kernels of
+        earlier modules do not share the two cores with later ones."""
+        with urllib.request.urlopen(f"{self.url}/api/kernels", timeout=10) as response:
+            kernels = json.load(response)
+        for kernel in kernels:
+            request = urllib.request.Request(f"{self.url}/api/kernels/{kernel['id']}", method="DELETE")
+            with urllib.request.urlopen(request, timeout=30):
+                pass
+        return len(kernels)
+
     def workspace_url(self, notebook: str) -> str:
         """A URL that opens ``notebook`` alone, in a workspace nobody used before."""
         return f"{self.url}/lab/workspaces/t{uuid.uuid4().hex[:10]}/tree/{notebook}?reset"

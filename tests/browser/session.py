@@ -8,6 +8,7 @@ at a given time, so that two screenshots can be compared.
 from __future__ import annotations
 
 from . import lab
+from .server import ARTIFACTS
 
 NOTEBOOK = "00_workbench.ipynb"
 
@@ -33,9 +34,40 @@ def open_step(page, title: str, settle_ms: int = 800) -> None:
     button.click()
     # The kernel switches the step (and may compute what it shows): wait for
     # the step's own heading, then for the kernel to finish.
-    page.locator(".jp-OutputArea-output h3:visible", has_text=title).first.wait_for(timeout=30_000)
+    heading = page.locator(".jp-OutputArea-output h3:visible", has_text=title).first
+    try:
+        heading.wait_for(timeout=30_000)
+    except Exception as error:  # Playwright's TimeoutError: say what the page showed instead
+        raise AssertionError(f"step {title!r}: its heading did not show in 30 s\n{_what_the_app_shows(page)}") from error
     lab.wait_kernel_idle(page, 60)
     page.wait_for_timeout(settle_ms)
+
+
+_APP_STATE_JS = """() => {
+    const headings = [...document.querySelectorAll('.jp-OutputArea-output h3')].map((h) => {
+        const box = h.getBoundingClientRect();
+        return `${JSON.stringify(h.textContent)} ${Math.round(box.width)}x${Math.round(box.height)}`
+               + ` at y=${Math.round(box.top)} checkVisibility=${h.checkVisibility()}`;
+    });
+    const stacks = [...document.querySelectorAll('.jp-OutputArea-output .widget-stack')].length;
+    const panel = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+    const kernel = panel && panel.sessionContext && panel.sessionContext.session
+                   && panel.sessionContext.session.kernel;
+    return `h3 in outputs: ${headings.length ? headings.join('; ') : 'none'}\n`
+         + `stacks: ${stacks}; kernel: ${kernel ? kernel.status : 'none'}\n`
+         + `outputs' text: ${[...document.querySelectorAll('.jp-OutputArea-output')]
+                               .map((o) => o.innerText.slice(0, 300)).join(' | ')}`;
+}"""
+
+
+def _what_the_app_shows(page) -> str:
+    """What the page holds where a step's heading was awaited (for the failure's message)."""
+    try:
+        seen = page.evaluate(_APP_STATE_JS)
+        page.screenshot(path=str(ARTIFACTS / "step-heading-missing.png"))
+    except Exception as error:  # the page itself may be gone
+        return f"(the page could not be read: {error})"
+    return seen + f"\nconsole errors: {page.console_log.errors()}; screenshot: {ARTIFACTS / 'step-heading-missing.png'}"
 
 
 def app_output(page):

@@ -1,7 +1,8 @@
 """The app as a class sees it, at 1280 x 800 in JupyterLab and Chromium: each
 recording listed and replayed, relabelled and deleted by clicks; the page
 scrolls over a 3D view and ctrl + wheel zooms it; every step's main 3D view is
-at least 640 x 480 and wholly on screen when the step opens."""
+at least 640 x 480 and wholly on screen when the step opens, and its plots read
+from the back of the room (tests/browser/plot_layout.py)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import json
 import pytest
 
 from . import lab, session
+from .plot_layout import check_geometry, page_geometry
 from .server import recorded_page
 
 pytestmark = pytest.mark.browser
@@ -182,24 +184,54 @@ def test_the_page_scrolls_over_a_view_and_ctrl_wheel_zooms(class_page):
 STEPS_WITH_VIEWS = (session.EXAGGERATE_STEP, session.MESH_STEP, session.CAMERA_STEP, session.LIVE_STEP)
 
 
-def test_every_main_view_is_large_and_on_screen_when_its_step_opens(class_page, artifacts):
+def test_every_step_reads_from_the_back_of_the_room(class_page, artifacts):
+    """Every step in turn, after training: no 3D view is blank; the main 3D view
+    (where the step has one) is at least 640 x 480 and wholly on screen when the
+    step opens; no plot has a legend on the data, a clipped label or small text."""
     page = class_page
-    session.train_quickly(page)  # the live step needs a recogniser
+    session.train_quickly(page)  # the later steps need a recogniser
     lab.wait_kernel_idle(page)
     notebook_bottom = page.evaluate(
         "() => document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) .jp-WindowedPanel-outer')"
         ".getBoundingClientRect().bottom")
     assert notebook_bottom <= HEIGHT
-    boxes = {}
-    for title in STEPS_WITH_VIEWS:
+    buttons = session.step_buttons(page)
+    titles = buttons.all_inner_texts()
+    assert len(titles) == 9, titles  # eight steps of the paper's pipeline, then the live performance
+    boxes, seen, problems, figures = {}, {}, [], 0
+    for number, title in enumerate(titles, start=1):
+        assert buttons.nth(number - 1).is_enabled(), f"step {title!r} is still locked after training"
         _scroll_app_to_top(page)
         session.open_step(page, title, settle_ms=1500)
         visible = session.visible_view_indices(page)
-        assert visible, f"step {title!r} shows no 3D view"
-        box = lab.threejs_views(page).nth(visible[0]).bounding_box()
-        boxes[title] = box
-        page.screenshot(path=str(artifacts / f"fold-{title.lower()}.png"))
-        assert box["width"] >= 640 and box["height"] >= 480, (title, box)
-        assert box["x"] >= 0 and box["x"] + box["width"] <= WIDTH, (title, box)
-        assert box["y"] >= 0 and box["y"] + box["height"] <= notebook_bottom, (title, box, notebook_bottom)
+        seen[title] = len(visible)
+        if title in STEPS_WITH_VIEWS:
+            assert visible, f"step {title!r} shows no 3D view"
+            box = lab.threejs_views(page).nth(visible[0]).bounding_box()
+            boxes[title] = box
+            page.screenshot(path=str(artifacts / f"fold-{title.lower()}.png"))
+            assert box["width"] >= 640 and box["height"] >= 480, (title, box)
+            assert box["x"] >= 0 and box["x"] + box["width"] <= WIDTH, (title, box)
+            assert box["y"] >= 0 and box["y"] + box["height"] <= notebook_bottom, (title, box, notebook_bottom)
+        blank = []
+        for index in visible:  # each on screen in turn: a view draws only while it is seen
+            view = lab.threejs_views(page).nth(index)
+            view.scroll_into_view_if_needed()
+            page.wait_for_timeout(300)
+            if lab.is_blank(lab.pixels(view)):
+                blank.append(index)
+        assert blank == [], f"step {title!r}: 3D views {blank} are blank"
+        # every figure of the step on screen in turn (the page is 800 px tall)
+        for figure in session.app_output(page).locator(".bqplot:visible").all():
+            figure.scroll_into_view_if_needed()
+        page.wait_for_timeout(300)
+        geometry = page_geometry(page)
+        figures += len(geometry["figures"])
+        problems += [f"step {title!r}: {problem}" for problem in check_geometry(geometry)]
+        session.save_app_screenshot(page, artifacts / f"plots-step{number}.png")
     print(boxes)
+    assert set(STEPS_WITH_VIEWS) <= set(boxes), boxes
+    assert seen[session.MESH_STEP] >= 2, seen  # the deformed character and the undeformed one
+    assert page.console_log.errors() == []
+    assert figures >= 8, figures
+    assert problems == []

@@ -31,29 +31,6 @@ def test_notebook_runs_clean(workbench_page):
     assert run.blank_views == []
 
 
-def test_every_step_shows_its_3d_views(workbench_page, artifacts):
-    """Open every unlocked step; each visible 3D view must show something."""
-    page, _ = workbench_page
-    buttons = session.step_buttons(page)
-    titles = buttons.all_inner_texts()
-    assert len(titles) == 9, titles  # eight steps of the paper's pipeline, then the live performance
-    seen = {}
-    for number, title in enumerate(titles, start=1):
-        if not buttons.nth(number - 1).is_enabled():
-            continue
-        session.open_step(page, title, settle_ms=1500)
-        views = lab.threejs_views(page)
-        visible = session.visible_view_indices(page)
-        seen[title] = len(visible)
-        blank = [index for index in visible if lab.is_blank(lab.pixels(views.nth(index)))]
-        session.save_app_screenshot(page, artifacts / f"workbench-step{number}.png")
-        assert blank == [], f"step {title!r}: 3D views {blank} are blank"
-    assert page.console_log.errors() == []
-    # The quick-start cell loaded a clip: Exaggerate and Mesh have views to show.
-    assert seen.get(session.EXAGGERATE_STEP, 0) >= 1, seen
-    assert seen.get(session.MESH_STEP, 0) >= 2, seen
-
-
 def test_expansion_slider_changes_the_mesh(workbench_page, artifacts):
     page, _ = workbench_page
     view_index, handle = session.open_mesh_step(page)
