@@ -709,3 +709,110 @@ def test_an_up_exactly_1e_9_across_the_view_still_orients_the_picture():
     np.testing.assert_array_equal(right, np.cross(forward, top))
     with pytest.raises(ValueError, match="up is along its direction"):
         view_basis([0.0, 0.0, 1.0], [0.9e-9, 0.0, 3.0])
+
+
+# ---------------------------------------------------------------- exactly on a rule's line
+# Each case below puts one quantity exactly on the line a rule compares it with
+# (numbers chosen so that the arithmetic is exact), so that ">" and ">=" are told apart.
+
+def _square_swing(n_frames: int = 8) -> np.ndarray:
+    """(8, 6, 3) a figure 20 tall facing +Z: a static center point at x = +1 and its
+    mirror at x = -1, a foot at 0 and a head at 20, and a link from (0, 10, 0) whose
+    end steps a quarter turn per frame in the y-z plane (every coordinate exact)."""
+    turns = [(14.0, 0.0), (10.0, 4.0), (6.0, 0.0), (10.0, -4.0)]
+    frames = []
+    for index in range(n_frames):
+        y, z = turns[index % 4]
+        frames.append([[1.0, 10.0, 0.0], [-1.0, 10.0, 0.0], [0.0, 0.0, 0.0], [0.0, 20.0, 0.0],
+                       [0.0, 10.0, 0.0], [0.0, y, z]])
+    return np.array(frames)
+
+
+def test_a_center_exactly_five_percent_of_the_height_across_gives_no_side_hint():
+    positions = _square_swing()
+    # the center point is 1.0 across from the body's mean, and 0.05 x 20 is 1.0 in floating point
+    assert character_height(positions) == 20.0 and 0.05 * 20.0 == 1.0
+    assert positions.reshape(-1, 3).mean(axis=0)[[0, 2]].tolist() == [0.0, 0.0]
+    placement = auto_camera(positions, DT, [4, 5], center=0, distance=50.0)
+    # the normal is along x (the left-right axis): no front or up rule, and at exactly
+    # 5 % the side of the group does not count (it must be more than 5 %)
+    assert abs(placement.direction[0]) == pytest.approx(1.0)
+    assert "the paper's sign of S" in placement.how and "side of the group" not in placement.how
+    # a little further across, the group's side decides
+    wider = positions.copy()
+    wider[:, 0, 0] = 1.5
+    placement = auto_camera(wider, DT, [4, 5], center=0, distance=50.0)
+    assert "camera on the side of the group" in placement.how
+    assert placement.position[0] > placement.target[0]  # seen from the group's side (+x)
+
+
+def _tilted_swing() -> np.ndarray:
+    """(8, 4, 3) a foot at y = 0, a head at y = 1, a static center at (0, 1, 0), and
+    a link from it whose end turns in the plane whose normal is (0, 0.6, -0.8)."""
+    normal = np.array([0.0, 0.6, -0.8])
+    e1, e2 = X, np.cross(normal, X)
+    frames = []
+    for index in range(8):
+        angle = index * np.pi / 8
+        end = np.array([0.0, 1.0, 0.0]) + 0.25 * (np.cos(angle) * e1 + np.sin(angle) * e2)
+        frames.append([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0], end])
+    return np.array(frames)
+
+
+def test_a_camera_exactly_at_the_floor_is_not_below_it():
+    positions = _tilted_swing()
+    # the direction before placement: the camera is put on the side the character faces (+Z)
+    height = character_height(positions)
+    direction, _ = view_direction(view_terms(positions, np.array([[2, 3]]), 0, 8, False,
+                                             (0.005 * height * DT) * (0.1 * height)))
+    if np.dot(-direction, Z) < 0:
+        direction = -direction
+    assert direction[1] > 0  # the camera sits below the center of view
+    target_y, floor = 1.0, 0.0
+    distance = 1.0 / direction[1]
+    for _ in range(64):  # the distance that puts the camera exactly on the floor
+        if target_y - distance * direction[1] == floor:
+            break
+        distance = np.nextafter(distance, np.inf if target_y - distance * direction[1] > floor else 0.0)
+    assert target_y - distance * direction[1] == floor
+    on_the_floor = auto_camera(positions, DT, [2, 3], center=2, distance=float(distance))
+    assert "flipped to keep the camera above the floor" not in on_the_floor.how
+    assert on_the_floor.position[1] == pytest.approx(0.0, abs=1e-12)
+    below = auto_camera(positions, DT, [2, 3], center=2, distance=float(distance) * 1.01)
+    assert "flipped to keep the camera above the floor" in below.how
+    assert below.position[1] > 1.0
+
+
+def test_a_lateral_exactly_at_the_tiny_length_does_not_give_the_front():
+    from types import SimpleNamespace
+
+    tiny = 1e-9 * max(1.0, 0.5)
+    lateral = tiny
+    for _ in range(8):  # a left-right offset whose length is exactly the tiny length
+        if np.linalg.norm(np.array([lateral, 0.0, 0.0])) == tiny:
+            break
+        lateral = np.nextafter(lateral, 0.0 if np.linalg.norm([lateral, 0.0, 0.0]) > tiny else 1.0)
+    positions = np.array([[[lateral, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.5, 0.0]]])
+    assert character_height(positions) == 0.5
+    body = SimpleNamespace(segments={"left_thigh": SimpleNamespace(proximal=0),
+                                     "right_thigh": SimpleNamespace(proximal=1)})
+    front, how = character_front(positions, body)
+    assert how.startswith("convention") and front.tolist() == [0.0, 0.0, 1.0]
+    positions[0, 0, 0] = 2 * tiny
+    front, how = character_front(positions, body)
+    assert how == "from the hips" and front == pytest.approx([0.0, 0.0, 1.0])
+
+
+def test_a_swing_whose_sum_is_exactly_zero_gets_a_fixed_sign():
+    # perfectly symmetric: the terms cancel to exactly 0, the principal axis is +-x;
+    # the largest component is made positive whatever sign the eigensolver returns
+    for terms in (np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]),
+                  np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+                  np.array([[0.0, -0.6, 0.8], [0.0, 0.6, -0.8]]),
+                  # numpy's eigh gives this one's axis with its largest component negative
+                  np.array([[0.1, -0.54, 0.36], [-0.1, 0.54, -0.36]])):
+        direction, how = view_direction(terms)
+        assert how.startswith("principal axis")
+        largest = direction[np.argmax(np.abs(direction))]
+        assert largest > 0
+        assert abs(np.dot(direction, terms[0])) == pytest.approx(np.linalg.norm(terms[0]))

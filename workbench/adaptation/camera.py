@@ -25,7 +25,10 @@ the default side: docs/design.md). Choices the paper leaves open, made here:
   signs, and the signed sum cancels. When ``|S|`` is under 5 % of the sum of the
   term lengths the direction is taken instead as the principal axis of the
   terms (the eigenvector of ``sum u u^T`` with the largest eigenvalue), which is
-  the normal of the plane whatever the sign of each term; ``how`` says so.
+  the normal of the plane whatever the sign of each term; ``how`` says so. Its
+  sign is the one against the small sum S, or, when S lies exactly across the
+  axis (a perfectly symmetric swing), the one that makes the axis's largest
+  component positive: never the eigensolver's arbitrary sign.
 * No motion at all (every term skipped, or a window of fewer than two frames):
   the fallback is the front view, the camera in front of the character looking
   at CV (``how`` starts with ``"fallback"``).
@@ -292,8 +295,13 @@ def view_direction(terms) -> tuple[np.ndarray | None, str]:
     scatter = terms.T @ terms
     values, vectors = np.linalg.eigh(scatter)
     axis = vectors[:, -1]
-    # keep the sign of the (small) sum so that the result does not depend on eigh's sign
-    if np.dot(axis, s) > 0:
+    # keep the sign of the (small) sum so that the result does not depend on eigh's sign;
+    # a sum exactly across the axis (a perfectly symmetric back-and-forth) gives no sign:
+    # then the axis's largest component is made positive
+    along_sum = float(np.dot(axis, s))
+    if along_sum == 0.0:
+        along_sum = -float(axis[np.argmax(np.abs(axis))])
+    if along_sum > 0:
         axis = -axis
     return axis, "principal axis of the normals (the signed sum cancels: back-and-forth motion)"
 
