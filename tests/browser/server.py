@@ -116,17 +116,29 @@ class LabServer:
     log: Path
 
     def stop_kernels(self) -> int:
-        """Shut down every kernel of this lab (through its REST API); return how many.
+        """End every notebook session of this lab and shut down every kernel
+        (through its REST API); return how many kernels there were.
 
-        A closed page leaves its kernel running, as JupyterLab does for people;
-        a test module that is done with its notebooks stops them, so kernels of
-        earlier modules do not share the two cores with later ones."""
-        with urllib.request.urlopen(f"{self.url}/api/kernels", timeout=10) as response:
-            kernels = json.load(response)
-        for kernel in kernels:
-            request = urllib.request.Request(f"{self.url}/api/kernels/{kernel['id']}", method="DELETE")
+        A closed page leaves its session and kernel running, as JupyterLab does
+        for people, and the next page that opens the same notebook joins that
+        kernel, with every app the earlier pages made still alive in it and
+        still sending to the page. A test module that is done with its
+        notebooks ends them, so each module starts from a fresh kernel and the
+        kernels of earlier modules do not share the two cores with later ones."""
+        def delete(path: str) -> None:
+            request = urllib.request.Request(f"{self.url}{path}", method="DELETE")
             with urllib.request.urlopen(request, timeout=30):
                 pass
+
+        def listed(path: str) -> list:
+            with urllib.request.urlopen(f"{self.url}{path}", timeout=10) as response:
+                return json.load(response)
+
+        kernels = listed("/api/kernels")
+        for session in listed("/api/sessions"):
+            delete(f"/api/sessions/{session['id']}")
+        for kernel in listed("/api/kernels"):
+            delete(f"/api/kernels/{kernel['id']}")
         return len(kernels)
 
     def workspace_url(self, notebook: str) -> str:

@@ -212,3 +212,50 @@ def test_at_the_clip_start_the_filter_sees_the_first_frame_held():
     first, stop = a.window
     np.testing.assert_allclose(a.positions[first:stop], b.positions[first + 100:stop + 100], atol=1e-9)
     assert np.abs(a.positions - positions).max() > 1e-3
+
+
+def _windowed_peak_power(x: np.ndarray) -> float:
+    """The largest power of x (n, K) with its mean and linear trend removed and a
+    Hann window applied, the constant term left out: what the stillness test
+    compares (written out from the docstring of ``dominant_frequency``)."""
+    t = np.arange(len(x)) - (len(x) - 1) / 2.0
+    t = t - t.mean()
+    centred = x - x.mean(axis=0)
+    detrended = centred - ((t[:, None] * centred).sum(axis=0) / (t ** 2).sum()) * t[:, None]
+    power = (np.abs(np.fft.rfft(detrended * np.hanning(len(x))[:, None], axis=0)) ** 2).sum(axis=1)
+    power[0] = 0.0
+    return float(power.max())
+
+
+def test_a_motion_whose_power_is_exactly_the_stillness_line_counts_as_still():
+    """Nothing moves unless the peak power is MORE than 1e-20 x max(1, max |x|^2): at
+    exactly 1e-20 (a signal smaller than 1, so the line is 1e-20 itself) the answer is
+    0 Hz, one step of one sample above it the 5-cycle wave's 7.8125 Hz."""
+    n, line = 64, 1e-20
+    t = np.arange(n)
+    pattern = np.stack([np.sin(2 * np.pi * 5 * t / n), 0.5 * np.cos(2 * np.pi * 5 * t / n)], axis=1)
+    low, high = 0.9, 1.1
+    low, high = low * np.sqrt(line / _windowed_peak_power(pattern)), high * np.sqrt(line / _windowed_peak_power(pattern))
+    for _ in range(200):  # the largest scale whose power is below the line
+        middle = (low + high) / 2
+        low, high = (middle, high) if _windowed_peak_power(middle * pattern) < line else (low, middle)
+    below = low * pattern
+    # one sample moved in steps of about a tenth of the power's last bit, up to the line
+    nudge = np.zeros_like(below)
+    nudge[3, 1] = 1e-22
+    slope = (_windowed_peak_power(below + nudge) - _windowed_peak_power(below)) / 1e-22
+    step = np.sign(slope) * 0.1 * np.spacing(line) / abs(slope)
+    at_line = above = None
+    for index in range(2000):
+        x = below.copy()
+        x[3, 1] += index * step
+        power = _windowed_peak_power(x)
+        if power == line:
+            at_line = x
+        elif power > line:
+            above = x
+            break
+    assert at_line is not None and above is not None, "no signal found exactly on the line"
+    assert np.abs(at_line).max() < 1.0
+    assert dominant_frequency(at_line, DT) == 0.0
+    assert dominant_frequency(above, DT) == pytest.approx(5 / (n * DT))
