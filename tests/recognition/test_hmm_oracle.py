@@ -574,3 +574,25 @@ def test_a_state_left_exactly_at_the_occupancy_floor_keeps_its_transitions():
     model._mstep(start, trans, mixtures)
     np.testing.assert_array_equal(model.transmat_[0], before[0])
     np.testing.assert_allclose(model.transmat_[1], trans[1] / trans[1].sum())
+
+
+@pytest.mark.parametrize("n_mix, topology", [(1, "left-right"), (2, "ergodic"), (2, "left-right")])
+def test_training_does_not_depend_on_the_callers_floating_point_settings(n_mix, topology):
+    """Two clusters 10 standard deviations apart: the posteriors and the mixture
+    statistics of the far state underflow. Under np.errstate(all="raise") (a caller
+    hunting a bug with np.seterr) training and scoring give exactly what they give
+    under numpy's defaults."""
+    rng = np.random.default_rng(0)
+    x = (np.concatenate([rng.normal(0, 1, (20, 2)), rng.normal(10, 1, (20, 2))])[None].repeat(3, 0)
+         + rng.normal(0, 0.1, (3, 40, 2)))
+    settings = dict(n_states=3, n_mix=n_mix, n_iter=5, random_state=0, topology=topology)
+    relaxed = GaussianMixtureHMM(**settings).fit(x)
+    with np.errstate(all="raise"):
+        strict = GaussianMixtureHMM(**settings).fit(x)
+        scores = strict.score_batch(x)
+        path = strict.decode(x[0])[1]
+    assert strict.history_ == relaxed.history_
+    for name, value in relaxed.get_parameters().items():
+        np.testing.assert_array_equal(strict.get_parameters()[name], value)
+    np.testing.assert_array_equal(scores, relaxed.score_batch(x))
+    np.testing.assert_array_equal(path, relaxed.decode(x[0])[1])

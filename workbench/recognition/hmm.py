@@ -293,7 +293,8 @@ class GaussianMixtureHMM:
 
     def _chain_posteriors(self, log_b):
         """gamma (N, T, S), expected transitions (S, S) and log P (N,) of one
-        batch: scaled recursions, or log space when they under- or overflow."""
+        batch: scaled recursions, or log space when they under- or overflow.
+        Runs inside ``fit``'s ``np.errstate(under="ignore")``."""
         N, T, S = log_b.shape
         forward = scaled_forward(self.startprob_, self.transmat_, log_b)
         backward = None if forward is None else scaled_backward(self.transmat_, forward[2],
@@ -301,9 +302,8 @@ class GaussianMixtureHMM:
         if backward is not None:
             alpha, _, _, log_p = forward
             beta, right = backward
-            with np.errstate(under="ignore"):
-                gamma = alpha * beta                                     # (T, N, S)
-                trans = self.transmat_ * (alpha[:-1].reshape(-1, S).T @ right[1:].reshape(-1, S))
+            gamma = alpha * beta                                         # (T, N, S)
+            trans = self.transmat_ * (alpha[:-1].reshape(-1, S).T @ right[1:].reshape(-1, S))
             return np.ascontiguousarray(gamma.transpose(1, 0, 2)), trans, log_p
         log_alpha = log_forward(self.startprob_, self.transmat_, log_b)
         log_beta = log_backward(self.transmat_, log_b)
@@ -311,7 +311,7 @@ class GaussianMixtureHMM:
         log_gamma = log_alpha + log_beta
         log_gamma -= logsumexp(log_gamma, axis=2)[..., None]
         trans = np.zeros((S, S))
-        with np.errstate(under="ignore", divide="ignore"):
+        with np.errstate(divide="ignore"):  # log 0 of the transitions a topology forbids
             gamma = np.exp(log_gamma)
             if T > 1:
                 trans = _expected_transitions(log_alpha, log_b + log_beta, log_p,
@@ -376,8 +376,11 @@ class GaussianMixtureHMM:
         self.converged_ = False
         self.n_iter_ = 0
         for iteration in range(int(self.n_iter)):
-            *stats, log_likelihood = self._estep(batches)
-            self._mstep(*stats)
+            # Probabilities far from a state underflow to 0 by design: training must not
+            # depend on the caller's floating-point settings (np.seterr(all="raise")).
+            with np.errstate(under="ignore"):
+                *stats, log_likelihood = self._estep(batches)
+                self._mstep(*stats)
             self.history_.append(log_likelihood)
             self.n_iter_ = iteration + 1
             if on_iteration is not None:
