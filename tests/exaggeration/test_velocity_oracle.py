@@ -387,3 +387,44 @@ def test_stillness_and_segment_thresholds_are_strict():
                                    order=ExaggerationOrder("left_arm", 2.0, 0.0, 0.1), window=(0, 1),
                                    fade=np.ones(1), factor=np.ones_like(original))
     assert segment_stretch(stretched, BODY) == {"left_forearm": 1.0}
+
+
+def test_on_an_exact_tie_of_the_two_lobes_the_first_carries_the_peak():
+    """A smoothstep move (its velocity symmetric in time) has two lobes of h of the
+    same size, up to rounding; one frame moved by a few last bits makes them equal
+    exactly. Then, as on the larger-lobe rule's side ``>=``, the first lobe (where
+    h > 0) carries B: the factor rises above 1 first and falls below it after."""
+    order = ExaggerationOrder("left_arm", magnitude=2.0, start=0.0, duration=1.0, smooth=True)
+    positions, dt, t = rig([[0, 0, 3, -2], None, None], 1.0, n_frames=11)
+    start = positions[3, 1, 0]
+    tied = None
+    for bits in range(400):
+        for sign in (1, -1):
+            nudged = positions.copy()
+            nudged[3, 1, 0] = start + sign * bits * np.spacing(start)
+            result = exaggerate(nudged, dt, BODY, order)
+            high, low = _smooth_extremes(result.details["J1"][:1], result.details["J2"][:1])
+            if high[0] == -low[0]:
+                tied = result
+                break
+        if tied is not None:
+            break
+    assert tied is not None, "no move found whose lobes tie exactly"
+    factor = tied.factor[:11, 1, 0]
+    assert tied.details["lam"][0] > 0
+    assert (factor[1:5] > 1).all() and (factor[6:10] < 1).all(), factor
+    assert factor.max() == pytest.approx(2.0, abs=0.01)
+
+
+@pytest.mark.parametrize("n_frames, magnitude", [(7, 1.75), (7, 1.8125), (7, 0.25), (7, 0.28125)])
+def test_the_fade_stays_within_0_and_1_where_rounding_lifts_the_peak(n_frames, magnitude):
+    """A constant-speed move, the paper's parabola peaking on a frame (t* = T / 3):
+    there (F - 1) / (B - 1) is 1 in exact arithmetic and rounds one or two last
+    bits above it with these magnitudes (exact in binary); the fade is a weight in
+    [0, 1] all the same."""
+    positions, dt, t = rig([[0, 1.0], None, None], 1.0, n_frames=n_frames)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", magnitude=magnitude, start=0.0,
+                                                              duration=1.0, smooth=False))
+    ratio = (result.factor[:, 1, 0] - 1) / (magnitude - 1)
+    assert ratio.max() > 1.0  # the rounding this case is about
+    assert result.fade.max() == 1.0 and result.fade.min() >= 0.0
