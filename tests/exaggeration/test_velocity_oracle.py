@@ -428,3 +428,85 @@ def test_the_fade_stays_within_0_and_1_where_rounding_lifts_the_peak(n_frames, m
     ratio = (result.factor[:, 1, 0] - 1) / (magnitude - 1)
     assert ratio.max() > 1.0  # the rounding this case is about
     assert result.fade.max() == 1.0 and result.fade.min() >= 0.0
+
+
+def test_a_departure_exactly_at_the_limit_is_kept():
+    """The overshoot fall-back takes a coordinate that departs by MORE than
+    2 x max(|B - 1|, 0.5) extents. x = u - alpha u^2 with alpha just under the
+    boundary (found by halving, 41 frames), then two frames moved by a few last bits
+    until the departure is exactly the limit: kept there, and one more last bit of one
+    frame that departs further falls back. The departure is read off the result: the
+    root and the joint start at x = 0, so the result's x is the exaggerated
+    trajectory itself."""
+    B, n_frames = 2.0, 41
+    order = ExaggerationOrder("left_arm", B, 0.0, 1.0)
+
+    def run(positions):
+        result = exaggerate(positions, dt, BODY, order)
+        falls_back = any(f["reason"] == "overshoot" for f in result.fallbacks if f["axis"] == "x")
+        first, stop = result.window
+        s = positions[first:stop, 1, 0]
+        departure = np.abs(result.positions[first:stop, 1, 0] - s).max()
+        return falls_back, departure, 2.0 * max(abs(B - 1), 0.5) * np.ptp(s)
+
+    low, high = 0.614, 0.625  # departures of 1.5 and 2.56 extents (the tests above)
+    for _ in range(60):
+        middle = (low + high) / 2
+        positions, dt, _ = rig([[0.0, 1.0, -middle], None, None], 1.0, n_frames=n_frames)
+        low, high = (low, middle) if run(positions)[0] else (middle, high)
+    base, dt, _ = rig([[0.0, 1.0, -low], None, None], 1.0, n_frames=n_frames)
+    rng = np.random.default_rng(3)
+    on_the_line = None
+    for _ in range(4000):
+        positions = base.copy()
+        for frame in rng.choice(np.arange(5, 38), size=2, replace=False):
+            positions[frame, 1, 0] += int(rng.integers(-20, 21)) * np.spacing(positions[frame, 1, 0])
+        falls_back, departure, limit = run(positions)
+        if not falls_back and departure == limit:
+            on_the_line = positions
+            break
+    assert on_the_line is not None, "no trajectory found exactly on the limit"
+    further = []
+    for frame in range(5, 38):
+        for direction in (1.0, -1.0):
+            positions = on_the_line.copy()
+            positions[frame, 1, 0] += direction * np.spacing(positions[frame, 1, 0])
+            falls_back, departure, limit = run(positions)
+            if falls_back or departure > limit:
+                further.append(falls_back)
+    assert further and all(further)  # past the line, the coordinate falls back
+
+
+def test_the_smooth_variant_cannot_overshoot():
+    """Why the overshoot fall-back never takes a smooth coordinate: with
+    w = F - 1 = lam h(u), |w| <= |B - 1|, w one-signed and one-humped between
+    u = 0, the sign change and u = 1, and integral w v = 0, integration by parts
+    bounds the departure |integral_0^t w v| by |B - 1| x the range of the spline
+    the method integrates; a not-a-knot cubic spline on equally spaced frames
+    spans at most 1.972 times its samples' range (its Lebesgue constant, the
+    largest sum of |cardinal splines|, computed here for 2 to 80 frames), so the
+    departure stays under 2 |B - 1| extents, the fall-back's limit. Checked on
+    random moves too: their departure stays within |B - 1| x 1.972 extents."""
+    from scipy.interpolate import CubicSpline
+
+    for n_frames in range(2, 81):
+        knots = np.arange(n_frames, dtype=float)
+        dense = np.linspace(0.0, n_frames - 1.0, 30 * n_frames)
+        lebesgue = np.abs(CubicSpline(knots, np.eye(n_frames), axis=0)(dense)).sum(axis=1).max()
+        assert lebesgue < 1.972, (n_frames, lebesgue)
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        n_frames = int(rng.integers(6, 60))
+        B = float(rng.choice([rng.uniform(1.1, 4.0), rng.uniform(0.2, 0.9)]))
+        t = np.linspace(0.0, 1.0, n_frames)
+        positions = np.zeros((n_frames, 2, 3))
+        positions[:, 1, 1] = 1.0
+        positions[:, 1, 0] = np.cumsum(rng.normal(size=n_frames)) * 0.1  # a jittery walk: no shape favoured
+        positions[:, 1, 0] -= positions[0, 1, 0]
+        result = exaggerate(positions, t[1] - t[0], BODY,
+                            ExaggerationOrder("left_arm", B, 0.0, 1.0, smooth=True))
+        assert "overshoot" not in {f["reason"] for f in result.fallbacks}
+        first, stop = result.window
+        s = positions[first:stop, 1, 0]
+        departure = np.abs(result.positions[first:stop, 1, 0] - s).max()
+        assert departure <= abs(B - 1) * 1.972 * np.ptp(s) + 1e-12
