@@ -1,6 +1,6 @@
 """Whether the workbench's plots read from the back of a room, from the SVG
 geometry of the page: no legend lies on a plotting area, no text is cut by its
-figure's edge, axis labels sit outside the plotting area, and the text is at
+figure's edge, axis and tick labels sit outside the plotting area, and the text is at
 least 16 px (tick labels at least 14 px). Used by the class-views tour
 (tests/browser/test_class_views.py); the checker's own test is in
 test_plot_layout.py.
@@ -56,6 +56,9 @@ def check_geometry(geometry) -> list[str]:
                 problems.append(f"{name}: {text['text']!r} is cut by the figure's edge")
             if text["axislabel"] and figure["area"] and _overlap(text["box"], figure["area"]):
                 problems.append(f"{name}: the axis label {text['text']!r} is inside the plotting area")
+            if text["tick"] and figure["area"] and _overlap(text["box"], figure["area"]):
+                # on a heat map the cells hide it: a column label centred on its tick is cut in half
+                problems.append(f"{name}: the tick label {text['text']!r} lies on the plotting area")
             smallest = 14 if text["tick"] else 16
             crowded = [other["text"] for other in figure["texts"] if other is not text and other["tick"]
                        and text["tick"] and _overlap(text["box"], other["box"], slack=2.0)]

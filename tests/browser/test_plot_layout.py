@@ -24,5 +24,10 @@ def test_the_geometry_check_finds_overlaps_and_clipping():
     bad["figures"][0]["texts"].append(
         {"text": "3.7", "box": [441, 312, 471, 327], "size": 16, "axislabel": False, "tick": True})
     found = "\n".join(check_geometry(bad))
+    bad["figures"][0]["texts"].append(  # a column label hanging up into the grid
+        {"text": "swipe_left", "box": [200, 280, 218, 380], "size": 16, "axislabel": False, "tick": True})
+    found = "\n".join(check_geometry(bad))
+    assert "'swipe_left' lies on the plotting area" in found
+    assert "'3.5' lies on the plotting area" not in found  # below the area: fine
     for expected in ("HTML legend", "bqplot legend", "inside the plotting area", "12 px", "cut by", "runs into"):
         assert expected in found

@@ -189,8 +189,11 @@ def matrix_plot(title, *, width=600, height=600):
     heatmap = bq.GridHeatMap(color=np.zeros((2, 2)), row=["", " "], column=["", " "], display_format=".0f",
                              font_style={"font-size": "16px"}, visible=False,
                              scales={"row": y_scale, "column": x_scale, "color": color_scale})
-    # Column labels turned upright: at 16 px they never run into each other.
-    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=FONT["tick"], tick_rotate=-90,
+    # Column labels turned upright: at 16 px they never run into each other. Anchored at
+    # their end, they hang below the grid (centred, as the axis draws them, half of each
+    # label would lie under the grid's cells).
+    column_ticks = {**FONT["tick"], "text-anchor": "end"}
+    axes = [bq.Axis(scale=x_scale, label="recognized as", tick_style=column_ticks, tick_rotate=-90,
                     label_offset="80px", visible=False),
             bq.Axis(scale=y_scale, label="performed", orientation="vertical", tick_style=FONT["tick"],
                     label_offset="120px", visible=False),
