@@ -685,3 +685,23 @@ def test_a_support_joint_off_by_less_than_a_micrometre_is_not_missed():
                                      ground=-100.0, lower_body=True)
     assert not result.lift.any()
     assert not result.support_missed.any()
+
+
+def test_a_second_foot_that_cannot_be_shrunk_lifts_the_body_once():
+    # The right ankle is the root (0, toe 1); the body (2) carries the left leg, ankle 3
+    # and toe 4, all standing on the floor. Everything but the left foot is pushed 10 cm
+    # down: the left foot needs no lift, the right one 10 cm, and its chain has no joint
+    # above its height to shrink about, so the body is lifted 10 cm (the right foot
+    # back where it was, the left one 10 cm up, reported missed) -- once, not once per
+    # round of the correction.
+    parents = np.array([-1, 0, 0, 2, 3])
+    rest = np.array([(0.0, 0.0, 0.0), (0.0, 0.03, 0.1), (0.0, 0.9, 0.0), (0.2, 0.0, 0.0), (0.2, 0.03, 0.1)])
+    original = np.repeat(rest[None], 4, axis=0)
+    pushed = original.copy()
+    pushed[:, :3, 1] -= 0.1
+    result = apply_ground_constraint(pushed, original, ((3, 4), (0, 1)), parents, frame_time=DT,
+                                     lower_body=True)
+    np.testing.assert_array_equal(result.support_joint, [[3, 0]] * 4)
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.1), atol=1e-12)
+    assert result.support_missed.all()

@@ -469,6 +469,7 @@ class _Corrector:
         n_frames = positions.shape[0]
         self.extra = np.zeros(n_frames)         # lifts for frames where no limb could be shrunk
         self.lift = np.zeros(n_frames)
+        self.rise = np.zeros(n_frames)          # this round's lifts to second feet that could not be shrunk
         self.primary = np.full(n_frames, -1)
         self.primary_height = np.zeros(n_frames)
 
@@ -476,6 +477,7 @@ class _Corrector:
         """Lift from the support joints; shrink the other support feet. Returns True if any shrunk."""
         n_frames = self.out.shape[0]
         self.lift = self.extra.copy()
+        self.rise = np.zeros(n_frames)
         if self.joint is None:
             return False
         joint = self.joint
@@ -501,7 +503,6 @@ class _Corrector:
             rows = frames_s[(need[frames_s, k] > dy_s + self.tol) & np.isfinite(need[frames_s, k])]
             if rows.size == 0:
                 continue
-            shrunk = True
             heights = self.out[..., self.up] + self.lift[:, None]
             # Foot k's level in the lifted frame: its original height, raised like the primary
             # foot's by ``extra`` (the lift of frames where no limb could be shrunk). With the
@@ -510,9 +511,13 @@ class _Corrector:
             level = target[rows, k] + self.extra[rows]
             stuck, points = _scale_branch(self.out, heights, rows, joint[rows, k], level, self.ancestors,
                                           self.subtree, self.eligible)
+            shrunk = shrunk or stuck.size < rows.size
             if stuck.size:  # no ancestor above: lift to that foot instead, seen by the next shrink too
+                # Worked out again each round from the lift without it: kept in ``extra``, the
+                # same rise came back the next round on top of itself and the frame rose
+                # without bound (by the rise once per round).
                 rise = target[stuck, k] + self.extra[stuck] - heights[stuck, points]
-                self.extra[stuck] += rise
+                self.rise[stuck] += rise
                 self.lift[stuck] += rise
         return shrunk
 
@@ -523,7 +528,7 @@ class _Corrector:
             return False
         level = np.full(frames.size, self.ground)
         keep = self.primary[frames] if keep_support else None
-        keep_height = self.primary_height[frames] + self.extra[frames] if keep_support else None
+        keep_height = self.primary_height[frames] + self.extra[frames] + self.rise[frames] if keep_support else None
         stuck, points = _scale_branch(self.out, heights, frames, under, level, self.ancestors, self.subtree,
                                       self.eligible, keep, keep_height)
         if stuck.size:
