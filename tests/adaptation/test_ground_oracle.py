@@ -705,3 +705,47 @@ def test_a_second_foot_that_cannot_be_shrunk_lifts_the_body_once():
     np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
     np.testing.assert_allclose(result.positions, _raised(pushed, 0.1), atol=1e-12)
     assert result.support_missed.all()
+
+
+# The right ankle is the root (0, toe 1) standing on a 10 cm step; the body (2) carries
+# the left leg: knee 3, ankle 4, toe 5 on the floor (0).
+STEP_PARENTS = np.array([-1, 0, 0, 2, 3, 4])
+STEP_FEET = ((4, 5), (0, 1))
+STEP_REST = np.array([(0.0, 0.1, 0.0), (0.0, 0.13, 0.1), (0.0, 1.0, 0.0), (0.2, 0.5, 0.0),
+                      (0.2, 0.08, 0.0), (0.2, 0.0, 0.12)])
+
+
+def test_the_lift_to_a_foot_that_cannot_be_shrunk_adds_to_the_other_foots_lift():
+    # The left foot 2 cm low, the rest 10 cm low: the lift is 2 cm for the left foot
+    # and 8 cm more for the right one, which has nothing to shrink about: 10 cm.
+    original = np.repeat(STEP_REST[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 4:, 1] -= 0.02
+    result = apply_ground_constraint(pushed, original, STEP_FEET, STEP_PARENTS, frame_time=DT,
+                                     lower_body=True)
+    assert result.ground == 0.0
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.1), atol=1e-12)
+    assert result.support_missed.all()
+
+
+def test_a_leg_shrunk_in_a_frame_lifted_to_the_other_foot_lands_on_the_floor():
+    # The left ankle pushed to 15 cm under the floor, below its toe (the support joint,
+    # left where it was); the rest 10 cm low. The right foot lifts the body 10 cm, which
+    # leaves the left ankle 5 cm under: the shin is shrunk about the knee (at 0.5) by the
+    # paper's s = 0.5 / 0.55, the ankle lands on the floor, the toe at 0.5 - 0.4 s, and
+    # the lift stays 10 cm (the right foot's).
+    original = np.repeat(STEP_REST[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 4] = (0.2, -0.15, 0.05)
+    result = apply_ground_constraint(pushed, original, STEP_FEET, STEP_PARENTS, frame_time=DT,
+                                     lower_body=True)
+    s = 0.5 / 0.55
+    expected = STEP_REST.copy()
+    expected[4] = (0.2, 0.0, 0.05 * s)
+    expected[5] = (0.2, 0.5 - 0.4 * s, 0.12 * s)
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, np.repeat(expected[None], 3, axis=0), atol=1e-12)
+    assert result.support_missed.all()

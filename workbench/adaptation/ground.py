@@ -527,8 +527,11 @@ class _Corrector:
         if frames.size == 0:
             return False
         level = np.full(frames.size, self.ground)
-        keep = self.primary[frames] if keep_support else None
-        keep_height = self.primary_height[frames] + self.extra[frames] + self.rise[frames] if keep_support else None
+        # In a frame lifted to a second foot that could not be shrunk (``rise``), that foot
+        # sets the lift, which a shrink of the primary foot's branch does not change: the
+        # paper's scale then lands the point on the ground.
+        keep = np.where(self.rise[frames] > 0, -1, self.primary[frames]) if keep_support else None
+        keep_height = self.primary_height[frames] + self.extra[frames] if keep_support else None
         stuck, points = _scale_branch(self.out, heights, frames, under, level, self.ancestors, self.subtree,
                                       self.eligible, keep, keep_height)
         if stuck.size:
