@@ -180,18 +180,22 @@ def test_a_root_ankle_within_the_tolerance_keeps_the_papers_scale():
 
 @pytest.mark.parametrize("gap, corrected", [(1.8e-12, True), (1.4e-12, False)])
 def test_a_frame_moved_by_a_few_picometres_counts_from_a_figure_under_2_units_tall(gap, corrected):
-    # The root ankle (the support joint, at 3 cm) raised 1 cm; the floor is given `gap`
-    # under the raised ankle. Lowering the body 1 cm would put the ankle under the floor,
-    # which wins: the body ends `gap` lower than it was given. The largest coordinate is
-    # the head's 1.6, so a frame counts as corrected beyond 1.6e-12.
-    parents = np.array([-1, 0, 0, 2])
-    rest = np.array([(0.0, 0.03, 0.0), (0.0, 0.05, 0.1), (0.0, 0.9, 0.0), (0.0, 1.6, 0.0)])
+    # A tail's root (0, the skeleton's root) pushed down to `gap` above the floor, the
+    # rest of the figure raised 1 cm. Lowering the body 1 cm to put the toe back would
+    # put the tail's root, which has nothing to shrink about, under the floor, which
+    # wins: the body ends `gap` lower than it was given. The largest coordinate is the
+    # head's 1.61, so a frame counts as corrected beyond 1.61e-12.
+    #   0 tail root -> 1 hips -> 3 knee -> 4 ankle -> 5 toe, 1 -> 6 head;  0 -> 2 tail tip
+    parents = np.array([-1, 0, 0, 1, 3, 4, 1])
+    rest = np.array([(0.0, 0.3, -0.2), (0.0, 1.0, 0.0), (0.0, 0.3, -0.5), (0.0, 0.5, 0.0),
+                     (0.0, 0.08, 0.0), (0.0, 0.0, 0.12), (0.0, 1.6, 0.0)])
     original = np.repeat(rest[None], 3, axis=0)
     pushed = original.copy()
-    pushed[:, :3, 1] += 0.01
-    result = apply_ground_constraint(pushed, original, ((0, 1),), parents, frame_time=DT,
-                                     ground=0.04 - gap, lower_body=True)
+    pushed[..., 1] += 0.01
+    pushed[:, 0, 1] = gap
+    result = apply_ground_constraint(pushed, original, ((4, 5),), parents, frame_time=DT, lower_body=True)
+    assert result.ground == 0.0
     np.testing.assert_allclose(result.lift, -gap, rtol=1e-3)
-    np.testing.assert_allclose(result.positions[:, 0, 1], 0.04 - gap, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(result.positions[:, 0, 1], 0.0, rtol=0, atol=1e-17)
     assert result.support_missed.all()
     np.testing.assert_array_equal(result.corrected, corrected)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adaptation.figures import FEET, PARENTS, standing
+from adaptation.figures import FEET, PARENTS, standing, stretch
 from workbench.adaptation.ground import apply_ground_constraint, foot_points, helper_points, support_phases
 from workbench.motion.bodymap import BodyMap, Segment
 
@@ -748,4 +748,22 @@ def test_a_leg_shrunk_in_a_frame_lifted_to_the_other_foot_lands_on_the_floor():
     expected[5] = (0.2, 0.5 - 0.4 * s, 0.12 * s)
     np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
     np.testing.assert_allclose(result.positions, np.repeat(expected[None], 3, axis=0), atol=1e-12)
+    assert result.support_missed.all()
+
+
+def test_a_ground_given_above_both_toes_plants_them_on_it():
+    # The stick figure's right leg stretched 30 % about its hip, the floor given 5 mm
+    # above both toes (at 3 cm): the ground wins. The left toe sets the lift, 5 mm; the
+    # right toe, 24.6 cm under its place, is brought onto the floor by shrinking its shin
+    # and foot about the knee (lifted to 0.37) by s = (0.37 - 0.035) / (0.37 + 0.241).
+    original = standing(3)
+    pushed = stretch(original, PARENTS, 13, 1.3)
+    result = apply_ground_constraint(pushed, original, FEET, PARENTS, frame_time=DT, ground=0.035,
+                                     lower_body=True)
+    s = 0.335 / 0.611
+    expected = _raised(pushed, 0.005)
+    expected[:, 15] = (-0.1, 0.37 + s * (-0.176 - 0.37), 0.0)
+    expected[:, 16] = (-0.1, 0.035, s * 0.156)
+    np.testing.assert_allclose(result.lift, 0.005, atol=1e-12)
+    np.testing.assert_allclose(result.positions, expected, atol=1e-12)
     assert result.support_missed.all()

@@ -66,7 +66,8 @@ Corrections
 -----------
 Lower body exaggerated (a foot point moved, or ``lower_body=True``): per frame
 with support, the lift ``dy = min over the feet in support of (original height
-- new height)`` of their support joints; the paper lifts by the distance of the
+- new height)`` of their support joints (the original height raised to a ground
+given above it); the paper lifts by the distance of the
 support joint to its original height when the new lowest joint is the support
 joint. Another foot in support whose support joint would still be too low, and
 any point that would end below the ground (the paper's "new lowest joint is not
@@ -487,7 +488,12 @@ class _Corrector:
             return False
         safe = np.maximum(joint, 0)
         t = np.arange(n_frames)[:, None]
-        target = self.original[t, safe, self.up]
+        # A support joint is brought back to its original height, or onto a ground given
+        # above it (the ground wins). Aimed under the ground, the primary foot's lift put
+        # the other foot under it, that foot was shrunk onto the ground and became the
+        # primary the next round, 5 mm lower than the first: round after round the
+        # body sank and the legs shrank, to nothing in 64 rounds.
+        target = np.maximum(self.original[t, safe, self.up], self.ground)
         need = np.where(in_support, target - self.out[t, safe, self.up], np.inf)
         best = need.argmin(axis=1)
         dy_s = need[frames_s, best[frames_s]]
