@@ -767,3 +767,21 @@ def test_a_ground_given_above_both_toes_plants_them_on_it():
     np.testing.assert_allclose(result.lift, 0.005, atol=1e-12)
     np.testing.assert_allclose(result.positions, expected, atol=1e-12)
     assert result.support_missed.all()
+
+
+def test_a_point_with_nothing_to_shrink_about_under_the_floor_lifts_past_the_other_foots_lift():
+    # The step figure with a lone point (6, a root of its own, a prop at 0.5) pushed to
+    # -0.3, the right foot and the body 10 cm low. The right foot lifts the body 10 cm,
+    # which leaves the prop 20 cm under the floor; it has nothing to shrink about, so the
+    # whole frame is lifted 30 cm: the prop on the floor, both feet above their places.
+    parents = np.append(STEP_PARENTS, -1)
+    rest = np.vstack([STEP_REST, (0.5, 0.5, 0.0)])
+    original = np.repeat(rest[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 6, 1] = -0.3
+    result = apply_ground_constraint(pushed, original, STEP_FEET, parents, frame_time=DT, lower_body=True)
+    assert result.helpers == ()
+    np.testing.assert_allclose(result.lift, 0.3, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.3), atol=1e-12)
+    assert result.support_missed.all()
