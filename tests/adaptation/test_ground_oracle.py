@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adaptation.figures import FEET, PARENTS, standing
+from adaptation.figures import FEET, PARENTS, standing, stretch
 from workbench.adaptation.ground import apply_ground_constraint, foot_points, helper_points, support_phases
 from workbench.motion.bodymap import BodyMap, Segment
 
@@ -685,3 +685,103 @@ def test_a_support_joint_off_by_less_than_a_micrometre_is_not_missed():
                                      ground=-100.0, lower_body=True)
     assert not result.lift.any()
     assert not result.support_missed.any()
+
+
+def test_a_second_foot_that_cannot_be_shrunk_lifts_the_body_once():
+    # The right ankle is the root (0, toe 1); the body (2) carries the left leg, ankle 3
+    # and toe 4, all standing on the floor. Everything but the left foot is pushed 10 cm
+    # down: the left foot needs no lift, the right one 10 cm, and its chain has no joint
+    # above its height to shrink about, so the body is lifted 10 cm (the right foot
+    # back where it was, the left one 10 cm up, reported missed) -- once, not once per
+    # round of the correction.
+    parents = np.array([-1, 0, 0, 2, 3])
+    rest = np.array([(0.0, 0.0, 0.0), (0.0, 0.03, 0.1), (0.0, 0.9, 0.0), (0.2, 0.0, 0.0), (0.2, 0.03, 0.1)])
+    original = np.repeat(rest[None], 4, axis=0)
+    pushed = original.copy()
+    pushed[:, :3, 1] -= 0.1
+    result = apply_ground_constraint(pushed, original, ((3, 4), (0, 1)), parents, frame_time=DT,
+                                     lower_body=True)
+    np.testing.assert_array_equal(result.support_joint, [[3, 0]] * 4)
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.1), atol=1e-12)
+    assert result.support_missed.all()
+
+
+# The right ankle is the root (0, toe 1) standing on a 10 cm step; the body (2) carries
+# the left leg: knee 3, ankle 4, toe 5 on the floor (0).
+STEP_PARENTS = np.array([-1, 0, 0, 2, 3, 4])
+STEP_FEET = ((4, 5), (0, 1))
+STEP_REST = np.array([(0.0, 0.1, 0.0), (0.0, 0.13, 0.1), (0.0, 1.0, 0.0), (0.2, 0.5, 0.0),
+                      (0.2, 0.08, 0.0), (0.2, 0.0, 0.12)])
+
+
+def test_the_lift_to_a_foot_that_cannot_be_shrunk_adds_to_the_other_foots_lift():
+    # The left foot 2 cm low, the rest 10 cm low: the lift is 2 cm for the left foot
+    # and 8 cm more for the right one, which has nothing to shrink about: 10 cm.
+    original = np.repeat(STEP_REST[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 4:, 1] -= 0.02
+    result = apply_ground_constraint(pushed, original, STEP_FEET, STEP_PARENTS, frame_time=DT,
+                                     lower_body=True)
+    assert result.ground == 0.0
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.1), atol=1e-12)
+    assert result.support_missed.all()
+
+
+def test_a_leg_shrunk_in_a_frame_lifted_to_the_other_foot_lands_on_the_floor():
+    # The left ankle pushed to 15 cm under the floor, below its toe (the support joint,
+    # left where it was); the rest 10 cm low. The right foot lifts the body 10 cm, which
+    # leaves the left ankle 5 cm under: the shin is shrunk about the knee (at 0.5) by the
+    # paper's s = 0.5 / 0.55, the ankle lands on the floor, the toe at 0.5 - 0.4 s, and
+    # the lift stays 10 cm (the right foot's).
+    original = np.repeat(STEP_REST[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 4] = (0.2, -0.15, 0.05)
+    result = apply_ground_constraint(pushed, original, STEP_FEET, STEP_PARENTS, frame_time=DT,
+                                     lower_body=True)
+    s = 0.5 / 0.55
+    expected = STEP_REST.copy()
+    expected[4] = (0.2, 0.0, 0.05 * s)
+    expected[5] = (0.2, 0.5 - 0.4 * s, 0.12 * s)
+    np.testing.assert_allclose(result.lift, 0.1, atol=1e-12)
+    np.testing.assert_allclose(result.positions, np.repeat(expected[None], 3, axis=0), atol=1e-12)
+    assert result.support_missed.all()
+
+
+def test_a_ground_given_above_both_toes_plants_them_on_it():
+    # The stick figure's right leg stretched 30 % about its hip, the floor given 5 mm
+    # above both toes (at 3 cm): the ground wins. The left toe sets the lift, 5 mm; the
+    # right toe, 24.6 cm under its place, is brought onto the floor by shrinking its shin
+    # and foot about the knee (lifted to 0.37) by s = (0.37 - 0.035) / (0.37 + 0.241).
+    original = standing(3)
+    pushed = stretch(original, PARENTS, 13, 1.3)
+    result = apply_ground_constraint(pushed, original, FEET, PARENTS, frame_time=DT, ground=0.035,
+                                     lower_body=True)
+    s = 0.335 / 0.611
+    expected = _raised(pushed, 0.005)
+    expected[:, 15] = (-0.1, 0.37 + s * (-0.176 - 0.37), 0.0)
+    expected[:, 16] = (-0.1, 0.035, s * 0.156)
+    np.testing.assert_allclose(result.lift, 0.005, atol=1e-12)
+    np.testing.assert_allclose(result.positions, expected, atol=1e-12)
+    assert result.support_missed.all()
+
+
+def test_a_point_with_nothing_to_shrink_about_under_the_floor_lifts_past_the_other_foots_lift():
+    # The step figure with a lone point (6, a root of its own, a prop at 0.5) pushed to
+    # -0.3, the right foot and the body 10 cm low. The right foot lifts the body 10 cm,
+    # which leaves the prop 20 cm under the floor; it has nothing to shrink about, so the
+    # whole frame is lifted 30 cm: the prop on the floor, both feet above their places.
+    parents = np.append(STEP_PARENTS, -1)
+    rest = np.vstack([STEP_REST, (0.5, 0.5, 0.0)])
+    original = np.repeat(rest[None], 3, axis=0)
+    pushed = original.copy()
+    pushed[:, :4, 1] -= 0.1
+    pushed[:, 6, 1] = -0.3
+    result = apply_ground_constraint(pushed, original, STEP_FEET, parents, frame_time=DT, lower_body=True)
+    assert result.helpers == ()
+    np.testing.assert_allclose(result.lift, 0.3, atol=1e-12)
+    np.testing.assert_allclose(result.positions, _raised(pushed, 0.3), atol=1e-12)
+    assert result.support_missed.all()

@@ -66,7 +66,8 @@ Corrections
 -----------
 Lower body exaggerated (a foot point moved, or ``lower_body=True``): per frame
 with support, the lift ``dy = min over the feet in support of (original height
-- new height)`` of their support joints; the paper lifts by the distance of the
+- new height)`` of their support joints (the original height raised to a ground
+given above it); the paper lifts by the distance of the
 support joint to its original height when the new lowest joint is the support
 joint. Another foot in support whose support joint would still be too low, and
 any point that would end below the ground (the paper's "new lowest joint is not
@@ -469,6 +470,7 @@ class _Corrector:
         n_frames = positions.shape[0]
         self.extra = np.zeros(n_frames)         # lifts for frames where no limb could be shrunk
         self.lift = np.zeros(n_frames)
+        self.rise = np.zeros(n_frames)          # this round's lifts to second feet that could not be shrunk
         self.primary = np.full(n_frames, -1)
         self.primary_height = np.zeros(n_frames)
 
@@ -476,6 +478,7 @@ class _Corrector:
         """Lift from the support joints; shrink the other support feet. Returns True if any shrunk."""
         n_frames = self.out.shape[0]
         self.lift = self.extra.copy()
+        self.rise = np.zeros(n_frames)
         if self.joint is None:
             return False
         joint = self.joint
@@ -485,7 +488,12 @@ class _Corrector:
             return False
         safe = np.maximum(joint, 0)
         t = np.arange(n_frames)[:, None]
-        target = self.original[t, safe, self.up]
+        # A support joint is brought back to its original height, or onto a ground given
+        # above it (the ground wins). Aimed under the ground, the primary foot's lift put
+        # the other foot under it, that foot was shrunk onto the ground and became the
+        # primary the next round, 5 mm lower than the first: round after round the
+        # body sank and the legs shrank, to nothing in 64 rounds.
+        target = np.maximum(self.original[t, safe, self.up], self.ground)
         need = np.where(in_support, target - self.out[t, safe, self.up], np.inf)
         best = need.argmin(axis=1)
         dy_s = need[frames_s, best[frames_s]]
@@ -501,7 +509,6 @@ class _Corrector:
             rows = frames_s[(need[frames_s, k] > dy_s + self.tol) & np.isfinite(need[frames_s, k])]
             if rows.size == 0:
                 continue
-            shrunk = True
             heights = self.out[..., self.up] + self.lift[:, None]
             # Foot k's level in the lifted frame: its original height, raised like the primary
             # foot's by ``extra`` (the lift of frames where no limb could be shrunk). With the
@@ -510,9 +517,13 @@ class _Corrector:
             level = target[rows, k] + self.extra[rows]
             stuck, points = _scale_branch(self.out, heights, rows, joint[rows, k], level, self.ancestors,
                                           self.subtree, self.eligible)
+            shrunk = shrunk or stuck.size < rows.size
             if stuck.size:  # no ancestor above: lift to that foot instead, seen by the next shrink too
+                # Worked out again each round from the lift without it: kept in ``extra``, the
+                # same rise came back the next round on top of itself and the frame rose
+                # without bound (by the rise once per round).
                 rise = target[stuck, k] + self.extra[stuck] - heights[stuck, points]
-                self.extra[stuck] += rise
+                self.rise[stuck] += rise
                 self.lift[stuck] += rise
         return shrunk
 
@@ -522,7 +533,10 @@ class _Corrector:
         if frames.size == 0:
             return False
         level = np.full(frames.size, self.ground)
-        keep = self.primary[frames] if keep_support else None
+        # In a frame lifted to a second foot that could not be shrunk (``rise``), that foot
+        # sets the lift, which a shrink of the primary foot's branch does not change: the
+        # paper's scale then lands the point on the ground.
+        keep = np.where(self.rise[frames] > 0, -1, self.primary[frames]) if keep_support else None
         keep_height = self.primary_height[frames] + self.extra[frames] if keep_support else None
         stuck, points = _scale_branch(self.out, heights, frames, under, level, self.ancestors, self.subtree,
                                       self.eligible, keep, keep_height)
