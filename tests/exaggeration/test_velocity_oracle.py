@@ -510,3 +510,47 @@ def test_the_smooth_variant_cannot_overshoot():
         s = positions[first:stop, 1, 0]
         departure = np.abs(result.positions[first:stop, 1, 0] - s).max()
         assert departure <= abs(B - 1) * 1.972 * np.ptp(s) + 1e-12
+
+
+@pytest.mark.parametrize("n_frames", [11, 21, 41, 101, 401])
+def test_a_move_out_and_back_peaks_exactly_at_b(n_frames):
+    """x = 4 u (1 - u): out and back, its halves mirrored, so J1 = 0 and J2 = -1/15 by
+    hand (J1 is rounding noise in the method). h = J2 u (1 - u) has one lobe, -1/60 at
+    u = 1/2, a frame here: F there is exactly B, and nowhere more than B."""
+    positions, dt, t = rig([[0, 4, -4], None, None], 1.0, n_frames=n_frames)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", 2.0, 0.0, 1.0, smooth=True))
+    assert result.details["J2"][0] == pytest.approx(-1 / 15, rel=1e-9)
+    assert abs(result.details["J1"][0]) < 1e-15
+    factor = result.factor[:, 1, 0]
+    assert factor[n_frames // 2] == pytest.approx(2.0, rel=1e-9)
+    assert factor.max() <= 2.0 + 1e-9
+
+
+def test_the_smooth_cubic_s_extremes_match_a_dense_grid():
+    """Max and min of h(u) = u (1 - u) (J2 - J1 u) on [0, 1] against h on a million
+    points, for J1 from 0 to far beside J2 in size and both signs."""
+    u = np.linspace(0.0, 1.0, 1_000_001)
+    rng = np.random.default_rng(2)
+    cases = [(0.0, 1.0), (1e-17, -1.0), (-3e-16, 0.5), (1.0, 0.0), (2.0, 1.0), (1.0, -1.0)]
+    cases += [(float(a) * 10.0 ** float(e), float(b)) for a, e, b in
+              zip(rng.normal(size=20), rng.uniform(-18, 2, size=20), rng.normal(size=20))]
+    for J1, J2 in cases:
+        h = u * (1 - u) * (J2 - J1 * u)
+        high, low = _smooth_extremes(np.array([J1]), np.array([J2]))
+        size = max(abs(h).max(), 1e-300)
+        assert high[0] == pytest.approx(max(h.max(), 0.0), abs=1e-9 * size), (J1, J2)
+        assert low[0] == pytest.approx(min(h.min(), 0.0), abs=1e-9 * size), (J1, J2)
+        assert high[0] >= h.max() - 1e-15 * size and low[0] <= h.min() + 1e-15 * size  # no grid point beyond
+
+
+@pytest.mark.parametrize("B", [2.0, 3.0, 0.5])
+def test_the_fade_of_a_constant_speed_move_by_hand(B):
+    """Constant speed: I1 = v T^2 / 2 and I2 = v T^3 / 3 give the paper's
+    F - 1 = (B - 1)(6 u - 9 u^2), so the fade, (F - 1) / (B - 1) within [0, 1], is
+    6 u - 9 u^2 clipped, whatever B (B = 2 included)."""
+    positions, dt, t = rig([[0, 1.0], None, None], 1.0, n_frames=61)
+    result = exaggerate(positions, dt, BODY, ExaggerationOrder("left_arm", B, 0.0, 1.0, smooth=False))
+    first, stop = result.window
+    u = t[first:stop] / t[stop - 1]
+    np.testing.assert_allclose(result.fade[first:stop], np.clip(6 * u - 9 * u ** 2, 0.0, 1.0), atol=1e-9)
+    assert result.fade.max() == pytest.approx(1.0)

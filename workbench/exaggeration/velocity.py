@@ -194,10 +194,14 @@ def _smooth_extremes(J1, J2):
     """
     qa, qb, qc = 3 * J1, -2 * (J1 + J2), J2
     disc = np.maximum(qb * qb - 4 * qa * qc, 0.0)
+    # The roots as q / qa and qc / q with q = -(qb + sign(qb) sqrt(disc)) / 2: no
+    # difference of nearly equal numbers. (-qb +- sqrt(disc)) / (2 qa) loses the root
+    # near J2 / (2 (J1 + J2)) when J1 is tiny beside J2, as for a move out and back
+    # whose halves mirror each other (J1 is 0 but for rounding): the peak of F then
+    # missed B by a few per cent. qa = 0 (h is quadratic) needs no case of its own.
+    q = -0.5 * (qb + np.where(qb >= 0, 1.0, -1.0) * np.sqrt(disc))
     with np.errstate(divide="ignore", invalid="ignore"):
-        linear = np.abs(qa) < 1e-300
-        roots = [np.where(linear, -qc / qb, (-qb + np.sqrt(disc)) / (2 * qa)),
-                 np.where(linear, -qc / qb, (-qb - np.sqrt(disc)) / (2 * qa))]
+        roots = [q / qa, qc / q]
     values = [np.zeros_like(J1)]
     for u in roots:
         u = np.where(np.isfinite(u), np.clip(u, 0.0, 1.0), 0.0)
