@@ -13,15 +13,21 @@ _GEOMETRY = """() => {
   const box = (el) => { const r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
   const visible = (el) => { const r = el.getBoundingClientRect(); return r.width > 0 && r.height > 0; };
   const figures = [];
-  for (const svg of document.querySelectorAll('.jp-OutputArea-output .bqplot svg.svg-figure')) {
-    if (!visible(svg)) continue;
-    const area = svg.querySelector('.plotarea_background') || svg.querySelector('.plotarea_events');
-    const texts = [...svg.querySelectorAll('text')].filter(t => visible(t) && t.textContent.trim() &&
+  // A bqplot figure draws its axes (ticks, axis labels, the plotting area's background) in
+  // one svg (svg-background) and its marks, title and legend in another (svg-figure).
+  for (const figure of document.querySelectorAll('.jp-OutputArea-output .bqplot')) {
+    const svg = figure.querySelector('svg.svg-figure');
+    if (!svg || !visible(svg)) continue;
+    const area = figure.querySelector('.plotarea_background') || figure.querySelector('.plotarea_events');
+    const texts = [...figure.querySelectorAll('svg text')].filter(t => visible(t) && t.textContent.trim() &&
         getComputedStyle(t).display !== 'none' && getComputedStyle(t).visibility !== 'hidden' &&
         !t.closest('.mark'))
-      .map(t => ({text: t.textContent.trim(), box: box(t), size: parseFloat(getComputedStyle(t).fontSize),
-                  axislabel: t.classList.contains('axislabel'), tick: !!t.closest('.tick')}));
-    const legends = [...svg.querySelectorAll('.legend')].filter(visible).map(box);
+      // a colour axis puts its label's class and size on a tspan inside the text
+      .map(t => ({text: t.textContent.trim(), box: box(t),
+                  size: Math.max(...[t, ...t.querySelectorAll('tspan')].map(e => parseFloat(getComputedStyle(e).fontSize))),
+                  axislabel: t.classList.contains('axislabel') || !!t.querySelector('.axislabel'),
+                  tick: !!t.closest('.tick')}));
+    const legends = [...figure.querySelectorAll('.legend')].filter(visible).map(box);
     figures.push({box: box(svg), area: area ? box(area) : null, texts, legends,
                   title: (svg.querySelector('.mainheading') || {}).textContent || ''});
   }
@@ -56,6 +62,8 @@ def check_geometry(geometry) -> list[str]:
                 problems.append(f"{name}: {text['text']!r} is cut by the figure's edge")
             if text["axislabel"] and figure["area"] and _overlap(text["box"], figure["area"]):
                 problems.append(f"{name}: the axis label {text['text']!r} is inside the plotting area")
+            if text["text"].lower() in ("nan", "undefined", "null", "inf", "-inf"):
+                problems.append(f"{name}: a label reads {text['text']!r}")
             if text["tick"] and figure["area"] and _overlap(text["box"], figure["area"]):
                 # on a heat map the cells hide it: a column label centred on its tick is cut in half
                 problems.append(f"{name}: the tick label {text['text']!r} lies on the plotting area")

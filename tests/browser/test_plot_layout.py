@@ -28,6 +28,9 @@ def test_the_geometry_check_finds_overlaps_and_clipping():
         {"text": "swipe_left", "box": [200, 280, 218, 380], "size": 16, "axislabel": False, "tick": True})
     found = "\n".join(check_geometry(bad))
     assert "'swipe_left' lies on the plotting area" in found
+    bad["figures"][0]["texts"].append(  # a category printed through a number format
+        {"text": "NaN", "box": [150, 310, 180, 325], "size": 16, "axislabel": False, "tick": True})
+    assert "a label reads 'NaN'" in "\n".join(check_geometry(bad))
     assert "'3.5' lies on the plotting area" not in found  # below the area: fine
     for expected in ("HTML legend", "bqplot legend", "inside the plotting area", "12 px", "cut by", "runs into"):
         assert expected in found

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from traitlets import TraitError
 
+from workbench.ui import plots
 from workbench.ui.app import Workbench, default_sample_data
 
 SAMPLE = default_sample_data()
@@ -130,6 +131,17 @@ def test_augment_and_features_follow_their_sliders(bench):
     n_recordings = sum(map(len, bench.state.vocabulary.values()))
     assert len(features.scatter.x) == n_recordings * 20
     assert np.asarray(features.time_lines.y).shape == (2, 20)
+    # the scatter's axes: a few round values (whole multiples of one step) within the points
+    for axis, values in zip(features.scatter_figure.axes[:2], (features.scatter.x, features.scatter.y)):
+        ticks = np.asarray(axis.tick_values)
+        step = np.diff(ticks)
+        assert 2 <= ticks.size <= 6 and np.allclose(step, step[0])
+        assert np.allclose(ticks / step[0], np.round(ticks / step[0]))
+        assert ticks.min() >= np.min(values) - 1e-9 and ticks.max() <= np.max(values) + 1e-9
+    # the bars of the variance shares: named by their components, round shares up the side
+    x_axis, y_axis = features.variance_figure.axes[:2]
+    assert x_axis.tick_format is None
+    np.testing.assert_allclose(y_axis.tick_values, plots.nice_ticks(0.0, float(np.max(features.variance.y)), 5))
 
 
 def test_train_and_recognize(bench):

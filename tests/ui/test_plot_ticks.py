@@ -40,3 +40,15 @@ def test_a_fixed_range_sets_the_ticks():
     figure, lines = plots.line_plot("F", "time (s)", "F", ["F"], y_range=(-1.0, 3.0))
     plots.set_lines(lines, [0.0, 1.0], [[1.0, 2.0]])
     np.testing.assert_allclose(figure.axes[1].tick_values, [-1, 0, 1, 2, 3])
+
+
+def test_the_features_scatter_gets_round_ticks():
+    """The Resample step's scatter of every frame (PC1 against PC2): round values on
+    both axes, within the points' range (bqplot alone printed -3.1 and -2.41 side by side)."""
+    figure, scatter = plots.scatter_plot("Every frame, by gesture", "PC1", "PC2")
+    scatter.x = np.array([-3.1, -2.41, 0.3, 2.97])
+    scatter.y = np.array([-0.83, 0.12, 1.9, 0.5])
+    plots.round_ticks(figure, scatter)
+    x_axis, y_axis = figure.axes[:2]
+    np.testing.assert_allclose(x_axis.tick_values, [-3, -2, -1, 0, 1, 2])
+    np.testing.assert_allclose(y_axis.tick_values, [-0.5, 0, 0.5, 1, 1.5])

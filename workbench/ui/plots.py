@@ -23,7 +23,8 @@ with warnings.catch_warnings():
     import bqplot as bq
 
 __all__ = ["FONT", "STYLE", "line_plot", "bar_plot", "scatter_plot", "matrix_plot", "probability_plot",
-           "set_lines", "set_matrix", "set_probabilities", "boxed", "legend_html", "span_marks", "set_spans"]
+           "set_lines", "set_matrix", "set_probabilities", "boxed", "legend_html", "span_marks", "set_spans",
+           "round_ticks"]
 
 # Read from the back of a room at 1280 x 800: 16 px text, 20 px titles.
 FONT = {"title": {"font-size": "20px"}, "tick": {"font-size": "16px"}, "legend": {"font-size": "16px"}}
@@ -125,13 +126,25 @@ def _data_range(values, scale) -> tuple[float, float]:
     return float(low), float(high)
 
 
-def _round_ticks(lines) -> None:
-    figure = getattr(lines, "figure", None)
-    if figure is None or np.asarray(lines.y).size == 0:
+def round_ticks(figure, mark) -> None:
+    """Round tick values (``nice_ticks``) on the figure's x and y axes for the data
+    ``mark`` (a Lines, Scatter or Bars mark of it) holds; nothing while it holds none.
+    An x axis of categories (bars) keeps its labels."""
+    if np.asarray(mark.y).size == 0:
         return
     x_axis, y_axis = figure.axes[:2]
-    x_axis.tick_values = nice_ticks(*_data_range(lines.x, lines.scales["x"]), 6)
-    y_axis.tick_values = nice_ticks(*_data_range(lines.y, lines.scales["y"]), 5)
+    if not isinstance(mark.scales["x"], bq.OrdinalScale):
+        x_axis.tick_values = nice_ticks(*_data_range(mark.x, mark.scales["x"]), 6)
+    low, high = _data_range(mark.y, mark.scales["y"])
+    if isinstance(mark, bq.Bars):  # bars stand on 0
+        low, high = min(low, 0.0), max(high, 0.0)
+    y_axis.tick_values = nice_ticks(low, high, 5)
+
+
+def _round_ticks(lines) -> None:
+    figure = getattr(lines, "figure", None)
+    if figure is not None:
+        round_ticks(figure, lines)
 
 
 def boxed(figure):
@@ -160,7 +173,8 @@ def bar_plot(title, y_label, *, width=520, height=300):
     x_scale, y_scale = bq.OrdinalScale(), bq.LinearScale()
     bars = bq.Bars(x=[], y=np.zeros(0), scales={"x": x_scale, "y": y_scale}, colors=[PALETTE[0]],
                    padding=0.2)
-    return _figure([bars], _axes(x_scale, y_scale, "", y_label), title, width, height), bars
+    # the categories' own names under the bars (a number format would print them as NaN)
+    return _figure([bars], _axes(x_scale, y_scale, "", y_label, tick_format=None), title, width, height), bars
 
 
 def scatter_plot(title, x_label, y_label, *, width=420, height=340):

@@ -74,9 +74,11 @@ class FeaturesPanel(Panel):
             self.scatter.x = points[:, 0]
             self.scatter.y = points[:, 1] if k > 1 else np.zeros(points.shape[0])
             self.scatter.color = np.repeat(owners, projected.shape[1])
+        plots.round_ticks(self.scatter_figure, self.scatter)
         with self.variance.hold_sync():
             self.variance.x = [f"PC{i + 1}" for i in range(k)]
             self.variance.y = np.asarray(pipeline.explained_variance_ratio_, dtype=np.float64)
+        plots.round_ticks(self.variance_figure, self.variance)
         self.say(f"{len(sequences)} recordings of {len(labels)} gestures -> {projected.shape[1]} frames x "
                  f"{k} features; {100 * float(np.sum(pipeline.explained_variance_ratio_)):.1f}% of the "
                  f"variance kept")
