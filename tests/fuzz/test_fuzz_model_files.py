@@ -119,8 +119,13 @@ def _assert_clear(reply, path):
 
 # -------------------------------------------------------------- strategies
 def _paths(tree, prefix=()):
-    """Every position in a JSON tree, as a tuple of keys."""
+    """Every position in a JSON tree down to 30 levels, as a tuple of keys. Bounded so
+    that a deep value put in by an earlier change (``_deep``, 900 levels) does not
+    make the generation depend on how deep the stack already is (a RecursionError in
+    one run and not in its replay is what hypothesis reports as a flaky strategy)."""
     out = [prefix]
+    if len(prefix) >= 30:
+        return out
     if isinstance(tree, dict):
         for key, value in tree.items():
             out += _paths(value, prefix + (key,))
@@ -210,7 +215,15 @@ def mutated_trees(draw, tree):
 
 
 def _dumps(tree):
-    return json.dumps(tree, allow_nan=True)
+    # json's encoder counts every nesting level against the recursion limit, on top
+    # of the frames already on the stack: with a 900-level value that passes or not
+    # depending on where it is called from, so the limit is raised while it writes
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 20_000))
+    try:
+        return json.dumps(tree, allow_nan=True)
+    finally:
+        sys.setrecursionlimit(limit)
 
 
 @st.composite
