@@ -35,13 +35,17 @@ def lab_server(tmp_path_factory, browser_available) -> LabServer:
             _RUNNING_LABS.remove(server)
 
 
+def _stop_kernels() -> None:
+    for server in _RUNNING_LABS:
+        server.stop_kernels()
+
+
 @pytest.fixture(scope="module", autouse=True)
 def _kernels_stopped_after_each_module():
     """Each module's kernels are shut down when the module ends (after its own
     module fixtures have closed their pages)."""
     yield
-    for server in _RUNNING_LABS:
-        server.stop_kernels()
+    _stop_kernels()
 
 
 @pytest.fixture(scope="session")
@@ -56,8 +60,7 @@ def lab_page(browser):
     kernels of its notebooks shut down."""
     with recorded_page(browser) as page:
         yield page
-    for server in _RUNNING_LABS:  # its notebook's kernel too
-        server.stop_kernels()
+    _stop_kernels()  # its notebook's kernel too
 
 
 @pytest.fixture(scope="session")
